@@ -205,6 +205,7 @@ class GroundFilter {
       return res;
     }
     params_ = params;
+    prepare_bins(params);
     if (params.method == GroundMethod::fixed_z) {
       apply_fixed(view, params, res);
     } else {
@@ -263,29 +264,41 @@ class GroundFilter {
     }
   };
 
-  /// Sub-bin of a point within its cell: azimuth slot · sub_bins + range slot.
-  std::uint8_t sub_index(Scalar az, Scalar rho, std::uint32_t cell) const {
-    const std::uint32_t b = cell % params_.range_bins;
-    const Scalar sec = (az + pi_v<Scalar>) * sector_scale_;
-    std::uint32_t a = std::uint32_t((sec - std::floor(sec)) * Scalar(params_.sub_sectors));
-    if (a >= params_.sub_sectors) a = params_.sub_sectors - 1;
-    const Scalar e0 = Scalar(params_.range_edges_m[b]);
-    const Scalar width = b + 1 < params_.range_bins ? Scalar(params_.range_edges_m[b + 1]) - e0
-                                                    : Scalar(4 * params_.sub_bins);
-    std::int64_t r = std::int64_t((rho - e0) / width * Scalar(params_.sub_bins));
-    r = std::max<std::int64_t>(0, std::min<std::int64_t>(std::int64_t(params_.sub_bins) - 1, r));
-    return std::uint8_t(a * params_.sub_bins + std::uint32_t(r));
+  /// Cell (sector · range_bins + bin) and sub-bin (azimuth slot · sub_bins + range slot) of a
+  /// point from its azimuth and xy range — one atan2 per point serves both. Branch-free: the
+  /// points of one VLP-16 column fall into different range bins in turn, so a search loop over
+  /// the edges mispredicts about once per point.
+  void bin_of(Scalar az, Scalar rho, std::uint32_t& cell, std::uint32_t& sub) const {
+    const Scalar sec = (az + pi_v<Scalar>) * sector_scale_;  // > 0: az in (−π, π]
+    const std::uint32_t s_raw = std::uint32_t(sec);
+    const Scalar frac = sec - Scalar(s_raw);
+    const std::uint32_t s = std::min(s_raw, params_.sectors - 1);
+    std::uint32_t b = 0;
+    for (std::size_t k = 1; k < edges_.size(); ++k) b += rho >= edges_[k] ? 1u : 0u;  // unused edges: +inf
+    const std::uint32_t a = std::min(std::uint32_t(frac * Scalar(params_.sub_sectors)), params_.sub_sectors - 1);
+    const std::int32_t r = std::int32_t((rho - edges_[b]) * sub_scale_[b]);
+    const std::uint32_t rc = std::uint32_t(std::max(0, std::min(std::int32_t(params_.sub_bins) - 1, r)));
+    cell = s * params_.range_bins + b;
+    sub = a * params_.sub_bins + rc;
   }
-  /// Cell of a point from its azimuth and xy range (one atan2 per point serves both indices).
   std::size_t cell_of(Scalar az, Scalar rho) const {
-    std::size_t s = std::size_t((az + pi_v<Scalar>) * sector_scale_);
-    if (s >= params_.sectors) s = params_.sectors - 1;
-    std::size_t b = 0;
-    while (b + 1 < params_.range_bins && rho >= Scalar(params_.range_edges_m[b + 1])) ++b;
-    return s * params_.range_bins + b;
+    std::uint32_t c = 0, sb = 0;
+    bin_of(az, rho, c, sb);
+    return c;
   }
   std::size_t cell_index(const Vec3& p) const {
     return cell_of(detail::fast_atan2(p.y(), p.x()), std::sqrt(p.x() * p.x() + p.y() * p.y()));
+  }
+  /// The Scalar copies of the range edges and the sub-bin scales (once per frame).
+  void prepare_bins(const GroundFilterParams& p) {
+    sector_scale_ = Scalar(double(p.sectors) / (2.0 * pi_v<double>));
+    edges_.fill(std::numeric_limits<Scalar>::infinity());
+    sub_scale_.fill(Scalar(0));
+    for (std::uint32_t b = 0; b < p.range_bins; ++b) {
+      edges_[b] = Scalar(p.range_edges_m[b]);
+      const double width = b + 1 < p.range_bins ? p.range_edges_m[b + 1] - p.range_edges_m[b] : double(4 * p.sub_bins);
+      sub_scale_[b] = Scalar(double(p.sub_bins) / width);
+    }
   }
   void apply_fixed(const PointView& view, const GroundFilterParams& p, GroundFilterResult& res) {
     const Scalar fz = Scalar(p.fixed_z_m), h = Scalar(p.sensor_height_m);
@@ -309,13 +322,17 @@ class GroundFilter {
   void apply_planes(const PointView& view, const GroundFilterParams& p, GroundFilterResult& res) {
     const std::size_t n = view.size();
     const std::size_t n_cells = std::size_t(p.sectors) * p.range_bins;
-    sector_scale_ = Scalar(double(p.sectors) / (2.0 * pi_v<double>));
-    // Pass 1: cell of every finite point; counting sort into per-cell lists.
+    const std::size_t n_sub = std::size_t(p.sub_sectors) * p.sub_bins;
+    // Pass 1, the only pass over the points before the heights: cell of every finite point, the
+    // count per cell, and a summary per sub-bin — the z and range extent (the vertical-surface
+    // test) and the lowest point. The cell fits read these summaries (≤ 2 · sub_sectors ·
+    // sub_bins per cell), not the points: no sort, no second scan.
     cell_of_.resize(n);
     pts_.resize(n);
-    rho_.resize(n);
     sub_of_.resize(n);
-    counts_.assign(n_cells + 1, 0u);
+    rho_.resize(n);
+    counts_.assign(n_cells, 0u);
+    subs_.assign(n_cells * n_sub, SubBin{});
     visit_xyz(view, [&](const auto& xyz) {
       for (std::size_t i = 0; i < n; ++i) {
         const Vec3 q = xyz.template operator[]<Scalar>(i);
@@ -327,20 +344,24 @@ class GroundFilter {
         ++res.points;
         pts_[i] = q;
         const Scalar az = detail::fast_atan2(q.y(), q.x());
-        rho_[i] = std::sqrt(q.x() * q.x() + q.y() * q.y());
-        const std::uint32_t c = std::uint32_t(cell_of(az, rho_[i]));
+        const Scalar rho = std::sqrt(q.x() * q.x() + q.y() * q.y());
+        std::uint32_t c = 0, sb = 0;
+        bin_of(az, rho, c, sb);
         cell_of_[i] = c;
-        sub_of_[i] = sub_index(az, rho_[i], c);
-        ++counts_[c + 1];
+        sub_of_[i] = std::uint16_t(sb);
+        rho_[i] = rho;
       }
     });
-    for (std::size_t c = 0; c < n_cells; ++c) counts_[c + 1] += counts_[c];
-    members_.resize(counts_[n_cells]);
-    fill_.assign(counts_.begin(), counts_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      if (cell_of_[i] != kNone) members_[fill_[cell_of_[i]]++] = std::uint32_t(i);
+    // The summaries in a second, short loop: it keeps the arithmetic above free of the table's
+    // load–compare–store chains.
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t c = cell_of_[i];
+      if (c == kNone) continue;
+      ++counts_[c];
+      subs_[c * n_sub + sub_of_[i]].add(pts_[i].z(), rho_[i], std::uint32_t(i));
+    }
 
-    // Pass 2: planes, sector by sector, outwards.
+    // Planes, sector by sector, outwards.
     cells_.resize(n_cells);
     Rng rng(p.seed);
     const Scalar tan_slope = Scalar(std::tan(p.max_slope_rad));
@@ -368,11 +389,12 @@ class GroundFilter {
         prior = cell.plane;
       }
     }
-    // Pass 3: heights and the ground mask.
+    // Pass 2: heights and the ground mask.
     const Scalar thr = Scalar(p.ground_threshold_m);
     for (std::size_t i = 0; i < n; ++i) {
-      if (cell_of_[i] == kNone) continue;
-      const Plane<Scalar>& pl = cells_[cell_of_[i]].plane;
+      const std::uint32_t c = cell_of_[i];
+      if (c == kNone) continue;
+      const Plane<Scalar>& pl = cells_[c].plane;
       const Scalar h = pl.normal.dot(pts_[i]) + pl.offset;
       heights_[i] = h;
       if (h < thr) {
@@ -395,42 +417,28 @@ class GroundFilter {
     // Candidates near the prior (points are relative to `ref` for a well-conditioned fit).
     cand_.clear();
     cand_rho_.clear();
-    // This cell and the previous one of the sector (members are contiguous per cell).
+    // This cell and the previous one of the sector.
     const bool first_bin = c % p.range_bins == 0;
-    const std::uint32_t b0 = counts_[first_bin ? c : c - 1], b1 = counts_[c + 1];
-    const std::uint32_t total = b1 - b0;
-    if (counts_[c + 1] - counts_[c] == 0 || total < p.min_inliers) return;
-    // The lowest in-band point (height over the prior) of every sub-bin of the two cells.
+    const std::uint32_t total = counts_[c] + (first_bin ? 0u : counts_[c - 1]);
+    if (counts_[c] == 0 || total < p.min_inliers) return;
+    // The lowest point of every sub-bin of the two cells, when its sub-bin is not a vertical
+    // surface and it lies in the band around the prior.
     const std::size_t n_sub = std::size_t(p.sub_sectors) * p.sub_bins;
-    const Scalar band = Scalar(p.band_m);
+    const Scalar band = Scalar(p.band_m), vext = Scalar(p.vertical_extent_m);
     for (std::size_t half = 0; half < 2; ++half) {
       if (half == 0 && first_bin) continue;
-      const std::size_t cc = half == 0 ? c - 1 : c;
-      lowest_.assign(n_sub, kNone);
-      lowest_h_.assign(n_sub, std::numeric_limits<Scalar>::infinity());
-      span_.assign(n_sub, Span4{});
-      for (std::uint32_t k = counts_[cc]; k < counts_[cc + 1]; ++k) {
-        const std::uint32_t i = members_[k];
-        const Vec3& q = pts_[i];
-        const std::uint8_t sb = sub_of_[i];
-        span_[sb].add(q.z(), rho_[i]);
-        const Scalar h = prior.normal.dot(q) + prior.offset;
-        if (std::abs(h) > band + tan_slope * std::max(Scalar(0), rho_[i] - edge)) continue;
-        if (h < lowest_h_[sb]) {
-          lowest_h_[sb] = h;
-          lowest_[sb] = i;
-        }
-      }
-      const Scalar vext = Scalar(p.vertical_extent_m);
+      const SubBin* sub = subs_.data() + (half == 0 ? c - 1 : c) * n_sub;
       for (std::size_t sb = 0; sb < n_sub; ++sb) {
-        if (lowest_[sb] == kNone) continue;
-        const Span4& sp = span_[sb];
+        const SubBin& sp = sub[sb];
+        if (sp.low == kNone) continue;
         if (sp.z1 - sp.z0 > vext + tan_slope * (sp.r1 - sp.r0)) continue;  // a vertical surface
-        cand_.push_back(pts_[lowest_[sb]] - ref);
-        cand_rho_.push_back(rho_[lowest_[sb]]);
+        const Vec3& q = pts_[sp.low];
+        const Scalar h = prior.normal.dot(q) + prior.offset;
+        if (std::abs(h) > band + tan_slope * std::max(Scalar(0), sp.low_rho - edge)) continue;
+        cand_.push_back(q - ref);
+        cand_rho_.push_back(sp.low_rho);
       }
     }
-    (void)total;
     if (cand_.size() < p.min_inliers) return;
     const Scalar thr = Scalar(p.inlier_distance_m);
     // The plane parallel to the prior: the height band of width 2·thr holding most candidates
@@ -520,12 +528,17 @@ class GroundFilter {
 
   static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
-  /// z and range extent of a sub-bin's points.
-  struct Span4 {
+  /// A sub-bin's points: z and range extent, and the lowest one (view index and range).
+  struct SubBin {
     Scalar z0 = std::numeric_limits<Scalar>::infinity(), z1 = -std::numeric_limits<Scalar>::infinity();
     Scalar r0 = std::numeric_limits<Scalar>::infinity(), r1 = -std::numeric_limits<Scalar>::infinity();
-    void add(Scalar z, Scalar r) {
-      z0 = std::min(z0, z);
+    Scalar low_rho = 0;
+    std::uint32_t low = kNone;
+    void add(Scalar z, Scalar r, std::uint32_t i) {
+      const bool lower = z < z0;  // selects, not a branch: which point is lowest is noise
+      low = lower ? i : low;
+      low_rho = lower ? r : low_rho;
+      z0 = lower ? z : z0;
       z1 = std::max(z1, z);
       r0 = std::min(r0, r);
       r1 = std::max(r1, r);
@@ -534,11 +547,12 @@ class GroundFilter {
 
   GroundFilterParams params_{};
   Scalar sector_scale_ = 1;
-  std::vector<Scalar> heights_, rho_, cand_rho_;
-  std::vector<std::uint8_t> ground_, sub_of_;
-  std::vector<std::uint32_t> cell_of_, counts_, fill_, members_, inliers_, lowest_;
-  std::vector<Scalar> lowest_h_, cand_h_;
-  std::vector<Span4> span_;
+  std::array<Scalar, 8> edges_{}, sub_scale_{};
+  std::vector<SubBin> subs_;  ///< cell · (sub_sectors · sub_bins) + sub-bin
+  std::vector<Scalar> heights_, rho_, cand_rho_, cand_h_;
+  std::vector<std::uint16_t> sub_of_;
+  std::vector<std::uint8_t> ground_;
+  std::vector<std::uint32_t> cell_of_, counts_, inliers_;
   std::vector<Vec3> cand_, pts_;  ///< pts_: the frame's points (Scalar), indexed like the view
   std::vector<Cell> cells_;
 };
