@@ -186,8 +186,9 @@ class PlicpMatcher {
     bool converged = false;
     for (; it < params_.max_iterations; ++it) {
       project_(sens, x_old);
-      if (params_.use_jump_tables) find_correspondences_jump_(ref);
-      else find_correspondences_brute_(ref);
+      if (!params_.use_jump_tables) find_correspondences_brute_(ref);
+      else if (ref.circular()) find_correspondences_jump_<true>(ref);
+      else find_correspondences_jump_<false>(ref);
       const int found = count_valid_();
       res.candidate_correspondences = found;
       if (too_few_(found)) {
@@ -247,6 +248,12 @@ class PlicpMatcher {
   }
 
  private:
+  struct Window {  // one sensor point's search window (find_correspondences_jump_, pass 1)
+    double rho = 0;
+    long start_cell = 0, from = 0, to = 0;
+    bool usable = false;
+  };
+
   struct Corr {
     int j1 = -1, j2 = -1;
     double dist2 = 0;   // squared distance to j1
@@ -274,6 +281,7 @@ class PlicpMatcher {
     const std::size_t m = sens_idx_.size();
     pw_.resize(m);
     corr_.resize(m);
+    window_.resize(m);
     prev_j1_.assign(m, -1);
     sort_buf_.resize(m);
     weights_.resize(m);
@@ -311,10 +319,12 @@ class PlicpMatcher {
   }
 
   // Censi 2008 §V: the search in the reference's angular order, starting where the previous sensor
-  // point matched, with the early-stop bound ρ·sin Δθ and the jump tables.
+  // point matched, with the early-stop bound ρ·sin Δθ and the jump tables. `circ` (the scan wraps
+  // around) is a template parameter: the wrap tests sit in the innermost loops, and with them
+  // compiled out the -O2 build runs as fast as -O3's loop unswitching made it (measured).
+  template <bool circ>
   void find_correspondences_jump_(const PolarScan<Scalar>& ref) {
     const long n = long(ref.size());
-    const bool circ = ref.circular();
     const double inc = double(ref.angle_increment());
     const double a0 = double(ref.angle_min());
     const double inv_inc = 1.0 / inc;
@@ -322,39 +332,54 @@ class PlicpMatcher {
     const double max_ang = deg_to_rad(params_.max_angular_correction_deg);
     // Virtual index → bin. The window spans at most one turn around a start in [−1, n], so one
     // conditional wrap suffices (no integer division in the inner loop).
-    auto real = [n, circ](long v) {
-      if (circ) v = v < 0 ? v + n : (v >= n ? v - n : v);
+    auto real = [n](long v) {
+      if constexpr (circ) v = v < 0 ? v + n : (v >= n ? v - n : v);
       return std::size_t(v);
     };
+    // Pass 1: each point's window (bearing bin and csm's possible_interval). No unpredictable
+    // branch, so the divisions and the atan2 polynomial of successive points overlap in the
+    // pipeline; inside the search loop below (whose branches mispredict) they stalled it. Same
+    // arithmetic as before, so the same windows.
+    const double centre = a0 + inc * double(n - 1) / 2.0;
+    for (std::size_t k = 0; k < sens_idx_.size(); ++k) {
+      const Eigen::Vector2d& p = pw_[k];
+      Window& w = window_[k];
+      const double rho = p.norm();
+      w.rho = rho;
+      w.usable = rho > 0;
+      if (!w.usable) continue;  // (a predictable branch: such points are rare)
+      // Bearing in the reference's unwrapped angular coordinate, near the span (or any turn). Only
+      // the start bin and the window depend on it, so a fast atan2 (error < 1e-5 rad) is enough:
+      // the stopping bound below is exact geometry.
+      double phi = detail::fast_atan2(p.y(), p.x());
+      phi = centre + wrap_angle(phi - centre);
+      const long start_cell = detail::round_to_long((phi - a0) * inv_inc);
+      w.start_cell = start_cell;
+      // csm's possible_interval: the bins reachable within the maximum corrections
+      // (atan(x) <= x keeps the window conservative without a transcendental call).
+      const double delta = max_ang + std::min(0.5 * pi_v<double>, params_.max_linear_correction_m / rho);
+      long range = detail::ceil_to_long(delta * inv_inc) + 1;
+      if constexpr (circ) {
+        range = std::min(range, n / 2);
+        w.from = start_cell - range;
+        w.to = start_cell + range;
+      } else {
+        w.from = std::max(0L, start_cell - range);
+        w.to = std::min(n - 1, start_cell + range);
+        w.usable = w.usable && w.from <= w.to;
+      }
+    }
+    // Pass 2: the search.
     long last_best = 0;  // virtual index of the previous point's j1
     bool have_last = false;
     for (std::size_t k = 0; k < sens_idx_.size(); ++k) {
       Corr& c = corr_[k];
       c.valid = false;
+      const Window& w = window_[k];
+      if (!w.usable) continue;
       const Eigen::Vector2d& p = pw_[k];
-      const double rho = p.norm();
-      if (!(rho > 0)) continue;
-      // Bearing in the reference's unwrapped angular coordinate, near the span (or any turn). Only
-      // the start bin and the window depend on it, so a fast atan2 (error < 1e-5 rad) is enough:
-      // the stopping bound below is exact geometry.
-      const double centre = a0 + inc * double(n - 1) / 2.0;
-      double phi = detail::fast_atan2(p.y(), p.x());
-      phi = centre + wrap_angle(phi - centre);
-      const long start_cell = detail::round_to_long((phi - a0) * inv_inc);
-      // csm's possible_interval: the bins reachable within the maximum corrections
-      // (atan(x) <= x keeps the window conservative without a transcendental call).
-      const double delta = max_ang + std::min(0.5 * pi_v<double>, params_.max_linear_correction_m / rho);
-      long range = detail::ceil_to_long(delta * inv_inc) + 1;
-      long from, to;
-      if (circ) {
-        range = std::min(range, n / 2);
-        from = start_cell - range;
-        to = start_cell + range;
-      } else {
-        from = std::max(0L, start_cell - range);
-        to = std::min(n - 1, start_cell + range);
-        if (from > to) continue;
-      }
+      const double rho = w.rho;
+      const long start_cell = w.start_cell, from = w.from, to = w.to;
       // Start where this point matched in the previous iteration (the pose moved little, so the
       // best is found at once and both directions stop after a step), else one past the previous
       // point's match (csm's last_best), else at the bearing's bin. The start changes only the
@@ -362,7 +387,7 @@ class PlicpMatcher {
       long start = start_cell;
       if (prev_j1_[k] >= 0 || have_last) {
         long lb = prev_j1_[k] >= 0 ? prev_j1_[k] : last_best + 1;
-        if (circ) lb += n * detail::round_to_long(double(start_cell - lb) / double(n));
+        if constexpr (circ) lb += n * detail::round_to_long(double(start_cell - lb) / double(n));
         start = lb;
       }
       start = std::min(std::max(start, from), to);
@@ -659,6 +684,7 @@ class PlicpMatcher {
   std::vector<long> prev_j1_;  // per sensor point: its j1 (bin) in the previous iteration, −1: none
   std::vector<Eigen::Vector2d> pw_;
   std::vector<Corr> corr_;
+  std::vector<Window> window_;
   std::vector<double> sort_buf_, weights_, best_per_ref_;
   std::vector<Eigen::Vector3d> cov_cols_;
   std::vector<std::uint64_t> hashes_;

@@ -135,9 +135,10 @@ class PolarScan {
   int down_bigger(std::size_t k) const { return down_bigger_[k]; }
   int down_smaller(std::size_t k) const { return down_smaller_[k]; }
 
-  /// Next valid bin above / below k (wrapping when circular), or −1.
-  long next_valid_up(std::size_t k) const { return next_valid_(long(k), +1); }
-  long next_valid_down(std::size_t k) const { return next_valid_(long(k), -1); }
+  /// Next valid bin above / below k (wrapping when circular), or −1. Table look-ups (built with
+  /// the jump tables): PLICP asks for both neighbours of every correspondence's j1.
+  long next_valid_up(std::size_t k) const { return next_up_[k]; }
+  long next_valid_down(std::size_t k) const { return next_down_[k]; }
 
  private:
   void resize_(std::size_t n, Scalar angle_min, Scalar increment) {
@@ -157,6 +158,8 @@ class PolarScan {
     up_smaller_.resize(n);
     down_bigger_.resize(n);
     down_smaller_.resize(n);
+    next_up_.resize(n);
+    next_down_.resize(n);
     valid_count_ = 0;
   }
 
@@ -170,15 +173,30 @@ class PolarScan {
     dir_[k] = p / r;
   }
 
-  long next_valid_(long k, int dir) const {
+  // next_up_ / next_down_: the nearest valid bin strictly above / below k, wrapping around a
+  // circular scan (never k itself: a lone valid bin has no neighbour), −1 when there is none.
+  void next_valid_tables_() {
     const long n = long(size());
-    for (long step = 1; step < n; ++step) {
-      long j = k + dir * step;
-      if (circular_) j = ((j % n) + n) % n;
-      else if (j < 0 || j >= n) return -1;
-      if (valid_[std::size_t(j)]) return j;
+    long first = -1, last = -1;  // lowest and highest valid bins
+    for (long k = 0; k < n; ++k)
+      if (valid_[std::size_t(k)]) {
+        if (first < 0) first = k;
+        last = k;
+      }
+    long above = -1;
+    for (long k = n - 1; k >= 0; --k) {
+      long j = above;
+      if (j < 0 && circular_ && first >= 0 && first != k) j = first;  // wrap to the lowest valid bin
+      next_up_[std::size_t(k)] = int(j);
+      if (valid_[std::size_t(k)]) above = k;
     }
-    return -1;
+    long below = -1;
+    for (long k = 0; k < n; ++k) {
+      long j = below;
+      if (j < 0 && circular_ && last >= 0 && last != k) j = last;
+      next_down_[std::size_t(k)] = int(j);
+      if (valid_[std::size_t(k)]) below = k;
+    }
   }
 
   // Jump tables by a monotonic stack, O(n) (a plain walk per bin is O(n²) on flat runs).
@@ -215,6 +233,7 @@ class PolarScan {
     valid_count_ = 0;
     for (std::size_t k = 0; k < n; ++k) valid_count_ += valid_[k] ? 1u : 0u;
     if (n == 0) return;
+    next_valid_tables_();
     jump_table_(+1, true, up_bigger_);
     jump_table_(+1, false, up_smaller_);
     jump_table_(-1, true, down_bigger_);
@@ -229,6 +248,7 @@ class PolarScan {
   std::vector<Scalar> range_, bearing_;
   std::vector<Vec2> point_, dir_;
   std::vector<int> up_bigger_, up_smaller_, down_bigger_, down_smaller_;
+  std::vector<int> next_up_, next_down_;
   std::vector<long> stack_;
 };
 
