@@ -2,14 +2,25 @@
 // proof; the thesis's Tables 4.2–4.4). Runs simulate_arena's scenes in memory, so the truth is the
 // simulator's per-point labels.
 //
-//   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--fixed-z] [--thesis-lines]
+//   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
+//               [--thesis-lines] [--no-pattern-gate]
 //
 // Definitions (per frame, all frames of all seeds):
 //  - line segmentation, class c: a classified segment is true when the majority of its points hit
 //    an object of class c. Recall: true segments / line segments (classified or not) whose points
 //    are ≥ 80 % on class c with ≥ 4 points, within 10 m (bricks; the pipeline's range gate).
-//  - piles: a detected pile is true within 0.5 m of its colour's true centre. Recall: detected /
-//    frames where ≥ 2 segments on the pile's bricks in two layers are within 8 m.
+//  - piles: a detected pile is true within 0.5 m of its colour's true centre. Three recalls, each
+//    "frames with a true pile of colour c reported / frames where pile c counts as in view":
+//     * strict (the first definition): ≥ 2 line segments (any size) on the pile's bricks, in two
+//       layers, within 8 m of the sensor — a ring grazing a brick's corner counts;
+//     * detectable (the documented one, the engineer's): the pile's centre within 8 m and ≥ 2
+//       *whole faces* of its bricks in view, in two layers — a face is whole when a line segment
+//       with ≥ 4 points, ≥ 80 % of them on one brick of the pile, is at least the brick's length
+//       − 0.1 m long (not cut by occlusion or the field of view). Fewer than that cannot be
+//       told from clutter by a length classifier with a 0.04 m tolerance, whatever the detector;
+//     * of the detector itself (lenient): over frames with two correctly *classified* segments of
+//       the pile in two layers within 8 m, a pile within 1 m nearer to its own centre than any other.
+//    A "miss" breakdown of the detectable frames says where the rest were lost.
 //  - RANSAC: a fit is true within 0.1 m and 2° of the true pattern pose.
 //  - EM pattern fit: pose error after each frame once it has an estimate; how often the φ + π
 //    restart and the population won.
@@ -34,6 +45,7 @@ struct Counts {
   std::array<std::size_t, kBrickClassCount> seg_true{}, seg_false{}, seg_truth{}, seg_found{};
   std::array<std::size_t, kBrickColourCount> pile_true{}, pile_false{}, pile_detectable{}, pile_found{};
   std::array<std::size_t, kBrickColourCount> pile_true1{}, pile_false1{}, pile_detectable_cls{}, pile_found_cls{};
+  std::array<std::size_t, kBrickColourCount> pile_visible{}, pile_found_visible{}, miss_unclassified{}, miss_rejected{};
   std::size_t ransac_true[2] = {0, 0}, ransac_false[2] = {0, 0}, frames = 0, frames_near = 0;
   std::size_t em_frames = 0, em_good = 0, em_flip = 0, em_pop = 0, em_runs = 0;
   std::vector<double> final_pos, final_deg, em_final_pos, em_final_deg, ransac_pos, ransac_deg;
@@ -59,6 +71,7 @@ int main(int argc, char** argv) {
                   {"--frames", "K", "frames per run (default 200)"},
                   {"--slope-deg", "D", "ridge ramp slope (deg, default 8)"},
                   {"--no-pattern-gate", "", "piles not gated by the pattern estimate"},
+                  {"--pile-history", "N", "pile detector on the segments of the last N frames (default 3; 1: this frame only)"},
                   {"--fixed-z", "", "the thesis's ground filter (z < -0.4 m in the sensor frame)"},
                   {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"}});
   if (!args.ok()) return args.fail();
@@ -78,6 +91,7 @@ int main(int argc, char** argv) {
     BrickPipelineParams pp = BrickPipelineParams::with_arena(-ap.half_length_x_m, ap.half_length_x_m, -ap.half_width_y_m,
                                                              ap.half_width_y_m);
     if (args.has("--no-pattern-gate")) pp.pattern_gate_m = 0.0;
+    if (args.has("--pile-history")) pp.pile_history_frames = std::uint32_t(std::max(1LL, std::min(1000LL, args.get_int("--pile-history", 3))));
     if (args.has("--fixed-z")) pp.ground.method = GroundMethod::fixed_z;
     if (args.has("--thesis-lines")) {
       pp.split = SplitMergeParams{};
@@ -103,6 +117,8 @@ int main(int argc, char** argv) {
       std::vector<int> seg_cls(pipe.line_segments().size(), -1);
       std::array<std::array<bool, 2>, kBrickColourCount> layer_seen{};
       std::array<int, kBrickColourCount> pile_segs{};
+      std::array<std::array<bool, 2>, kBrickColourCount> face_layer{};
+      std::array<int, kBrickColourCount> face_segs{};
       for (std::size_t q = 0; q < pipe.line_segments().size(); ++q) {
         const auto& ls = pipe.line_segments()[q];
         std::map<sim::PrimitiveId, int> cnt;
@@ -124,6 +140,12 @@ int main(int argc, char** argv) {
         if (is_brick_colour(t.cls) && range <= 8.0 && t.layer >= 0) {
           layer_seen[index_of(t.cls)][std::size_t(t.layer)] = true;
           ++pile_segs[index_of(t.cls)];
+        }
+        const std::size_t tc = index_of(t.cls);
+        if (is_brick_colour(t.cls) && t.layer >= 0 && ls.count >= 4 && double(bc) >= 0.8 * double(ls.count) &&
+            double(ls.length_m) >= kBrickLengthsM[tc] - 0.1 && (arena.pile_center(t.cls) - sxy).norm() <= 8.0) {
+          face_layer[tc][std::size_t(t.layer)] = true;
+          ++face_segs[tc];
         }
       }
       std::array<std::array<bool, 2>, kBrickColourCount> cls_layer{};
@@ -157,6 +179,19 @@ int main(int argc, char** argv) {
       for (std::size_t c = 0; c < kBrickColourCount; ++c) {
         n.pile_found[c] += found[c];
         n.pile_found_cls[c] += cls_found[c];
+        if (face_segs[c] >= 2 && face_layer[c][0] && face_layer[c][1]) {
+          ++n.pile_visible[c];
+          bool hit = false;
+          for (const BrickPile& p : pipe.piles())
+            hit = hit || (p.colour == BrickClass(c) && (p.center - arena.pile_center(p.colour)).norm() < 0.5);
+          if (hit) {
+            ++n.pile_found_visible[c];
+          } else if (cls_segs[c] >= 2 && cls_layer[c][0] && cls_layer[c][1]) {
+            ++n.miss_rejected[c];  // classified, but no (true) pile from the detector
+          } else {
+            ++n.miss_unclassified[c];  // the faces were not classified as this colour in two layers
+          }
+        }
       }
       double nearest = 1e9;
       for (std::size_t c = 0; c < kBrickColourCount; ++c)
@@ -207,6 +242,12 @@ int main(int argc, char** argv) {
     std::printf("| %s | %zu | %zu | %.1f %% | %.1f %% (%zu / %zu) | %s |\n", to_string(BrickClass(c)), n.pile_true[c],
                 n.pile_false[c], pct(n.pile_true[c], n.pile_true[c] + n.pile_false[c]), pct(n.pile_found[c], n.pile_detectable[c]),
                 n.pile_found[c], n.pile_detectable[c], thesis_pile[c]);
+  std::printf("\nDetectable (the documented recall): the pile within 8 m with >= 2 whole faces of its bricks in "
+              "two layers in view (see the file comment); misses split by cause.\n\n");
+  std::printf("| piles (detectable) | recall | missed: faces not classified in two layers | missed: classified, no true pile |\n|---|---|---|---|\n");
+  for (std::size_t c = 0; c < kBrickColourCount; ++c)
+    std::printf("| %s | %.1f %% (%zu / %zu) | %zu | %zu |\n", to_string(BrickClass(c)), pct(n.pile_found_visible[c], n.pile_visible[c]),
+                n.pile_found_visible[c], n.pile_visible[c], n.miss_unclassified[c], n.miss_rejected[c]);
   std::printf("\nLenient: a pile is true within 1 m (the pile radius) of its own centre and nearer to it than to any "
               "other pile; recall over the frames with two correctly classified segments of the pile in two layers within 8 m.\n\n");
   std::printf("| piles (lenient) | true | false | precision | recall |\n|---|---|---|---|---|\n");

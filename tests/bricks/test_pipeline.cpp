@@ -136,6 +136,37 @@ TEMPLATE_TEST_CASE("brick pipeline on the arena: piles, segment precision, RANSA
   CHECK(pipe.map().size() > 5);
 }
 
+TEST_CASE("brick pipeline: the pile detector on the last frames' segments reports the piles in more frames",
+          "[bricks][pipeline][history]") {
+  // Frames 0 … 59 of seed 1 (the approach to the piles and along them): true / false pile
+  // reports per frame with this frame's segments only and with the last 3 frames' segments.
+  std::size_t reports_true[2] = {0, 0}, reports_false[2] = {0, 0};
+  for (int variant = 0; variant < 2; ++variant) {
+    sim::MbzircArena arena(small_arena(1));
+    sim::LidarSimulator lidar(sim::LidarModel::vlp16());
+    sim::LidarFrame<float> f;
+    Rng rng(5);
+    BrickPipelineParams pp = BrickPipelineParams::with_arena(-30, 30, -20, 20);
+    pp.pile_history_frames = variant == 0 ? 1 : 3;
+    BrickPipeline<float> pipe(pp);
+    for (std::size_t k = 0; k < 60; ++k) {
+      arena.set_frame(k);
+      lidar.simulate(arena.scene(), arena.sensor_pose(k), rng, f);
+      REQUIRE(pipe.process(f.cloud.view(), arena.sensor_pose(k)).ok());
+      for (const BrickPile& p : pipe.piles())
+        ((p.center - arena.pile_center(p.colour)).norm() < 0.5 ? reports_true : reports_false)[variant] += 1;
+    }
+  }
+  INFO("true / false pile reports: this frame " << reports_true[0] << " / " << reports_false[0] << ", last 3 frames "
+                                                << reports_true[1] << " / " << reports_false[1]);
+  CHECK(reports_true[0] >= 20);
+  CHECK(double(reports_true[1]) > 1.15 * double(reports_true[0]));
+  CHECK(reports_false[1] <= reports_false[0]);
+  BrickPipelineParams bad;
+  bad.pile_history_frames = 0;
+  CHECK(bad.validate().message().find("pile_history_frames") != std::string::npos);
+}
+
 TEST_CASE("brick pipeline: the people and the partly hidden wall are dropped by the clearance and bulge tests",
           "[bricks][pipeline]") {
   sim::MbzircArena arena(small_arena(1));
@@ -201,7 +232,8 @@ TEST_CASE("brick pipeline: a frame of the same size allocates nothing after warm
   BrickPipeline<float> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
   const Rigid3d T = arena.sensor_pose(20);
   BrickFrameResult r;
-  for (int i = 0; i < 3; ++i) r = pipe.process(f.cloud.view(), T);
+  // Warm-up: the pile history fills for pile_history_frames frames, then its size repeats.
+  for (std::uint32_t i = 0; i < pipe.params().pile_history_frames + 3; ++i) r = pipe.process(f.cloud.view(), T);
   REQUIRE(r.ok());
   REQUIRE(r.piles > 0);
   const std::size_t n = test::count_allocations([&] { r = pipe.process(f.cloud.view(), T); });

@@ -103,6 +103,14 @@ struct BrickPipelineParams {
   /// pile farther than this from its colour's predicted centre μ + k_c v is rejected: the global
   /// model vetoes a wrong-coloured "pile" on a neighbouring pile. 0 disables.
   double pattern_gate_m = 1.0;
+  /// Beyond the per-frame detector — evidence across frames: the pile detector runs on the
+  /// brick segments classified in the last pile_history_frames frames (map frame), not on this
+  /// frame's alone; the thesis runs it on the symbolic map, which accumulates (§3.1, §3.3). A face
+  /// missed in this frame (cut by the range noise, the occlusion test, a person passing) is still
+  /// evidence from the previous ones, so a pile that is in view is reported in more frames. 1:
+  /// this frame only. The RANSAC fit still takes this frame's members only (its correspondences
+  /// need one consistent view).
+  std::uint32_t pile_history_frames = 3;
   bool run_ransac = true;
   bool run_pattern_em = true;
   std::uint32_t pattern_every_n_frames = 1;  ///< EM pattern fit period (deterministic: §4.3)
@@ -135,6 +143,7 @@ struct BrickPipelineParams {
     if (!(pattern_gate_m >= 0.0)) return "BrickPipelineParams::pattern_gate_m must be >= 0";
     if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams::max_bulge_m must be >= 0";
     if (pattern_every_n_frames < 1) return "BrickPipelineParams::pattern_every_n_frames must be >= 1";
+    if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams::pile_history_frames must be in [1, 1000]";
     return nullptr;
   }
   Status validate() const {
@@ -228,6 +237,8 @@ class BrickPipeline {
       components_[c] = PatternComponent{std::uint32_t(c), model_.pile_offsets_m[c]};
     em_est_ = ransac_est_ = BrickPatternEstimate{};
     frame_ = 0;
+    history_.clear();
+    if (status_.ok()) history_.reserve(std::size_t(p.pile_history_frames) * 64);
     return status_;
   }
   const BrickPipelineParams& params() const { return params_; }
@@ -436,15 +447,38 @@ class BrickPipeline {
     }
   }
 
+  /// This frame's brick segments into the pile history; entries older than pile_history_frames
+  /// frames leave it (in place: no allocation once the history's size was seen).
+  void update_history(std::uint32_t frame) {
+    const std::uint32_t keep = params_.pile_history_frames;
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < history_.size(); ++k)
+      if (frame - history_[k].frame < keep) history_[w++] = history_[k];
+    history_.resize(w);
+    for (std::uint32_t k = 0; k < segments_.size(); ++k) {
+      const BrickSegment& s = segments_[k];
+      if (!is_brick_colour(s.cls)) continue;
+      HistorySegment h;
+      h.mid = s.mid;
+      h.height_m = s.height_m;
+      h.cls = s.cls;
+      h.layer = s.layer;
+      h.frame = frame;
+      h.segment = k;
+      history_.push_back(h);
+    }
+  }
+
   void detect_piles(BrickFrameResult& r) {
+    update_history(r.frame);
     for (std::size_t c = 0; c < kBrickColourCount; ++c) {
       pile_xy_.clear();
       pile_h_.clear();
       pile_src_.clear();
-      for (std::uint32_t k = 0; k < segments_.size(); ++k)
-        if (index_of(segments_[k].cls) == c) {
-          pile_xy_.push_back(segments_[k].mid);
-          pile_h_.push_back(segments_[k].height_m);
+      for (std::uint32_t k = 0; k < history_.size(); ++k)
+        if (index_of(history_[k].cls) == c) {
+          pile_xy_.push_back(history_[k].mid);
+          pile_h_.push_back(history_[k].height_m);
           pile_src_.push_back(k);
         }
       if (pile_xy_.size() < params_.pile.min_segments) continue;
@@ -471,7 +505,9 @@ class BrickPipeline {
       piles_.push_back(p);
       map_.insert(std::uint8_t(c), pr.center, 0.0, params_.pile_confidence, r.frame);
       for (const std::uint32_t m : pile_detector_.members()) {
-        const BrickSegment& s = segments_[pile_src_[m]];
+        const HistorySegment& h = history_[pile_src_[m]];
+        if (h.frame != r.frame) continue;  // RANSAC: this frame's view only
+        const BrickSegment& s = segments_[h.segment];
         DetectedBrick d;
         d.xy = s.mid;
         d.colour = s.cls;
@@ -482,11 +518,12 @@ class BrickPipeline {
     r.piles = piles_.size();
   }
 
+  /// Rule (e) over the same evidence as the detector (the history).
   bool dominant(BrickClass c, const Eigen::Vector2d& center, std::size_t members) const {
     std::array<std::size_t, kBrickColourCount> n{};
     const double r2 = params_.pile.pile_radius_m * params_.pile.pile_radius_m;
-    for (const BrickSegment& s : segments_)
-      if (is_brick_colour(s.cls) && (s.mid - center).squaredNorm() <= r2) ++n[index_of(s.cls)];
+    for (const HistorySegment& s : history_)
+      if ((s.mid - center).squaredNorm() <= r2) ++n[index_of(s.cls)];
     for (std::size_t k = 0; k < kBrickColourCount; ++k)
       if (k != index_of(c) && n[k] > std::max(members, n[index_of(c)])) return false;
     return true;
@@ -571,6 +608,16 @@ class BrickPipeline {
   std::vector<std::uint32_t> keep_, pile_src_, em_type_;
   std::vector<std::uint64_t> tall_;
   std::vector<std::uint32_t> ring_pos_;
+  /// A brick segment of a recent frame (the pile detector's evidence).
+  struct HistorySegment {
+    Eigen::Vector2d mid = Eigen::Vector2d::Zero();
+    double height_m = 0.0;
+    BrickClass cls = BrickClass::none;
+    int layer = 0;
+    std::uint32_t frame = 0;
+    std::uint32_t segment = 0;  ///< index into segments_ while frame is the current one
+  };
+  std::vector<HistorySegment> history_;
   std::vector<BrickSegment> segments_;
   std::vector<BrickPile> piles_;
   std::vector<DetectedBrick> bricks_;
