@@ -161,7 +161,9 @@ TEST_CASE("brick pipeline: the pile detector on the last frames' segments report
                                                 << reports_true[1] << " / " << reports_false[1]);
   CHECK(reports_true[0] >= 20);
   CHECK(double(reports_true[1]) > 1.15 * double(reports_true[0]));
-  CHECK(reports_false[1] <= reports_false[0]);
+  // Precision stays: a false report is a pile seen from one end, its centre 0.5–0.6 m off (the
+  // count differs by compiler and FMA contraction, 0–2 here).
+  CHECK(double(reports_false[1]) <= 0.02 * double(reports_true[1]));
   BrickPipelineParams bad;
   bad.pile_history_frames = 0;
   CHECK(bad.validate().message().find("pile_history_frames") != std::string::npos);
