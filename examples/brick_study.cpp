@@ -45,7 +45,8 @@ struct Counts {
   std::array<std::size_t, kBrickClassCount> seg_true{}, seg_false{}, seg_truth{}, seg_found{};
   std::array<std::size_t, kBrickColourCount> pile_true{}, pile_false{}, pile_detectable{}, pile_found{};
   std::array<std::size_t, kBrickColourCount> pile_true1{}, pile_false1{}, pile_detectable_cls{}, pile_found_cls{};
-  std::array<std::size_t, kBrickColourCount> pile_visible{}, pile_found_visible{}, miss_unclassified{}, miss_rejected{};
+  std::array<std::size_t, kBrickColourCount> pile_visible{}, pile_found_visible{}, miss_unclassified{}, miss_rejected{}, miss_off{};
+  std::vector<double> off_dist;
   std::size_t ransac_true[2] = {0, 0}, ransac_false[2] = {0, 0}, frames = 0, frames_near = 0;
   std::size_t em_frames = 0, em_good = 0, em_flip = 0, em_pop = 0, em_runs = 0;
   std::vector<double> final_pos, final_deg, em_final_pos, em_final_deg, ransac_pos, ransac_deg;
@@ -181,11 +182,20 @@ int main(int argc, char** argv) {
         n.pile_found_cls[c] += cls_found[c];
         if (face_segs[c] >= 2 && face_layer[c][0] && face_layer[c][1]) {
           ++n.pile_visible[c];
-          bool hit = false;
-          for (const BrickPile& p : pipe.piles())
-            hit = hit || (p.colour == BrickClass(c) && (p.center - arena.pile_center(p.colour)).norm() < 0.5);
+          bool hit = false, off = false;
+          double off_d = 1e9;
+          for (const BrickPile& p : pipe.piles()) {
+            if (p.colour != BrickClass(c)) continue;
+            const double d = (p.center - arena.pile_center(p.colour)).norm();
+            hit = hit || d < 0.5;
+            off = off || d < 1.0;
+            off_d = std::min(off_d, d);
+          }
           if (hit) {
             ++n.pile_found_visible[c];
+          } else if (off) {
+            ++n.miss_off[c];  // reported, 0.5–1 m from the true centre
+            n.off_dist.push_back(off_d);
           } else if (cls_segs[c] >= 2 && cls_layer[c][0] && cls_layer[c][1]) {
             ++n.miss_rejected[c];  // classified, but no (true) pile from the detector
           } else {
@@ -244,10 +254,12 @@ int main(int argc, char** argv) {
                 n.pile_found[c], n.pile_detectable[c], thesis_pile[c]);
   std::printf("\nDetectable (the documented recall): the pile within 8 m with >= 2 whole faces of its bricks in "
               "two layers in view (see the file comment); misses split by cause.\n\n");
-  std::printf("| piles (detectable) | recall | missed: faces not classified in two layers | missed: classified, no true pile |\n|---|---|---|---|\n");
+  std::printf("| piles (detectable) | recall | missed: faces not classified in two layers | missed: classified, no pile | "
+              "missed: reported 0.5-1 m off |\n|---|---|---|---|---|\n");
   for (std::size_t c = 0; c < kBrickColourCount; ++c)
-    std::printf("| %s | %.1f %% (%zu / %zu) | %zu | %zu |\n", to_string(BrickClass(c)), pct(n.pile_found_visible[c], n.pile_visible[c]),
-                n.pile_found_visible[c], n.pile_visible[c], n.miss_unclassified[c], n.miss_rejected[c]);
+    std::printf("| %s | %.1f %% (%zu / %zu) | %zu | %zu | %zu |\n", to_string(BrickClass(c)), pct(n.pile_found_visible[c], n.pile_visible[c]),
+                n.pile_found_visible[c], n.pile_visible[c], n.miss_unclassified[c], n.miss_rejected[c], n.miss_off[c]);
+  std::printf("\nOff-centre reports among the misses: median %.2f m, max %.2f m.\n", median(n.off_dist), maxv(n.off_dist));
   std::printf("\nLenient: a pile is true within 1 m (the pile radius) of its own centre and nearer to it than to any "
               "other pile; recall over the frames with two correctly classified segments of the pile in two layers within 8 m.\n\n");
   std::printf("| piles (lenient) | true | false | precision | recall |\n|---|---|---|---|---|\n");
