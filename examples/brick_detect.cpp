@@ -11,7 +11,8 @@
 //    "segments": {"red": [[x1, y1, z1, x2, y2, z2], …], "green", "blue", "orange", "wall"} (map frame),
 //    "piles": [{"colour", "x", "y", "members"}],
 //    "pattern": {"x", "y", "phi", "confidence", "source": "ransac"|"em"} or null,
-//    "pattern_em": … or null, "ransac": status, "map_objects"}
+//    "pattern_em": … or null, "wall": {"x", "y", "phi", "confidence", "source": "em"} or null
+//    (the UAV wall's pattern, wall_segments_pattern_frame()), "ransac": status, "map_objects"}
 // A frame that cannot be read or has no pose: {"file", "error"}; the exit code is then 1.
 #include <chrono>
 #include <cstdio>
@@ -176,6 +177,7 @@ int main(int argc, char** argv) {
     j.add_raw("piles", piles);
     j.add_raw("pattern", pattern_json(r.pattern));
     j.add_raw("pattern_em", pattern_json(r.pattern_em));
+    j.add_raw("wall", pattern_json(r.wall));
     j.add("ransac", to_string(r.ransac));
     j.add("map_objects", static_cast<unsigned long>(r.map_objects));
     std::puts(j.str().c_str());

@@ -24,6 +24,8 @@
 //  - RANSAC: a fit is true within 0.1 m and 2° of the true pattern pose.
 //  - EM pattern fit: pose error after each frame once it has an estimate; how often the φ + π
 //    restart and the population won.
+//  - UAV wall pattern: pose error against the simulator's wall pose after each frame once the
+//    pipeline reports one; how often it is turned by π (the wrong side).
 // Prints a Markdown report (tables) to stdout.
 #include <algorithm>
 #include <array>
@@ -49,6 +51,8 @@ struct Counts {
   std::vector<double> off_dist;
   std::size_t ransac_true[2] = {0, 0}, ransac_false[2] = {0, 0}, frames = 0, frames_near = 0;
   std::size_t em_frames = 0, em_good = 0, em_flip = 0, em_pop = 0, em_runs = 0;
+  std::size_t wall_frames = 0, wall_good = 0, wall_flipped = 0, wall_seen_frames = 0;
+  std::vector<double> wall_final_pos, wall_final_deg;
   std::vector<double> final_pos, final_deg, em_final_pos, em_final_deg, ransac_pos, ransac_deg;
 };
 
@@ -222,6 +226,14 @@ int main(int argc, char** argv) {
         n.em_flip += r.em_start == PatternStart::flip;
         n.em_pop += r.em_start == PatternStart::population;
       }
+      if (r.wall.valid()) {
+        const Pose2d P = r.wall.T_map_pattern, W = arena.T_map_wall();
+        ++n.wall_frames;
+        const double dyaw = std::abs(wrap_angle(P.yaw - W.yaw));
+        n.wall_good += std::hypot(P.x - W.x, P.y - W.y) < 0.1 && dyaw < deg_to_rad(2.0);
+        n.wall_flipped += dyaw > pi_v<double> / 2;
+      }
+      n.wall_seen_frames += r.per_class[index_of(BrickClass::wall)] > 0;
       if (r.pattern_em.valid() && r.pattern_em.confidence >= pp.min_em_confidence) {
         const Pose2d P = r.pattern_em.T_map_pattern;
         ++n.em_frames;
@@ -232,6 +244,11 @@ int main(int argc, char** argv) {
       const Pose2d P = r.pattern.T_map_pattern;
       n.final_pos.push_back(std::hypot(P.x - G.x, P.y - G.y));
       n.final_deg.push_back(std::abs(rad_to_deg(wrap_angle(P.yaw - G.yaw))));
+    }
+    if (r.wall.valid()) {
+      const Pose2d P = r.wall.T_map_pattern, W = arena.T_map_wall();
+      n.wall_final_pos.push_back(std::hypot(P.x - W.x, P.y - W.y));
+      n.wall_final_deg.push_back(std::abs(rad_to_deg(wrap_angle(P.yaw - W.yaw))));
     }
     if (r.pattern_em.valid()) {
       const Pose2d P = r.pattern_em.T_map_pattern;
@@ -281,5 +298,10 @@ int main(int argc, char** argv) {
   std::printf("| EM fits won by the φ + π restart / by the population | %zu / %zu of %zu |\n", n.em_flip, n.em_pop, n.em_runs);
   std::printf("| final pattern estimate (RANSAC when found), median / max | %.3f / %.3f m, %.2f / %.2f° (%zu of %lld runs) |\n",
               median(n.final_pos), maxv(n.final_pos), median(n.final_deg), maxv(n.final_deg), n.final_pos.size(), seeds);
+  std::printf("\n| UAV wall pattern (EM on the map's wall clusters, side from the segment directions) | value |\n|---|---|\n");
+  std::printf("| frames with a wall estimate / frames with a wall segment | %zu / %zu |\n", n.wall_frames, n.wall_seen_frames);
+  std::printf("| of which within 0.1 m and 2° / turned by π | %.1f %% / %zu |\n", pct(n.wall_good, n.wall_frames), n.wall_flipped);
+  std::printf("| final wall error, median / max | %.3f / %.3f m, %.2f / %.2f° (%zu of %lld runs) |\n", median(n.wall_final_pos),
+              maxv(n.wall_final_pos), median(n.wall_final_deg), maxv(n.wall_final_deg), n.wall_final_pos.size(), seeds);
   return 0;
 }

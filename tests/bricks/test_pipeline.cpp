@@ -169,6 +169,39 @@ TEST_CASE("brick pipeline: the pile detector on the last frames' segments report
   CHECK(bad.validate().message().find("pile_history_frames") != std::string::npos);
 }
 
+TEMPLATE_TEST_CASE("brick pipeline: the UAV wall's own pattern, side from the segment directions", "[bricks][pipeline][wall]",
+                   float, double) {
+  // Frames 60 … 150 of seed 1: the path crosses the ridge and loops round the wall.
+  sim::MbzircArena arena(small_arena(1));
+  sim::LidarSimulator lidar(sim::LidarModel::vlp16());
+  sim::LidarFrame<TestType> f;
+  Rng rng(9);
+  BrickPipeline<TestType> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
+  BrickFrameResult r;
+  std::size_t wall_segments = 0;
+  for (std::size_t k = 60; k <= 150; ++k) {
+    arena.set_frame(k);
+    lidar.simulate(arena.scene(), arena.sensor_pose(k), rng, f);
+    r = pipe.process(f.cloud.view(), arena.sensor_pose(k));
+    REQUIRE(r.ok());
+    wall_segments += r.per_class[index_of(BrickClass::wall)];
+  }
+  REQUIRE(wall_segments > 50);
+  REQUIRE(r.wall.valid());
+  const Pose2d E = r.wall.T_map_pattern, W = arena.T_map_wall();
+  INFO("wall estimate " << E.x << " " << E.y << " " << E.yaw << " truth " << W.x << " " << W.y << " " << W.yaw << "; votes "
+                        << r.wall_votes_for << " / " << r.wall_votes_against);
+  CHECK(std::hypot(E.x - W.x, E.y - W.y) < 0.1);
+  CHECK(std::abs(wrap_angle(E.yaw - W.yaw)) < deg_to_rad(2.0));  // a W turned by π would be 180° off
+  CHECK(r.wall_votes_for > 10 * std::max<std::uint32_t>(1, r.wall_votes_against));
+  CHECK(r.wall.confidence >= 0.75);
+  // Off: no wall estimate.
+  BrickPipelineParams off = BrickPipelineParams::with_arena(-30, 30, -20, 20);
+  off.run_wall_fit = false;
+  BrickPipeline<TestType> pipe_off(off);
+  CHECK_FALSE(pipe_off.process(f.cloud.view(), arena.sensor_pose(150)).wall.valid());
+}
+
 TEST_CASE("brick pipeline: the people and the partly hidden wall are dropped by the clearance and bulge tests",
           "[bricks][pipeline]") {
   sim::MbzircArena arena(small_arena(1));

@@ -113,6 +113,16 @@ struct BrickPipelineParams {
   std::uint32_t pile_history_frames = 3;
   bool run_ransac = true;
   bool run_pattern_em = true;
+  /// The UAV wall's own pattern (k_destination, Table 4.1): the same EM pattern fitter on the
+  /// map's wall clusters with the wall's four segment centres as components; the half-turn
+  /// ambiguity of the centres (k = ∓6/√2, ∓2/√2 is symmetric) is resolved by the directions of
+  /// the wall segments seen (a W turned by π is an M: each segment's predicted direction turns
+  /// by 90°). See fit_wall().
+  bool run_wall_fit = true;
+  std::uint32_t wall_direction_memory = 256;  ///< wall segments kept for the direction test
+  /// Wall clusters used: confidence at least this (five detections at segment_confidence 0.1) —
+  /// long straight structures elsewhere (the arena's fence, a row of trunks) give single ones.
+  double wall_min_cluster_confidence = 0.5;
   std::uint32_t pattern_every_n_frames = 1;  ///< EM pattern fit period (deterministic: §4.3)
 
   /// The thesis's values (Table 4.1) with the arena bounds set on the map and the pile detector.
@@ -144,6 +154,9 @@ struct BrickPipelineParams {
     if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams::max_bulge_m must be >= 0";
     if (pattern_every_n_frames < 1) return "BrickPipelineParams::pattern_every_n_frames must be >= 1";
     if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams::pile_history_frames must be in [1, 1000]";
+    if (!(wall_min_cluster_confidence >= 0.0)) return "BrickPipelineParams::wall_min_cluster_confidence must be >= 0";
+    if (wall_direction_memory < 1 || wall_direction_memory > 100000)
+      return "BrickPipelineParams::wall_direction_memory must be in [1, 100000]";
     return nullptr;
   }
   Status validate() const {
@@ -216,6 +229,10 @@ struct BrickFrameResult {
   PatternStart em_start = PatternStart::initial;
   BrickPatternEstimate pattern;  ///< the current estimate (see the file comment)
   BrickPatternEstimate pattern_em, pattern_ransac;  ///< the latest of each kind
+  /// The UAV wall's pattern (x, y, φ as wall_segments_pattern_frame()), EM; invalid until its
+  /// confidence reaches min_em_confidence. wall_votes: wall segments agreeing with φ / with φ + π.
+  BrickPatternEstimate wall;
+  std::uint32_t wall_votes_for = 0, wall_votes_against = 0;
   std::size_t map_objects = 0;
   bool ok() const { return status == BrickPipelineStatus::ok; }
 };
@@ -239,6 +256,12 @@ class BrickPipeline {
     frame_ = 0;
     history_.clear();
     if (status_.ok()) history_.reserve(std::size_t(p.pile_history_frames) * 64);
+    for (std::size_t k = 0; k < wall_components_.size(); ++k)
+      wall_components_[k] = PatternComponent{std::uint32_t(index_of(BrickClass::wall)), kWallOffsetsM[k]};
+    wall_est_ = BrickPatternEstimate{};
+    wall_dirs_.clear();
+    wall_dir_next_ = 0;
+    if (status_.ok()) wall_dirs_.reserve(p.wall_direction_memory);
     return status_;
   }
   const BrickPipelineParams& params() const { return params_; }
@@ -289,6 +312,7 @@ class BrickPipeline {
     detect_piles(r);
     if (params_.run_pattern_em && (r.frame % params_.pattern_every_n_frames) == 0) fit_pattern_em(r);
     if (params_.run_ransac) fit_pattern_ransac(T_map_sensor, r);
+    if (params_.run_wall_fit && (r.frame % params_.pattern_every_n_frames) == 0) fit_wall(r);
     finish(r);
     return r;
   }
@@ -304,6 +328,8 @@ class BrickPipeline {
   const SymbolicMap& map() const { return map_; }
   const GroundFilter<Scalar>& ground() const { return ground_; }
   const BrickPatternEstimate& pattern() const { return current_; }
+  /// The UAV wall's pattern estimate (valid once its EM confidence reached min_em_confidence).
+  const BrickPatternEstimate& wall() const { return wall_est_; }
   const BrickPatternModel& model() const { return model_; }
 
  private:
@@ -314,6 +340,7 @@ class BrickPipeline {
     r.pattern = current_;
     r.pattern_em = em_est_;
     r.pattern_ransac = ransac_est_;
+    r.wall = wall_est_.valid() && wall_est_.confidence >= params_.min_em_confidence ? wall_est_ : BrickPatternEstimate{};
     r.map_objects = map_.size();
   }
 
@@ -570,6 +597,99 @@ class BrickPipeline {
     em_est_.frame = r.frame;
   }
 
+  /// Direction (mod π) of segment k of the wall pattern posed at φ: φ ± 45° (even k: +45°).
+  static double wall_segment_direction(double phi, std::size_t k) {
+    return phi + (k % 2 == 0 ? 1.0 : -1.0) * 0.25 * pi_v<double>;
+  }
+  /// |a − b| of two undirected line directions, in [0, π/2].
+  static double line_angle_diff(double a, double b) {
+    const double d = std::abs(wrap_angle(2.0 * (a - b))) * 0.5;
+    return d;
+  }
+  /// Wall segments of this frame whose direction agrees (within 20°) with the pose's prediction
+  /// for the nearest segment centre (within 1.5 m), and those that disagree.
+  void wall_votes(const Pose2d& T, std::uint32_t& agree, std::uint32_t& disagree) const {
+    agree = disagree = 0;
+    for (const WallDirection& w : wall_dirs_) {
+      std::size_t best = 0;
+      double best_d = 1e300;
+      for (std::size_t k = 0; k < kWallOffsetsM.size(); ++k) {
+        const double d = (T * Eigen::Vector2d(kWallOffsetsM[k], 0.0) - w.mid).norm();
+        if (d < best_d) {
+          best_d = d;
+          best = k;
+        }
+      }
+      if (best_d > 1.5) continue;
+      const double diff = line_angle_diff(w.angle, wall_segment_direction(T.yaw, best));
+      if (diff < deg_to_rad(20.0)) ++agree;
+      else if (diff > deg_to_rad(70.0)) ++disagree;
+    }
+  }
+  void fit_wall(BrickFrameResult& r) {
+    // Directions of this frame's wall segments into a ring buffer (no allocation: reserved).
+    for (const BrickSegment& s : segments_) {
+      if (s.cls != BrickClass::wall) continue;
+      WallDirection w;
+      w.mid = s.mid;
+      w.angle = std::atan2(s.b.y() - s.a.y(), s.b.x() - s.a.x());
+      if (wall_dirs_.size() < params_.wall_direction_memory) {
+        wall_dirs_.push_back(w);
+      } else {
+        wall_dirs_[wall_dir_next_] = w;
+        wall_dir_next_ = (wall_dir_next_ + 1) % params_.wall_direction_memory;
+      }
+    }
+    em_xy_.clear();
+    em_type_.clear();
+    em_w_.clear();
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    double wsum = 0.0;
+    for (const MapObject& o : map_.objects()) {
+      if (BrickClass(o.type) != BrickClass::wall || o.confidence < params_.wall_min_cluster_confidence) continue;
+      em_xy_.push_back(o.position);
+      em_type_.push_back(o.type);
+      em_w_.push_back(o.confidence);
+      mean += o.confidence * o.position;
+      wsum += o.confidence;
+    }
+    if (em_xy_.size() < 2) return;
+    // Two starts, the better likelihood wins: the clusters' weighted mean (the W's centre once
+    // its four segments are in the map) with the fitter's population of directions, and the
+    // previous estimate. Warm starts alone stay in the local optimum of a W shifted by one
+    // segment and turned by π (three of four centres explained, and the segment directions
+    // agree with it too) when the first fit saw only three segments.
+    const Eigen::Vector2d mean_mu = mean / wsum;
+    const double phi_zero = 0.0;
+    const auto fit_from = [&](const Eigen::Vector2d* mu0, const double* phi0) {
+      return wall_em_.fit(Span<const Eigen::Vector2d>(em_xy_.data(), em_xy_.size()),
+                          Span<const std::uint32_t>(em_type_.data(), em_type_.size()), Span<const double>(em_w_.data(), em_w_.size()),
+                          Span<const PatternComponent>(wall_components_.data(), wall_components_.size()), params_.pattern, mu0, phi0);
+    };
+    EmPatternResult<double> e = fit_from(&mean_mu, &phi_zero);
+    if (wall_est_.valid()) {
+      const Eigen::Vector2d prev_mu = wall_est_.T_map_pattern.translation();
+      const double prev_phi = wall_est_.T_map_pattern.yaw;
+      const EmPatternResult<double> w = fit_from(&prev_mu, &prev_phi);
+      if (w.ok() && (!e.ok() || w.log_likelihood > e.log_likelihood + 1e-9)) e = w;
+    }
+    if (!e.ok()) return;
+    // The centres cannot tell φ from φ + π; the segments' directions can.
+    Pose2d T(e.mu.x(), e.mu.y(), e.phi);
+    std::uint32_t agree = 0, disagree = 0;
+    wall_votes(T, agree, disagree);
+    if (disagree > agree) {
+      T = Pose2d(e.mu.x(), e.mu.y(), wrap_angle(e.phi + pi_v<double>));
+      std::swap(agree, disagree);
+    }
+    r.wall_votes_for = agree;
+    r.wall_votes_against = disagree;
+    wall_est_.source = PatternSource::em;
+    wall_est_.T_map_pattern = T;
+    wall_est_.confidence = agree > disagree ? e.confidence : 0.0;  // no side: no estimate
+    wall_est_.frame = r.frame;
+  }
+
   void fit_pattern_ransac(const Rigid3d& T, BrickFrameResult& r) {
     if (bricks_.empty()) {
       r.ransac = PatternRansacStatus::empty_input;
@@ -618,6 +738,16 @@ class BrickPipeline {
     std::uint32_t segment = 0;  ///< index into segments_ while frame is the current one
   };
   std::vector<HistorySegment> history_;
+  /// A wall segment seen: xy midpoint and direction (map frame).
+  struct WallDirection {
+    Eigen::Vector2d mid = Eigen::Vector2d::Zero();
+    double angle = 0.0;
+  };
+  std::vector<WallDirection> wall_dirs_;
+  std::size_t wall_dir_next_ = 0;
+  EmPatternFitter<double> wall_em_;
+  std::array<PatternComponent, 4> wall_components_{};
+  BrickPatternEstimate wall_est_;
   std::vector<BrickSegment> segments_;
   std::vector<BrickPile> piles_;
   std::vector<DetectedBrick> bricks_;
