@@ -1,7 +1,7 @@
 #pragma once
 /// @file Umbrella header of lidarloc/flange: flange localization by LiDAR–camera fusion (paper
 /// 003): candidate circles → left/right centres, illumination assessment, rim points, the joint
-/// plane + circle fit, the locator, and the monocular baseline. The OpenCV image front end
+/// plane + circle fit, the locator, the monocular baseline and the holes of a planar patch. The OpenCV image front end
 /// (lidarloc/flange/opencv/) is not included: it needs OpenCV.
 #include "lidarloc/flange/calibration.hpp"
 #include "lidarloc/flange/candidates.hpp"
@@ -10,4 +10,5 @@
 #include "lidarloc/flange/joint_fit.hpp"
 #include "lidarloc/flange/locator.hpp"
 #include "lidarloc/flange/monocular.hpp"
+#include "lidarloc/flange/planar_holes.hpp"
 #include "lidarloc/flange/rim.hpp"

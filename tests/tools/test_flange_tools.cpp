@@ -128,3 +128,39 @@ TEST_CASE("flange_locate reports bad input with the file and the cause", "[tools
   CHECK(r.out.find("\"reason\": \"no_candidates") != std::string::npos);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
+
+TEST_CASE("flange_holes: pjlab round-hole board, every 4th ring", "[tools][flange][data]") {
+  LIDARLOC_REQUIRE_TOOL("flange_holes");
+  LIDARLOC_REQUIRE_DATA(f0, "pjlab-roundhole-board/2022-01-18-15-25-03-449.pcd");
+  const auto r = run_tool("flange_holes", "--cloud " + f0 + " --box 2.8,4.0,-0.3,1.6,-1.0,0.5 --ring-step 4");
+  REQUIRE(r.exit_code == 0);
+  std::istringstream lines(r.out);
+  std::string line;
+  int n = 0, found = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    INFO(line);
+    for (const char* key : {"\"file\"", "\"ring_step\": 4", "\"ring_offset\"", "\"hole\"", "\"status\"", "\"center_plane\"",
+                            "\"sigma\"", "\"rings\"", "\"location\"", "\"normal\"", "\"ms\""})
+      CHECK(line.find(key) != std::string::npos);
+    if (line.find("\"found\": true") == std::string::npos) continue;
+    ++found;
+    const std::vector<double> c = array_of(line, "center");
+    REQUIRE(c.size() == 3);
+    CHECK(c[0] == Approx(3.33).margin(0.03));  // the board, 3.3 m ahead
+    CHECK(std::abs(c[2] + 0.03) < 0.01);       // the upper row of holes
+  }
+  CHECK(n == 16);     // 4 ring offsets × 4 holes
+  CHECK(found == 8);  // the upper two holes in every subset
+}
+
+TEST_CASE("flange_holes reports bad input", "[tools][flange]") {
+  LIDARLOC_REQUIRE_TOOL("flange_holes");
+  CHECK(run_tool("flange_holes", "").exit_code == 2);
+  CHECK(run_tool("flange_holes", "--cloud x.pcd --box 1,2,3").exit_code == 2);
+  CHECK(run_tool("flange_holes", "--cloud x.pcd --ring-step 4 --ring-offset 4").exit_code == 2);
+  CHECK(run_tool("flange_holes", "--help").exit_code == 0);
+  const auto r = run_tool("flange_holes", "--cloud /nonexistent/missing.pcd", true);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("missing.pcd") != std::string::npos);
+}
