@@ -230,7 +230,8 @@ struct BrickFrameResult {
   BrickPatternEstimate pattern;  ///< the current estimate (see the file comment)
   BrickPatternEstimate pattern_em, pattern_ransac;  ///< the latest of each kind
   /// The UAV wall's pattern (x, y, φ as wall_segments_pattern_frame()), EM; invalid until its
-  /// confidence reaches min_em_confidence. wall_votes: wall segments agreeing with φ / with φ + π.
+  /// confidence reaches min_em_confidence. wall_votes: remembered wall segments agreeing with φ /
+  /// with φ + π at the latest wall fit (a fit runs in frames with a wall segment).
   BrickPatternEstimate wall;
   std::uint32_t wall_votes_for = 0, wall_votes_against = 0;
   std::size_t map_objects = 0;
@@ -261,6 +262,7 @@ class BrickPipeline {
     wall_est_ = BrickPatternEstimate{};
     wall_dirs_.clear();
     wall_dir_next_ = 0;
+    wall_votes_for_ = wall_votes_against_ = 0;
     if (status_.ok()) wall_dirs_.reserve(p.wall_direction_memory);
     return status_;
   }
@@ -312,7 +314,7 @@ class BrickPipeline {
     detect_piles(r);
     if (params_.run_pattern_em && (r.frame % params_.pattern_every_n_frames) == 0) fit_pattern_em(r);
     if (params_.run_ransac) fit_pattern_ransac(T_map_sensor, r);
-    if (params_.run_wall_fit && (r.frame % params_.pattern_every_n_frames) == 0) fit_wall(r);
+    if (params_.run_wall_fit) fit_wall(r);
     finish(r);
     return r;
   }
@@ -341,6 +343,8 @@ class BrickPipeline {
     r.pattern_em = em_est_;
     r.pattern_ransac = ransac_est_;
     r.wall = wall_est_.valid() && wall_est_.confidence >= params_.min_em_confidence ? wall_est_ : BrickPatternEstimate{};
+    r.wall_votes_for = wall_votes_for_;
+    r.wall_votes_against = wall_votes_against_;
     r.map_objects = map_.size();
   }
 
@@ -627,6 +631,8 @@ class BrickPipeline {
     }
   }
   void fit_wall(BrickFrameResult& r) {
+    // The map's wall clusters change only with a wall segment: no new evidence, no new fit.
+    if (r.per_class[index_of(BrickClass::wall)] == 0) return;
     // Directions of this frame's wall segments into a ring buffer (no allocation: reserved).
     for (const BrickSegment& s : segments_) {
       if (s.cls != BrickClass::wall) continue;
@@ -682,8 +688,8 @@ class BrickPipeline {
       T = Pose2d(e.mu.x(), e.mu.y(), wrap_angle(e.phi + pi_v<double>));
       std::swap(agree, disagree);
     }
-    r.wall_votes_for = agree;
-    r.wall_votes_against = disagree;
+    wall_votes_for_ = agree;
+    wall_votes_against_ = disagree;
     wall_est_.source = PatternSource::em;
     wall_est_.T_map_pattern = T;
     wall_est_.confidence = agree > disagree ? e.confidence : 0.0;  // no side: no estimate
@@ -748,6 +754,7 @@ class BrickPipeline {
   EmPatternFitter<double> wall_em_;
   std::array<PatternComponent, 4> wall_components_{};
   BrickPatternEstimate wall_est_;
+  std::uint32_t wall_votes_for_ = 0, wall_votes_against_ = 0;  ///< of the latest wall fit
   std::vector<BrickSegment> segments_;
   std::vector<BrickPile> piles_;
   std::vector<DetectedBrick> bricks_;
