@@ -284,6 +284,8 @@ class PlicpMatcher {
     window_.resize(m);
     prev_j1_.assign(m, -1);
     sort_buf_.resize(m);
+    select_buf_.resize(m);
+    have_quantile_hint_ = false;
     weights_.resize(m);
     best_per_ref_.resize(ref.size());
     cov_cols_.resize(ref.size());
@@ -310,7 +312,12 @@ class PlicpMatcher {
     if (up < 0 && down < 0) return false;
     if (up < 0) j2 = int(down);
     else if (down < 0) j2 = int(up);
-    else j2 = dist2_(p, ref.point(std::size_t(up))) < dist2_(p, ref.point(std::size_t(down))) ? int(up) : int(down);
+    else {
+      // Which neighbour is nearer is a coin flip: a select, not a branch.
+      const double d_up = dist2_(p, ref.point(std::size_t(up))), d_down = dist2_(p, ref.point(std::size_t(down)));
+      const bool take_up = d_up < d_down;
+      j2 = int(take_up) * int(up) + int(!take_up) * int(down);
+    }
     if (params_.max_segment_length_m > 0) {
       const Vec2 d = ref.point(std::size_t(j1)) - ref.point(std::size_t(j2));
       if (double(d.norm()) > params_.max_segment_length_m) return false;
@@ -517,20 +524,18 @@ class PlicpMatcher {
     // Two limits (csm's kill_outliers_trim): the outliers_max_perc quantile and an adaptive one.
     // The lower quantile is selected first; the higher one then only needs the part above it.
     const auto order = std::size_t(std::min<double>(double(m - 1), std::floor(double(m) * params_.outliers_max_perc)));
-    const auto buf = sort_buf_.begin();
     double limit;
     if (params_.outliers_adaptive_mult > 0) {
       const auto order2 = std::size_t(std::min<double>(double(m - 1), std::floor(double(m) * params_.outliers_adaptive_order)));
       const std::size_t lo = std::min(order, order2), hi = std::max(order, order2);
-      std::nth_element(buf, buf + long(lo), buf + long(m));
-      const double q_lo = sort_buf_[lo];  // the second selection may move it
-      std::nth_element(buf + long(lo), buf + long(hi), buf + long(m));
-      const double q_hi = sort_buf_[hi];
+      double q_lo, q_hi;
+      select_two_(m, lo, hi, q_lo, q_hi);
       const double q_perc = order <= order2 ? q_lo : q_hi, q_adapt = order <= order2 ? q_hi : q_lo;
       limit = std::min(q_perc, params_.outliers_adaptive_mult * q_adapt);
     } else {
-      std::nth_element(buf, buf + long(order), buf + long(m));
-      limit = sort_buf_[order];
+      double q;
+      select_two_(m, order, order, q, q);
+      limit = q;
     }
     total_error_ = 0;
     int kept = 0;
@@ -549,6 +554,49 @@ class PlicpMatcher {
       weights_[k] = w;
     }
     mean_error_ = kept ? total_error_ / kept : 0.0;
+  }
+
+  // The values of ranks lo ≤ hi among sort_buf_[0, m) (what std::nth_element gives: exact, any
+  // hint). The trimming quantiles move little from one iteration to the next, so the last ones
+  // (widened by 10 %) split the values into below / between / above in one branch-free pass, and
+  // nth_element then runs on the part holding each rank — about a fifth of the values instead of
+  // all of them (nth_element's comparisons mispredict about every other time).
+  void select_two_(std::size_t m, std::size_t lo, std::size_t hi, double& q_lo, double& q_hi) {
+    double* const buf = sort_buf_.data();
+    if (!have_quantile_hint_) {
+      std::nth_element(buf, buf + lo, buf + m);
+      q_lo = buf[lo];  // the second selection may move it
+      std::nth_element(buf + lo, buf + hi, buf + m);
+      q_hi = buf[hi];
+    } else {
+      const double a = 0.9 * hint_lo_, b = 1.1 * hint_hi_;
+      std::size_t below = 0, upto = 0;  // counts of x < a and of x ≤ b
+      for (std::size_t i = 0; i < m; ++i) {
+        below += buf[i] < a ? 1u : 0u;
+        upto += buf[i] <= b ? 1u : 0u;
+      }
+      double* const out = select_buf_.data();
+      std::size_t ca = 0, cb = below, cc = upto;
+      for (std::size_t i = 0; i < m; ++i) {
+        const double x = buf[i];
+        const bool in_a = x < a, in_b = !in_a && x <= b;
+        out[in_a ? ca : (in_b ? cb : cc)] = x;
+        ca += in_a ? 1u : 0u;
+        cb += in_b ? 1u : 0u;
+        cc += (in_a || in_b) ? 0u : 1u;
+      }
+      auto part_end = [&](std::size_t r) { return r < below ? below : (r < upto ? upto : m); };
+      auto part_begin = [&](std::size_t r) { return r < below ? std::size_t(0) : (r < upto ? below : upto); };
+      std::nth_element(out + part_begin(lo), out + lo, out + part_end(lo));
+      q_lo = out[lo];
+      // Everything in lo's part below position lo is ≤ q_lo, so hi (≥ lo) is found from lo on.
+      const std::size_t hb = part_begin(hi) > lo ? part_begin(hi) : lo;
+      std::nth_element(out + hb, out + hi, out + part_end(hi));
+      q_hi = out[hi];
+    }
+    hint_lo_ = q_lo;
+    hint_hi_ = q_hi;
+    have_quantile_hint_ = true;
   }
 
   bool solve_(const PolarScan<Scalar>& ref, const PolarScan<Scalar>& sens, const Pose2d& x_old, Pose2d& x_new) {
@@ -685,7 +733,9 @@ class PlicpMatcher {
   std::vector<Eigen::Vector2d> pw_;
   std::vector<Corr> corr_;
   std::vector<Window> window_;
-  std::vector<double> sort_buf_, weights_, best_per_ref_;
+  std::vector<double> sort_buf_, select_buf_, weights_, best_per_ref_;
+  double hint_lo_ = 0, hint_hi_ = 0;  // last trimming quantiles (select_two_)
+  bool have_quantile_hint_ = false;
   std::vector<Eigen::Vector3d> cov_cols_;
   std::vector<std::uint64_t> hashes_;
   detail::ConstrainedSolver4 solver_;

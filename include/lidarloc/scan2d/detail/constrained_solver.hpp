@@ -55,6 +55,10 @@ struct ConstrainedSolver4 {
     weight_sum = 0;
   }
 
+  // Inlined into PLICP's per-correspondence loop (GCC at -O2 otherwise calls it once per row).
+#if defined(__GNUC__) || defined(__clang__)
+  __attribute__((always_inline))
+#endif
   void add_row(const Vec4& a, double c, double w) {
     M.noalias() += w * a * a.transpose();
     b.noalias() += (w * c) * a;
