@@ -660,24 +660,32 @@ class BrickPipeline {
       wsum += o.confidence;
     }
     if (em_xy_.size() < 2) return;
-    // Two starts, the better likelihood wins: the clusters' weighted mean (the W's centre once
-    // its four segments are in the map) with the fitter's population of directions, and the
-    // previous estimate. Warm starts alone stay in the local optimum of a W shifted by one
-    // segment and turned by π (three of four centres explained, and the segment directions
-    // agree with it too) when the first fit saw only three segments.
+    // Two starts, the better likelihood wins: the previous estimate (refined, no escapes), and
+    // the clusters' weighted mean (the W's centre once its four segments are in the map) with
+    // the fitter's population of directions. Warm starts alone stay in the local optimum of a W
+    // shifted by one segment and turned by π (three of four centres explained, and the segment
+    // directions agree with it too) when the first fit saw only three segments. A warm fit
+    // that supports all four components (confidence 1) cannot be that optimum: the cold start
+    // is skipped then.
     const Eigen::Vector2d mean_mu = mean / wsum;
     const double phi_zero = 0.0;
-    const auto fit_from = [&](const Eigen::Vector2d* mu0, const double* phi0) {
+    const auto fit_from = [&](const Eigen::Vector2d* mu0, const double* phi0, const EmPatternParams& ep) {
       return wall_em_.fit(Span<const Eigen::Vector2d>(em_xy_.data(), em_xy_.size()),
                           Span<const std::uint32_t>(em_type_.data(), em_type_.size()), Span<const double>(em_w_.data(), em_w_.size()),
-                          Span<const PatternComponent>(wall_components_.data(), wall_components_.size()), params_.pattern, mu0, phi0);
+                          Span<const PatternComponent>(wall_components_.data(), wall_components_.size()), ep, mu0, phi0);
     };
-    EmPatternResult<double> e = fit_from(&mean_mu, &phi_zero);
+    EmPatternResult<double> e;
     if (wall_est_.valid()) {
+      EmPatternParams refine = params_.pattern;
+      refine.flip_restart = false;
+      refine.population = 1;
       const Eigen::Vector2d prev_mu = wall_est_.T_map_pattern.translation();
       const double prev_phi = wall_est_.T_map_pattern.yaw;
-      const EmPatternResult<double> w = fit_from(&prev_mu, &prev_phi);
-      if (w.ok() && (!e.ok() || w.log_likelihood > e.log_likelihood + 1e-9)) e = w;
+      e = fit_from(&prev_mu, &prev_phi, refine);
+    }
+    if (!e.ok() || e.confidence < 1.0 - 1e-9) {
+      const EmPatternResult<double> c = fit_from(&mean_mu, &phi_zero, params_.pattern);
+      if (c.ok() && (!e.ok() || c.log_likelihood > e.log_likelihood + 1e-9)) e = c;
     }
     if (!e.ok()) return;
     // The centres cannot tell φ from φ + π; the segments' directions can.
