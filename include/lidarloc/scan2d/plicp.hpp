@@ -339,7 +339,7 @@ class PlicpMatcher {
     const double max_ang = deg_to_rad(params_.max_angular_correction_deg);
     // Virtual index → bin. The window spans at most one turn around a start in [−1, n], so one
     // conditional wrap suffices (no integer division in the inner loop).
-    auto real = [n](long v) {
+    auto real = [&](long v) {
       if constexpr (circ) v = v < 0 ? v + n : (v >= n ? v - n : v);
       return std::size_t(v);
     };
