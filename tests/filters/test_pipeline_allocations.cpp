@@ -13,14 +13,6 @@
 #define LIDARLOC_DEFINE_ALLOCATION_COUNTER
 #include "support/allocation_counter.hpp"
 
-namespace {
-/// Allocations made by fn().
-template <typename Fn>
-std::size_t measure(Fn&& fn) {
-  return lidarloc::test::count_allocations(fn);
-}
-}  // namespace
-
 
 using namespace lidarloc;
 
@@ -90,8 +82,8 @@ TEST_CASE("intensity filter → voxel grid → grid search → clustering alloca
 
   run(f1);  // warm-up: buffers grow to this frame's size
   run(f2);
-  CHECK(measure([&] { run(f1); }) == 0);
-  CHECK(measure([&] { run(f2); }) == 0);
+  CHECK(lidarloc::test::count_allocations([&] { run(f1); }) == 0);
+  CHECK(lidarloc::test::count_allocations([&] { run(f2); }) == 0);
   CHECK(ok);
   CHECK(kept.size() > 500);
   CHECK(voxels.size() > 100);
@@ -99,6 +91,6 @@ TEST_CASE("intensity filter → voxel grid → grid search → clustering alloca
   CHECK(found > 0);
 
   SECTION("the counter does count") {
-    CHECK(measure([] { std::vector<int> v(10); }) == 1);
+    CHECK(lidarloc::test::count_allocations([] { std::vector<int> v(10); }) == 1);
   }
 }

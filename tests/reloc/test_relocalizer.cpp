@@ -1,8 +1,6 @@
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <new>
 
 #include <catch2/catch.hpp>
 
