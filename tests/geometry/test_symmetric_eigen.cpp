@@ -1,7 +1,9 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <catch2/catch.hpp>
 
@@ -133,5 +135,63 @@ TEMPLATE_TEST_CASE("symmetric_eigen3 special matrices", "[geometry][eigen]", flo
     a(0, 1) = std::numeric_limits<Scalar>::quiet_NaN();
     const auto e = symmetric_eigen3(a, method);
     CHECK_FALSE(e.values.allFinite());
+  }
+}
+
+TEMPLATE_TEST_CASE("symmetric_eigen2: residual, order, rotation basis on random and degenerate 2x2",
+                   "[geometry][eigen]", float, double) {
+  using Scalar = TestType;
+  using Mat2 = Eigen::Matrix<Scalar, 2, 2>;
+  const double eps = double(std::numeric_limits<Scalar>::epsilon());
+  Rng rng(29);
+  double worst_residual = 0, worst_value = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const double phi = rng.uniform(-3.2, 3.2);
+    double l0 = rng.uniform(-1, 1), l1 = rng.uniform(-1, 1);
+    switch (trial % 5) {
+      case 1: l1 = l0; break;                        // repeated: a multiple of I
+      case 2: l1 = l0 * (1 + 1e-7); break;           // nearly repeated
+      case 3: l1 = 0; break;                         // collinear-point covariance
+      default: break;
+    }
+    const double scale = std::pow(10.0, rng.uniform(-6, 6));
+    const Eigen::Matrix2d r = Eigen::Rotation2Dd(phi).toRotationMatrix();
+    const Eigen::Matrix2d ad = scale * (r * Eigen::Vector2d(l0, l1).asDiagonal() * r.transpose());
+    const Mat2 a = ad.cast<Scalar>();
+    const SymmetricEigen2<Scalar> e = symmetric_eigen2<Scalar>(a);
+    const Eigen::Matrix2d v = e.vectors.template cast<double>();
+    const Eigen::Matrix2d a_used = a.template cast<double>();
+    const double na = a_used.norm() > 0 ? a_used.norm() : 1.0;
+    REQUIRE(e.values[0] >= e.values[1]);
+    CHECK(v.determinant() == Approx(1.0).margin(10 * eps));
+    CHECK((v.transpose() * v - Eigen::Matrix2d::Identity()).norm() <= 10 * eps);
+    const double hi = std::max(l0, l1) * scale, lo = std::min(l0, l1) * scale;
+    for (int i = 0; i < 2; ++i)
+      worst_residual = std::max(worst_residual, (a_used * v.col(i) - double(e.values[i]) * v.col(i)).norm() / na);
+    worst_value = std::max({worst_value, std::abs(double(e.values[0]) - hi) / na, std::abs(double(e.values[1]) - lo) / na});
+  }
+  CHECK(worst_residual <= 20 * eps);
+  CHECK(worst_value <= 20 * eps);
+}
+
+TEST_CASE("symmetric_eigen2 special matrices", "[geometry][eigen]") {
+  SECTION("diagonal: values sorted, axes kept") {
+    const SymmetricEigen2<double> e = symmetric_eigen2<double>((Eigen::Matrix2d() << 1, 0, 0, 4).finished());
+    CHECK(e.values == Eigen::Vector2d(4, 1));
+    CHECK(std::abs(e.vectors(1, 0)) == 1.0);
+    CHECK(e.vectors.determinant() == Approx(1.0));
+  }
+  SECTION("only the upper triangle is read; the classic [[2,1],[1,2]]") {
+    const SymmetricEigen2<double> e = symmetric_eigen2<double>((Eigen::Matrix2d() << 2, 1, 99, 2).finished());
+    CHECK(e.values[0] == Approx(3.0));
+    CHECK(e.values[1] == Approx(1.0));
+    CHECK(std::abs(e.vectors(0, 0)) == Approx(std::sqrt(0.5)));
+    CHECK(e.vectors(0, 0) * e.vectors(1, 0) > 0);  // v1 ∥ (1, 1)
+  }
+  SECTION("zero matrix and NaN") {
+    CHECK(symmetric_eigen2<double>(Eigen::Matrix2d::Zero()).values == Eigen::Vector2d::Zero());
+    Eigen::Matrix2d a = Eigen::Matrix2d::Identity();
+    a(0, 1) = std::numeric_limits<double>::quiet_NaN();
+    CHECK_FALSE(symmetric_eigen2<double>(a).values.allFinite());
   }
 }

@@ -1,5 +1,6 @@
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"

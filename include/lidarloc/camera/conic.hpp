@@ -12,6 +12,7 @@
 /// RMS (the design matrix of raw pixel coordinates is badly conditioned). Heap: none (Eigen
 /// fixed-size). Thread safety: pure functions.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -23,6 +24,7 @@
 
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/geometry/fit_status.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
 
@@ -80,13 +82,13 @@ bool ellipse_from_conic(const Eigen::Matrix<Scalar, 3, 3>& C, Ellipse2<Scalar>& 
   // Real ellipse: A definite and k of the opposite sign.
   const double tr = a.trace();
   if (!(k * tr < 0.0)) return false;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(a);
-  const Eigen::Vector2d l = es.eigenvalues();
+  const SymmetricEigen2<double> es = symmetric_eigen2<double>(a);
+  const Eigen::Vector2d l = es.values;
   double ra = std::sqrt(-k / l(0)), rb = std::sqrt(-k / l(1));
-  Eigen::Vector2d major = es.eigenvectors().col(0);
+  Eigen::Vector2d major = es.vectors.col(0);
   if (ra < rb) {  // A's sign is arbitrary: the major axis belongs to the smaller |λ|
     std::swap(ra, rb);
-    major = es.eigenvectors().col(1);
+    major = es.vectors.col(1);
   }
   out.center = ctr.cast<Scalar>();
   out.a = Scalar(ra);
@@ -158,33 +160,44 @@ EllipseFitResult<Scalar> fit_ellipse(Span<const Eigen::Matrix<Scalar, 2, 1>> poi
     return res;
   }
   const Eigen::Matrix3d t = -lu3.solve(s2.transpose());
-  const Eigen::Matrix3d m0 = s1 + s2 * t;
-  Eigen::Matrix3d m;
-  m.row(0) = 0.5 * m0.row(2);
-  m.row(1) = -m0.row(1);
-  m.row(2) = 0.5 * m0.row(0);
-  const Eigen::EigenSolver<Eigen::Matrix3d> es(m);
-  if (es.info() != Eigen::Success) {
+  // Reduced scatter m0 = S1 − S2 S3⁻¹ S2ᵀ (symmetric, positive semi-definite): the quadratic
+  // coefficients a1 solve m0 a1 = λ C1 a1 with C1 the constraint 4ac − b² = a1ᵀ C1 a1. Halíř &
+  // Flusser take the eigenvectors of the non-symmetric C1⁻¹ m0; we solve the same pencil through
+  // two symmetric 3×3 problems instead (m0 = V E Vᵀ, then K = E^-½ Vᵀ C1 V E^-½), because a general
+  // EigenSolver costs ~17 s of compile time in every translation unit that instantiates it. By
+  // Sylvester's law of inertia K has exactly one positive eigenvalue (C1 has one); its eigenvector
+  // gives the ellipse. Noise-free points make m0 singular (λ = 0 is the exact fit): the floor on E
+  // turns that direction into K's dominant one, so the null vector is still found.
+  Eigen::Matrix3d m0 = s1 + s2 * t;
+  m0 = 0.5 * (m0 + m0.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es_m0(m0);
+  if (es_m0.info() != Eigen::Success) {
     res.status = FitStatus::degenerate;
     res.reason = "the eigen-decomposition failed";
     return res;
   }
-  int pick = -1;
-  double best = 0;
-  for (int k = 0; k < 3; ++k) {
-    const Eigen::Vector3d v = es.eigenvectors().col(k).real();
-    const double cond = 4.0 * v(0) * v(2) - v(1) * v(1);
-    if (cond > best) {
-      best = cond;
-      pick = k;
-    }
+  const Eigen::Vector3d ev = es_m0.eigenvalues();
+  const double ev_floor = std::max(ev.maxCoeff(), 0.0) * 1e-14 + std::numeric_limits<double>::min();
+  Eigen::Matrix3d w = es_m0.eigenvectors();  // columns scaled by E^-½ below
+  for (int k = 0; k < 3; ++k) w.col(k) /= std::sqrt(std::max(ev(k), ev_floor));
+  Eigen::Matrix3d c1;
+  c1 << 0, 0, 2, 0, -1, 0, 2, 0, 0;
+  Eigen::Matrix3d k_sym = w.transpose() * c1 * w;
+  k_sym = 0.5 * (k_sym + k_sym.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es_k(k_sym);
+  if (es_k.info() != Eigen::Success) {
+    res.status = FitStatus::degenerate;
+    res.reason = "the eigen-decomposition failed";
+    return res;
   }
-  if (pick < 0) {
+  // Eigenvalues ascending: the last one is the positive one, if the pencil has an elliptic solution.
+  Eigen::Vector3d a1 = w * es_k.eigenvectors().col(2);
+  if (!(es_k.eigenvalues()(2) > 0.0) || !a1.allFinite() || !(4.0 * a1(0) * a1(2) - a1(1) * a1(1) > 0.0)) {
     res.status = FitStatus::degenerate;
     res.reason = "no elliptic solution (points on a line or a hyperbola)";
     return res;
   }
-  const Eigen::Vector3d a1 = es.eigenvectors().col(pick).real();
+  a1.normalize();
   const Eigen::Vector3d a2 = t * a1;
   Eigen::Matrix3d cn;
   cn << a1(0), 0.5 * a1(1), 0.5 * a2(0), 0.5 * a1(1), a1(2), 0.5 * a2(1), 0.5 * a2(0), 0.5 * a2(1), a2(2);

@@ -4,7 +4,11 @@
 /// fast and accurate also for repeated and near-repeated eigenvalues (collinear, planar and
 /// identical points give exactly such covariances).
 ///
-/// Two methods, same result contract:
+/// symmetric_eigen2 — the 2×2 case in closed form: one exact Jacobi rotation (used for 2D
+/// covariances and conic axes; Eigen's SelfAdjointEigenSolver<Matrix2d> costs ~9 s of compile time
+/// per translation unit, more than its 3×3 version).
+///
+/// Two methods for 3×3, same result contract:
 ///  - `Eigen3Method::jacobi` (default): cyclic Jacobi rotations on the max-scaled matrix until
 ///    every off-diagonal element is negligible relative to its diagonal pair (Demmel–Veselić
 ///    stopping rule). Backward stable: residual ‖A v − λ v‖ and eigenvalue errors are a few ulps
@@ -249,6 +253,43 @@ SymmetricEigen3<Scalar> symmetric_eigen3(const Eigen::Matrix<Scalar, 3, 3>& a,
   }
   return method == Eigen3Method::jacobi ? detail::eigen3_jacobi(m, scale)
                                         : detail::eigen3_closed_form(m, scale);
+}
+
+template <typename Scalar>
+struct SymmetricEigen2 {
+  Eigen::Matrix<Scalar, 2, 1> values = Eigen::Matrix<Scalar, 2, 1>::Zero();     ///< λ1 ≥ λ2
+  Eigen::Matrix<Scalar, 2, 2> vectors = Eigen::Matrix<Scalar, 2, 2>::Identity();  ///< columns v1 v2
+};
+
+/// Eigen-decomposition of the symmetric 2×2 matrix `a` (upper triangle read): λ1 ≥ λ2 and unit
+/// eigenvectors v1, v2 (a rotation matrix: v2 is v1 turned by +90°). One Jacobi rotation zeroes
+/// a01 exactly, so the result is backward stable for any spectrum, repeated eigenvalues included.
+/// Non-finite input gives NaN eigenvalues.
+template <typename Scalar>
+SymmetricEigen2<Scalar> symmetric_eigen2(const Eigen::Matrix<Scalar, 2, 2>& a) {
+  static_assert(std::is_floating_point<Scalar>::value, "symmetric_eigen2 needs float or double");
+  SymmetricEigen2<Scalar> out;
+  const Scalar a00 = a(0, 0), a01 = a(0, 1), a11 = a(1, 1);
+  if (!(std::isfinite(a00) && std::isfinite(a01) && std::isfinite(a11))) {
+    out.values.setConstant(std::numeric_limits<Scalar>::quiet_NaN());
+    return out;
+  }
+  Scalar l0 = a00, l1 = a11, c = 1, s = 0;
+  if (a01 != Scalar(0)) {
+    const Scalar t = detail::jacobi_tangent(a00, a11, a01);
+    c = Scalar(1) / std::sqrt(t * t + Scalar(1));
+    s = t * c;
+    l0 = a00 - t * a01;  // eigenvector (c, −s)
+    l1 = a11 + t * a01;  // eigenvector (s, c)
+  }
+  if (l0 >= l1) {
+    out.values << l0, l1;
+    out.vectors << c, s, -s, c;
+  } else {
+    out.values << l1, l0;
+    out.vectors << s, -c, c, s;
+  }
+  return out;
 }
 
 }  // namespace lidarloc

@@ -24,12 +24,12 @@
 
 #include <Eigen/Core>
 #include <Eigen/LU>
-#include <Eigen/Eigenvalues>
 
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
 
@@ -181,11 +181,11 @@ class PoseHistory {
     e.k = k;
     e.center = {mu.x, mu.y};
     e.covariance = c.template topLeftCorner<2, 2>();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Scalar, 2, 2>> es(e.covariance);
-    const Eigen::Matrix<Scalar, 2, 1> ev = es.eigenvalues().cwiseMax(Scalar(0));
-    e.semi_minor_m = k * std::sqrt(ev(0));
-    e.semi_major_m = k * std::sqrt(ev(1));
-    const Eigen::Matrix<Scalar, 2, 1> major = es.eigenvectors().col(1);
+    const SymmetricEigen2<Scalar> es = symmetric_eigen2<Scalar>(e.covariance);
+    const Eigen::Matrix<Scalar, 2, 1> ev = es.values.cwiseMax(Scalar(0));  // λ1 ≥ λ2
+    e.semi_minor_m = k * std::sqrt(ev(1));
+    e.semi_major_m = k * std::sqrt(ev(0));
+    const Eigen::Matrix<Scalar, 2, 1> major = es.vectors.col(0);
     e.orientation_rad = wrap_angle(std::atan2(major.y(), major.x()));
     e.yaw_center = mu.yaw;
     e.yaw_half_width = std::min(k * std::sqrt(c(2, 2)), pi_v<Scalar>);
