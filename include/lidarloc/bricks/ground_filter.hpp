@@ -34,6 +34,12 @@
 ///    `ground_threshold_m`.
 /// The result reports what was removed (points, and how each cell was obtained).
 ///
+/// Cost: one streaming pass bins every point (branch-free) and folds it into its sub-bin's
+/// summary — the lowest point (by sensor z) and the z and range extent; the cell fits read only
+/// these summaries (a sub-bin's candidate is its lowest point when that lies in the band), then
+/// one pass gives the heights. ≈ 0.6 ms for a 17k-point VLP-16 frame on the 2-core VM
+/// (docs/benchmarks.md).
+///
 /// Frame: the sensor's (REP-103), metres. Heap: the filter owns its buffers; after a frame of n
 /// points, frames of ≤ n points allocate nothing. Deterministic (seeded RANSAC). Thread safety: one
 /// filter per thread.

@@ -4,10 +4,12 @@
 ///   ground filter (local planes, ground_filter.hpp) → rings of the non-ground points (rings.hpp)
 ///   → split-and-merge line segments per ring (split_merge.hpp, Algorithm 1, §3.2) → brick class
 ///   by length and height (classify.hpp) → the segments into the symbolic map with low confidence
-///   (symbolic_map.hpp, §2.5.1) → the EM pile detector per colour on this frame's segments
-///   (em_pile.hpp, Algorithm 4, §3.3), accepted piles into the map with high confidence → the
-///   RANSAC brick fit on the accepted piles' segments (pattern_ransac.hpp, §3.4.1) → the EM pattern
-///   fit on every brick cluster of the map, confidences as priors (em_pattern.hpp, §3.4.2).
+///   (symbolic_map.hpp, §2.5.1) → the EM pile detector per colour on the brick segments of the
+///   last pile_history_frames frames (em_pile.hpp, Algorithm 4, §3.3), accepted piles into the
+///   map with high confidence → the RANSAC brick fit on the accepted piles' segments of this
+///   frame (pattern_ransac.hpp, §3.4.1) → the EM pattern fit on every brick cluster of the map,
+///   confidences as priors (em_pattern.hpp, §3.4.2) → the UAV wall's pattern (k_destination) by
+///   the same EM fitter on the wall clusters, its side from the wall segments' directions.
 ///
 /// Inputs: a frame in the sensor frame and the sensor's pose in the map frame (the robot's
 /// localization). The map persists across frames (reset() empties it).
