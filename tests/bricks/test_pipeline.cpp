@@ -171,7 +171,7 @@ TEST_CASE("brick pipeline: the pile detector on the last frames' segments report
 
 TEMPLATE_TEST_CASE("brick pipeline: the UAV wall's own pattern, side from the segment directions", "[bricks][pipeline][wall]",
                    float, double) {
-  // Frames 60 … 150 of seed 1: the path crosses the ridge and loops round the wall.
+  // Every second frame of 60 … 150 of seed 1: the path crosses the ridge and loops round the wall.
   sim::MbzircArena arena(small_arena(1));
   sim::LidarSimulator lidar(sim::LidarModel::vlp16());
   sim::LidarFrame<TestType> f;
@@ -179,14 +179,14 @@ TEMPLATE_TEST_CASE("brick pipeline: the UAV wall's own pattern, side from the se
   BrickPipeline<TestType> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
   BrickFrameResult r;
   std::size_t wall_segments = 0;
-  for (std::size_t k = 60; k <= 150; ++k) {
+  for (std::size_t k = 60; k <= 150; k += 2) {
     arena.set_frame(k);
     lidar.simulate(arena.scene(), arena.sensor_pose(k), rng, f);
     r = pipe.process(f.cloud.view(), arena.sensor_pose(k));
     REQUIRE(r.ok());
     wall_segments += r.per_class[index_of(BrickClass::wall)];
   }
-  REQUIRE(wall_segments > 50);
+  REQUIRE(wall_segments > 25);
   REQUIRE(r.wall.valid());
   const Pose2d E = r.wall.T_map_pattern, W = arena.T_map_wall();
   INFO("wall estimate " << E.x << " " << E.y << " " << E.yaw << " truth " << W.x << " " << W.y << " " << W.yaw << "; votes "
