@@ -73,6 +73,23 @@ target_link_libraries(lidarloc PUBLIC lidarloc_headers)
 lidarloc_strict_warnings(lidarloc)
 set_target_properties(lidarloc PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME lidarloc)
 
+# lidarloc::opencv_frontend — the optional OpenCV image front end of the flange locator
+# (include/lidarloc/flange/opencv/, header-only), only when OpenCV is found. The core never needs
+# it. It is not installed as a target: its header is installed with the others, and a consumer
+# with OpenCV links OpenCV itself (no find_dependency(OpenCV) forced on every consumer).
+option(LIDARLOC_WITH_OPENCV "Build the OpenCV image front end (flange/opencv/) when OpenCV is found" ON)
+if(LIDARLOC_WITH_OPENCV)
+  find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
+endif()
+if(LIDARLOC_WITH_OPENCV AND OpenCV_FOUND)
+  add_library(lidarloc_opencv_frontend INTERFACE)
+  add_library(lidarloc::opencv_frontend ALIAS lidarloc_opencv_frontend)
+  target_link_libraries(lidarloc_opencv_frontend INTERFACE lidarloc_headers ${OpenCV_LIBS})
+  target_include_directories(lidarloc_opencv_frontend SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+  target_compile_definitions(lidarloc_opencv_frontend INTERFACE LIDARLOC_HAVE_OPENCV=1)
+  message(STATUS "lidarloc: OpenCV ${OpenCV_VERSION} found: building the flange image front end")
+endif()
+
 if(LIDARLOC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -9,3 +9,8 @@ foreach(src IN LISTS _tools)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json)
 endforeach()
+
+# The OpenCV image front end for flange_locate --image, when built (see the top-level CMakeLists).
+if(TARGET lidarloc_opencv_frontend)
+  target_link_libraries(flange_locate PRIVATE lidarloc::opencv_frontend)
+endif()

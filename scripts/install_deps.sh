@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs what lidarloc needs on Debian 12. Idempotent: packages already present are skipped.
-#   scripts/install_deps.sh            core build + tests + benchmarks
+#   scripts/install_deps.sh            core build + tests + benchmarks (+ OpenCV for the optional
+#                                      flange image front end, so CI builds and tests it)
 #   scripts/install_deps.sh --cross    also the Cortex-M4F / aarch64 cross toolchains and qemu-user
-#   scripts/install_deps.sh --optional also PCL and OpenCV (side-by-side benchmarks, image front end)
+#   scripts/install_deps.sh --optional also PCL (side-by-side benchmarks)
 set -euo pipefail
-pkgs=(cmake g++ make python3 libeigen3-dev libnanoflann-dev catch2 libbenchmark-dev nlohmann-json3-dev)
+pkgs=(cmake g++ make python3 libeigen3-dev libnanoflann-dev catch2 libbenchmark-dev nlohmann-json3-dev libopencv-dev)
 for arg in "$@"; do
   case "$arg" in
     --cross) pkgs+=(clang gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-aarch64-linux-gnu qemu-user libclang-rt-14-dev) ;;
-    --optional) pkgs+=(libpcl-dev libopencv-dev) ;;
+    --optional) pkgs+=(libpcl-dev) ;;
     *) echo "install_deps.sh: unknown option '$arg'" >&2; exit 2 ;;
   esac
 done

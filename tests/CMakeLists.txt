@@ -24,7 +24,7 @@ file(GLOB _lidarloc_test_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOU
      ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS _lidarloc_test_dirs)
   if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir} OR dir STREQUAL "support"
-     OR dir STREQUAL "consumers" OR dir STREQUAL "fuzz" OR dir STREQUAL "firmware")
+     OR dir STREQUAL "consumers" OR dir STREQUAL "fuzz" OR dir STREQUAL "firmware" OR dir STREQUAL "opencv")
     continue()
   endif()
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
@@ -45,6 +45,17 @@ foreach(dir IN LISTS _lidarloc_test_dirs)
   add_test(NAME ${dir} COMMAND test_${dir})
   set_tests_properties(${dir} PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 endforeach()
+
+# The optional OpenCV image front end (tests/opencv/ → test_opencv): only when OpenCV is found,
+# without the shared precompiled header (its compile definitions differ).
+if(TARGET lidarloc_opencv_frontend)
+  file(GLOB _cv_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/opencv/*.cpp)
+  add_executable(test_opencv ${_cv_srcs})
+  target_link_libraries(test_opencv PRIVATE lidarloc::lidarloc lidarloc::opencv_frontend lidarloc_catch_main)
+  lidarloc_strict_warnings(test_opencv)
+  add_test(NAME opencv COMMAND test_opencv)
+  set_tests_properties(opencv PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+endif()
 
 # Every public header compiles on its own (one generated translation unit per header).
 if(LIDARLOC_HEADER_CHECK)
