@@ -3,7 +3,7 @@
 // simulator's per-point labels.
 //
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
-//               [--thesis-lines] [--no-pattern-gate]
+//               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
 //
 // Definitions (per frame, all frames of all seeds):
 //  - line segmentation, class c: a classified segment is true when the majority of its points hit
@@ -76,6 +76,7 @@ int main(int argc, char** argv) {
                   {"--frames", "K", "frames per run (default 200)"},
                   {"--slope-deg", "D", "ridge ramp slope (deg, default 8)"},
                   {"--no-pattern-gate", "", "piles not gated by the pattern estimate"},
+                  {"--pattern-gate", "M", "gate distance to the predicted pile centre (m, default 0.5)"},
                   {"--pile-history", "N", "pile detector on the segments of the last N frames (default 3; 1: this frame only)"},
                   {"--fixed-z", "", "the thesis's ground filter (z < -0.4 m in the sensor frame)"},
                   {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"}});
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
     Rng rng(ap.seed ^ 0x6c69646172ULL);
     BrickPipelineParams pp = BrickPipelineParams::with_arena(-ap.half_length_x_m, ap.half_length_x_m, -ap.half_width_y_m,
                                                              ap.half_width_y_m);
+    if (args.has("--pattern-gate")) pp.pattern_gate_m = std::max(0.0, args.get_double("--pattern-gate", 0.5));
     if (args.has("--no-pattern-gate")) pp.pattern_gate_m = 0.0;
     if (args.has("--pile-history")) pp.pile_history_frames = std::uint32_t(std::max(1LL, std::min(1000LL, args.get_int("--pile-history", 3))));
     if (args.has("--fixed-z")) pp.ground.method = GroundMethod::fixed_z;

@@ -103,8 +103,11 @@ struct BrickPipelineParams {
   bool require_dominant_colour = true;
   /// Beyond the thesis — once a pattern estimate exists (RANSAC, or EM at min_em_confidence), a
   /// pile farther than this from its colour's predicted centre μ + k_c v is rejected: the global
-  /// model vetoes a wrong-coloured "pile" on a neighbouring pile. 0 disables.
-  double pattern_gate_m = 1.0;
+  /// model vetoes a wrong-coloured "pile" on a neighbouring pile, and a pile seen from one end
+  /// whose centre (the visible faces' mean) lies 0.5–0.7 m off. 0.5 m: the pattern estimate is
+  /// within 0.1 m (RANSAC: mm) in ≥ 97 % of the arena frames, and the piles' half-widths are
+  /// 0.1–0.75 m (docs/algorithms/bricks.md; 1 m before, the pile radius). 0 disables.
+  double pattern_gate_m = 0.5;
   /// Beyond the per-frame detector — evidence across frames: the pile detector runs on the
   /// brick segments classified in the last pile_history_frames frames (map frame), not on this
   /// frame's alone; the thesis runs it on the symbolic map, which accumulates (§3.1, §3.3). A face
