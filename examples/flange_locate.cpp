@@ -2,6 +2,7 @@
 // detector found (paper 003, LiDAR–camera fusion; lidarloc/flange/locator.hpp).
 //
 //   flange_locate --calib CALIB.yaml --cloud CLOUD.pcd (--circles CIRCLES.json | --image IMG)
+//   (--image needs the optional OpenCV front end, flange/opencv/circle_detector.hpp)
 //                 [--method fused|rim|camera_ray|paper] [--target right|left] [--range-sigma S]
 //                 [--radius-filter lidar|fixed] [--clamp-depth]
 //
@@ -26,6 +27,11 @@
 #include "lidarloc/flange/calibration.hpp"
 #include "lidarloc/flange/locator.hpp"
 #include "lidarloc/io/pcd.hpp"
+#if defined(LIDARLOC_HAVE_OPENCV)
+#include <opencv2/imgcodecs.hpp>
+
+#include "lidarloc/flange/opencv/circle_detector.hpp"
+#endif
 
 using namespace lidarloc;
 
@@ -117,11 +123,13 @@ int main(int argc, char** argv) {
   if (cloud_path.empty()) args.set_error("--cloud FILE is required");
   if (circles_path.empty() == image_path.empty()) args.set_error("give exactly one of --circles and --image");
   if (!args.ok()) return args.fail();
+#if !defined(LIDARLOC_HAVE_OPENCV)
   if (!image_path.empty()) {
     std::fprintf(stderr, "flange_locate: --image needs the OpenCV image front end, which this build does not have; "
                          "detect circles elsewhere and pass --circles\n");
     return 2;
   }
+#endif
 
   const Result<FlangeCalibration> calib = read_flange_calibration(calib_path);
   if (!calib.ok()) {
@@ -135,7 +143,30 @@ int main(int argc, char** argv) {
   }
   std::vector<CircleCandidate> circles;
   std::string error;
-  if (!read_circles(circles_path, circles, error)) {
+  if (!image_path.empty()) {
+#if defined(LIDARLOC_HAVE_OPENCV)
+    // The image front end (paper §3.3): one HoughCircles pass per flange circle, radius range
+    // f·R/Z over the locator's depth window, ±20 % (the candidate filter's tolerance).
+    const cv::Mat img = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
+    if (img.empty()) {
+      std::fprintf(stderr, "flange_locate: %s: cannot read the image (missing or not an image OpenCV decodes)\n",
+                   image_path.c_str());
+      return 1;
+    }
+    const double f = calib.value().camera.fx;
+    const double z0 = p.roi_window.min_depth_m, z1 = p.roi_window.max_depth_m;
+    ImageCirclesParams ip;
+    const double ro = calib.value().geometry.outer_radius_m(), rh = calib.value().geometry.hole_radius_m();
+    ip.ranges[0] = {std::max(1.0, 0.8 * f * ro / z1), 1.2 * f * ro / z0};
+    ip.ranges[1] = rh > 0 ? PixelRadiusRange{std::max(1.0, 0.8 * f * rh / z1), 1.2 * f * rh / z0} : PixelRadiusRange{0, 0};
+    ImageCircleDetector detector;
+    const ImageCirclesResult ir = detector.detect(img, ip, circles);
+    if (!ir.ok()) {
+      std::fprintf(stderr, "flange_locate: %s: %s: %s\n", image_path.c_str(), to_string(ir.status), ir.reason);
+      return 1;
+    }
+#endif
+  } else if (!read_circles(circles_path, circles, error)) {
     std::fprintf(stderr, "flange_locate: %s\n", error.c_str());
     return 1;
   }

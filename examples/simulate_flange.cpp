@@ -10,6 +10,8 @@
 // {"u", "v", "r", "score"}), and one line of DIR/truth.jsonl: {"file", "circles", "center"
 // (right flange, camera frame), "center_lidar", "normal" (camera frame, toward the camera),
 // "left_center", "depth", "yaw", "pitch", "points"}.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <sys/stat.h>
@@ -21,6 +23,38 @@
 #include "lidarloc/io/pcd.hpp"
 #include "lidarloc/sim/flange_scenes.hpp"
 #include "lidarloc/sim/lidar_simulator.hpp"
+
+namespace {
+
+/// A grey 8-bit picture of the scene for an image front end (flange_locate --image): a diagonal
+/// illumination ramp, each flange's outer image ellipse bright (200) with its hole dark (40),
+/// Gaussian noise σ = 4 grey levels; binary PGM (P5). Only the flanges are drawn (the detector
+/// sees no pipes or clutter): a test picture, not a renderer.
+bool write_flange_pgm(const std::string& path, const lidarloc::sim::FlangeSceneTruth& t, int width, int height,
+                      lidarloc::Rng& rng) {
+  std::vector<unsigned char> px(std::size_t(width) * std::size_t(height));
+  auto inside = [](const lidarloc::Ellipse2<double>& e, double u, double v) {
+    const double c = std::cos(e.angle), s = std::sin(e.angle), du = u - e.center.x(), dv = v - e.center.y();
+    const double x = c * du + s * dv, y = -s * du + c * dv;
+    return e.a > 0 && e.b > 0 && (x * x) / (e.a * e.a) + (y * y) / (e.b * e.b) <= 1.0;
+  };
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      double g = 120.0 + 30.0 * ((u + v) / double(width + height) * 2.0 - 1.0);
+      for (const lidarloc::sim::FlangeTruth& f : t.flanges) {
+        if (inside(f.outer_image, u, v)) g = inside(f.hole_image, u, v) ? 40.0 : 200.0;
+      }
+      g += 4.0 * rng.normal();
+      px[std::size_t(v) * std::size_t(width) + std::size_t(u)] = static_cast<unsigned char>(std::min(255.0, std::max(0.0, g)));
+    }
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return false;
+  std::fprintf(f, "P5\n%d %d\n255\n", width, height);
+  const bool ok = std::fwrite(px.data(), 1, px.size(), f) == px.size();
+  return std::fclose(f) == 0 && ok;
+}
+
+}  // namespace
 
 using namespace lidarloc;
 
@@ -46,11 +80,13 @@ int main(int argc, char** argv) {
                   {"--min-angle-deg", "A", "smallest |yaw| of the faces (deg, default 0)"},
                   {"--max-angle-deg", "A", "largest |yaw| of the faces (deg, default 45)"},
                   {"--center-sigma-px", "P", "detector centre noise sigma (px, default 1)"},
-                  {"--spurious", "N", "mean number of spurious circles per image (default 1.5)"}});
+                  {"--spurious", "N", "mean number of spurious circles per image (default 1.5)"},
+                  {"--image", "", "also render a grey camera image per frame (frame_NNNN.pgm)"}});
   if (!args.ok()) return args.fail();
   const long long seed = args.get_int("--seed", 1);
   const long long count = args.get_int("--count", 10);
   const std::string out = args.get_string("--out");
+  const bool with_image = args.has("--image");
   sim::FlangeSceneParams sp;
   const double sigma = args.get_double("--noise-sigma", 0.02);
   sp.min_depth_m = args.get_double("--min-depth", sp.min_depth_m);
@@ -115,6 +151,15 @@ int main(int argc, char** argv) {
       std::fclose(truth);
       return 1;
     }
+    const std::string pgm = out + "/" + name + ".pgm";
+    if (with_image) {
+      Rng image_rng(static_cast<std::uint64_t>(seed) * 7919u + static_cast<std::uint64_t>(k));
+      if (!write_flange_pgm(pgm, t, int(sp.camera.width), int(sp.camera.height), image_rng)) {
+        std::fprintf(stderr, "simulate_flange: cannot write %s\n", pgm.c_str());
+        std::fclose(truth);
+        return 1;
+      }
+    }
     const sim::FlangeTruth& r = t.flanges[1];
     cli::JsonLine j;
     j.add("file", pcd)
@@ -127,6 +172,7 @@ int main(int argc, char** argv) {
         .add("yaw", t.yaw_rad)
         .add("pitch", t.pitch_rad)
         .add("points", static_cast<unsigned long>(frame.cloud.size()));
+    if (with_image) j.add("image", pgm);
     std::fprintf(truth, "%s\n", j.str().c_str());
   }
   std::fclose(truth);

@@ -164,3 +164,36 @@ TEST_CASE("flange_holes reports bad input", "[tools][flange]") {
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("missing.pcd") != std::string::npos);
 }
+
+TEST_CASE("simulate_flange --image → flange_locate --image (OpenCV front end)", "[tools][flange]") {
+  LIDARLOC_REQUIRE_TOOL("simulate_flange");
+  LIDARLOC_REQUIRE_TOOL("flange_locate");
+  const std::string dir = temp_dir();
+  REQUIRE(run_tool("simulate_flange", "--seed 4 --count 8 --max-angle-deg 20 --image --out " + dir).exit_code == 0);
+  std::ifstream truth(dir + "/truth.jsonl");
+  std::string line;
+  int k = 0, found = 0;
+  while (std::getline(truth, line)) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%04d", k++);
+    const auto r = run_tool("flange_locate", "--calib " + dir + "/calib.yaml --cloud " + dir + name + ".pcd --image " + dir + name + ".pgm");
+    if (r.exit_code == 2) {
+      WARN("skipped: flange_locate was built without the OpenCV image front end");
+      std::system(("rm -rf '" + dir + "'").c_str());
+      return;
+    }
+    REQUIRE(r.exit_code == 0);
+    INFO(r.out);
+    if (r.out.find("\"found\": true") == std::string::npos) continue;
+    ++found;
+    const std::vector<double> c = array_of(r.out, "center"), t = array_of(line, "center");
+    REQUIRE(c.size() == 3);
+    REQUIRE(t.size() == 3);
+    CHECK(std::hypot(c[0] - t[0], c[1] - t[1], c[2] - t[2]) < 0.03);
+  }
+  CHECK(k == 8);
+  CHECK(found >= 6);  // measured: 8/8, worst centre error 17 mm
+  const auto bad = run_tool("flange_locate", "--calib " + dir + "/calib.yaml --cloud " + dir + "/frame_0000.pcd --image " + dir + "/missing.pgm", true);
+  CHECK(bad.exit_code != 0);
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
