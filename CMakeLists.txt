@@ -78,7 +78,9 @@ set_target_properties(lidarloc PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NA
 # it. It is not installed as a target: its header is installed with the others, and a consumer
 # with OpenCV links OpenCV itself (no find_dependency(OpenCV) forced on every consumer).
 option(LIDARLOC_WITH_OPENCV "Build the OpenCV image front end (flange/opencv/) when OpenCV is found" ON)
-if(LIDARLOC_WITH_OPENCV)
+# Not when cross-compiling: the toolchains search packages on the host too (header-only deps), and
+# the host's OpenCV config would hand an aarch64 build x86-64 libraries.
+if(LIDARLOC_WITH_OPENCV AND NOT CMAKE_CROSSCOMPILING)
   find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs)
 endif()
 if(LIDARLOC_WITH_OPENCV AND OpenCV_FOUND)
