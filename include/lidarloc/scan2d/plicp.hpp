@@ -41,6 +41,7 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 #include "lidarloc/scan2d/detail/constrained_solver.hpp"
 #include "lidarloc/scan2d/laser_scan.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
@@ -721,9 +722,8 @@ class PlicpMatcher {
     const double sigma2 = params_.range_sigma_m * params_.range_sigma_m;
     res.covariance = sigma2 * Hinv * G * Hinv;
     const Eigen::Matrix2d Ht = H.topLeftCorner<2, 2>();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> et(Ht, Eigen::EigenvaluesOnly);
-    const Eigen::Vector2d tev = et.eigenvalues();
-    res.translation_conditioning = tev(1) > 0 ? std::max(0.0, tev(0)) / tev(1) : 0.0;
+    const Eigen::Vector2d tev = symmetric_eigen2<double>(Ht).values;  // λ1 ≥ λ2
+    res.translation_conditioning = tev(0) > 0 ? std::max(0.0, tev(1)) / tev(0) : 0.0;
   }
 
   PlicpParams params_;
