@@ -27,7 +27,7 @@ echo "-- 3. core test suites for aarch64 under qemu-user"
 core_tests=(core filters search segmentation geometry estimation sensor beacon no_exceptions)
 cmake -S "$src" -B "$work" -DCMAKE_TOOLCHAIN_FILE="$src/cmake/toolchains/aarch64-linux-gnu.cmake" \
   -DLIDARLOC_WERROR=ON -DLIDARLOC_BUILD_BENCHMARKS=OFF -DLIDARLOC_BUILD_EXAMPLES=OFF \
-  -DLIDARLOC_HEADER_CHECK=OFF >/dev/null
+  -DLIDARLOC_HEADER_CHECK=OFF -DLIDARLOC_UNITY_BUILD=ON >/dev/null
 targets=()
 for t in "${core_tests[@]}"; do targets+=(--target "test_$t"); done
 cmake --build "$work" -j"$(nproc)" "${targets[@]}"

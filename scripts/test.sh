@@ -2,15 +2,16 @@
 # Builds lidarloc with warnings as errors and runs the whole test suite.
 #   scripts/test.sh [BUILD_DIR]     (default: build)
 # Environment: CXX selects the compiler; LIDARLOC_SANITIZE=1 builds with ASan + UBSan;
-# LIDARLOC_UNITY=1 unity-builds the test suites;
+# LIDARLOC_UNITY=0 builds the test files one by one (default 1: unity batches);
 # LIDARLOC_EXTRA_CMAKE adds cache options (CI uses it to skip work another stage already does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${1:-build}
-# LIDARLOC_UNITY=1: unity batches of the test files (CMakeLists.txt, LIDARLOC_UNITY_BUILD); CI's
-# clang++ stages use it (measured: 77 s instead of 132 s CPU for the geometry suite under ASan).
+# Unity batches of the test files by default (CMakeLists.txt, LIDARLOC_UNITY_BUILD): the suite is
+# built three times in CI and batching roughly halves each build (measured: 77 s instead of 132 s
+# CPU for the geometry suite under ASan). LIDARLOC_UNITY=0 checks the files one by one.
 extra=()
-[ "${LIDARLOC_UNITY:-0}" = 1 ] && extra+=(-DLIDARLOC_UNITY_BUILD=ON)
+[ "${LIDARLOC_UNITY:-1}" = 1 ] && extra+=(-DLIDARLOC_UNITY_BUILD=ON)
 if [ "${LIDARLOC_SANITIZE:-0}" = 1 ]; then
   # -O1 -g1 (line tables only): a third of the compile time of -O2 -g under the sanitizers (measured:
   # 50 s vs 139 s CPU for one test file), still fast enough to run. Function names (from the
