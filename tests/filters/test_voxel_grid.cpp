@@ -264,32 +264,3 @@ TEST_CASE("voxel grid: negative coordinates, boundaries and reuse across frames"
   CHECK(a.cloud().x == first.x);
   CHECK(a.cloud().intensity == first.intensity);
 }
-
-TEST_CASE("voxel grid remove_skipped leaves exactly the finite subset entries, in order", "[filters][voxel]") {
-  auto pts = clustered_points<float>(3000, 5.0, 5);
-  for (std::size_t i = 0; i < pts.size(); i += 7) pts[i].x = std::numeric_limits<float>::quiet_NaN();
-  for (std::size_t i = 3; i < pts.size(); i += 13) pts[i].z = std::numeric_limits<float>::infinity();
-  VoxelGridParams p;
-  p.leaf_size_m = 0.03;
-  p.keep_source_indices = true;
-  VoxelGrid<float> vg(p);
-  auto run_case = [&](bool far_point) {
-    if (far_point) pts[1000] = {1e5f, 2.f, 0.5f, 10.f};  // outside the packed key range: general path
-    std::vector<std::uint32_t> subset, expect;
-    for (std::uint32_t i = 0; i < pts.size(); i += 2) {
-      subset.push_back(i);
-      if (std::isfinite(pts[i].x) && std::isfinite(pts[i].y) && std::isfinite(pts[i].z)) expect.push_back(i);
-    }
-    const VoxelGridResult r = vg.downsample(make_point_view(pts), subset);
-    REQUIRE(r.ok());
-    CHECK(r.non_finite_count == subset.size() - expect.size());
-    CHECK(vg.remove_skipped(subset) == expect.size());
-    CHECK(subset == expect);
-    // The binned points are exactly the kept entries.
-    std::size_t binned = 0;
-    for (std::size_t v = 0; v < vg.size(); ++v) binned += vg.source_indices(v).size();
-    CHECK(binned == expect.size());
-  };
-  SECTION("packed path") { run_case(false); }
-  SECTION("general path") { run_case(true); }
-}

@@ -240,29 +240,18 @@ class BeaconDetector {
     if (cloud.empty()) return fail(r, BeaconStatus::empty_input, "the cloud has no points");
     if (!cloud.has_intensity()) return fail(r, BeaconStatus::missing_intensity, "the cloud has no intensity field");
 
-    // 1) intensity threshold filter, optional range limit (which also drops non-finite points).
-    // Without a range limit, non-finite points are left to the voxel grid, which reads every
-    // kept point's x, y, z anyway and skips them; reflective_ is compacted from its record
-    // afterwards (one less pass over scattered coordinates; same kept points, same order).
+    // 1) intensity threshold filter (non-finite points dropped), optional range limit.
     IntensityFilterParams fp;
     fp.min_intensity = params_.min_intensity;
-    const bool range_limited = params_.max_range_m > 0;
-    fp.drop_non_finite = range_limited;
     intensity_filter(cloud, fp, reflective_);
-    if (range_limited) limit_range(cloud);
+    if (params_.max_range_m > 0) limit_range(cloud);
+    r.reflective_points = reflective_.size();
     const double t1 = now();
     r.times.filter_s = t1 - t0;
+    if (reflective_.empty()) return finish(r, t0, BeaconStatus::no_reflective_points, "no returns at or above min_intensity");
 
     // 2) voxel grid.
-    if (!reflective_.empty()) {
-      const VoxelGridResult vr = voxel_.downsample(cloud, IndexSpan(reflective_));
-      if (!range_limited) {
-        if (vr.ok()) voxel_.remove_skipped(reflective_);
-        else reflective_.resize(detail::compact_finite(cloud, reflective_.data(), reflective_.size()));
-      }
-    }
-    r.reflective_points = reflective_.size();
-    if (reflective_.empty()) return finish(r, t0, BeaconStatus::no_reflective_points, "no returns at or above min_intensity");
+    voxel_.downsample(cloud, IndexSpan(reflective_));
     const PointView voxels = voxel_.cloud().view();
     r.voxels = voxels.size();
     const double t2 = now();

@@ -136,20 +136,6 @@ class VoxelGrid {
     LIDARLOC_ASSERT(v + 1 < source_offsets_.size(), "voxel index out of range");
     return {source_indices_.data() + source_offsets_[v], source_offsets_[v + 1] - source_offsets_[v]};
   }
-  /// Removes from `subset` — the index list the last downsample(v, subset) was given, unchanged —
-  /// the entries it skipped as non-finite, in place and in order; returns the new size. Lets a
-  /// caller hand the grid an unchecked subset (the grid reads x, y, z anyway) and still know which
-  /// points it binned, without a separate finiteness pass over the cloud.
-  std::size_t remove_skipped(std::vector<std::uint32_t>& subset) const {
-    LIDARLOC_ASSERT(subset.size() <= point_cell_.size(), "remove_skipped() needs the last downsample's subset");
-    std::size_t m = 0;
-    for (std::size_t k = 0; k < subset.size(); ++k) {
-      subset[m] = subset[k];
-      m += point_cell_[k] != kNone ? 1u : 0u;
-    }
-    subset.resize(m);
-    return m;
-  }
   /// All source indices, voxel after voxel, and the offsets (size() + 1 of them) delimiting them.
   IndexSpan all_source_indices() const { return {source_indices_.data(), source_indices_.size()}; }
   Span<const std::uint32_t> source_offsets() const { return {source_offsets_.data(), source_offsets_.size()}; }
@@ -215,71 +201,52 @@ class VoxelGrid {
   }
 
   // Accessors are taken by value so that their pointers and strides live in registers.
-  // Two phases per block of kKeyBlock points: (1) keys of the block, each slot prefetched, so the
-  // table's cache misses overlap; (2) probes and sums in input order (the points' x, y, z are in
-  // L1 by then). Same grouping and first-occurrence order as one point at a time.
   template <typename Acc, typename In, typename Ids>
   Pass packed_loop(const Acc acc, const In in, const Ids ids, const double inv_leaf, std::size_t& non_finite) {
     using Table = detail::PackedVoxelKey;
     constexpr double kLimit = double(Table::kHalf);
-    constexpr std::size_t kKeyBlock = 32;
-    constexpr std::uint64_t kSkip = ~std::uint64_t(0);  // no packed key has all 64 bits set
     Cell* const cells = cells_.data();
     std::uint32_t* const point_cell = point_cell_.data();
-    const detail::PackedKeyTable::FrameProbe table = packed_table_.probe();
+    detail::PackedKeyTable& table = packed_table_;
     std::uint32_t num_cells = 0;
     std::size_t bad = 0;
-    std::uint64_t last_key = kSkip;
+    std::uint64_t last_key = ~std::uint64_t(0);  // no packed key has all 64 bits set
     std::uint32_t last_id = kNone;
     const std::size_t n = ids.size();
-    std::uint64_t keys[kKeyBlock];
-    for (std::size_t b = 0; b < n; b += kKeyBlock) {
-      const std::size_t m = n - b < kKeyBlock ? n - b : kKeyBlock;
-      for (std::size_t j = 0; j < m; ++j) {
-        const auto p = acc.template operator[]<double>(ids[b + j]);
-        const double qx = p.x() * inv_leaf, qy = p.y() * inv_leaf, qz = p.z() * inv_leaf;
-        // One test catches NaN/inf points and those outside the packed range.
-        if ((int(std::abs(qx) < kLimit) & int(std::abs(qy) < kLimit) & int(std::abs(qz) < kLimit)) == 0) {
-          if (detail::finite3(p.x(), p.y(), p.z())) {
-            num_cells_ = num_cells;  // the general path redoes the whole frame
-            non_finite = bad;
-            return Pass::needs_general;
-          }
-          keys[j] = kSkip;
-          continue;
+    Pass pass = Pass::done;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t idx = ids[k];
+      const auto p = acc.template operator[]<double>(idx);
+      const double qx = p.x() * inv_leaf, qy = p.y() * inv_leaf, qz = p.z() * inv_leaf;
+      // One test catches NaN/inf points and those outside the packed range.
+      if ((int(std::abs(qx) < kLimit) & int(std::abs(qy) < kLimit) & int(std::abs(qz) < kLimit)) == 0) {
+        if (detail::finite3(p.x(), p.y(), p.z())) {
+          pass = Pass::needs_general;
+          break;
         }
-        keys[j] = Table::pack(floor_i(qx), floor_i(qy), floor_i(qz));
-        table.prefetch(keys[j]);
+        point_cell[k] = kNone;
+        ++bad;
+        continue;
       }
-      for (std::size_t j = 0; j < m; ++j) {
-        const std::size_t k = b + j;
-        const std::uint64_t key = keys[j];
-        if (key == kSkip) {
-          point_cell[k] = kNone;
-          ++bad;
-          continue;
-        }
-        // Scan order puts consecutive returns of a ring in the same voxel more often than not at
-        // close range: reuse the previous point's voxel without probing the table.
-        if (key != last_key) {
-          last_id = table.find_or_insert(key, num_cells);
-          if (last_id == num_cells) cells[num_cells++] = Cell{};
-          last_key = key;
-        }
-        const std::uint32_t idx = ids[k];
-        const auto p = acc.template operator[]<double>(idx);
-        Cell& c = cells[last_id];
-        c.sx += p.x();
-        c.sy += p.y();
-        c.sz += p.z();
-        c.si += static_cast<double>(in[idx]);
-        ++c.count;
-        point_cell[k] = last_id;
+      const std::uint64_t key = Table::pack(floor_i(qx), floor_i(qy), floor_i(qz));
+      // Scan order puts consecutive returns of a ring in the same voxel more often than not at
+      // close range: reuse the previous point's voxel without probing the table.
+      if (key != last_key) {
+        last_id = table.find_or_insert(key, num_cells);
+        if (last_id == num_cells) cells[num_cells++] = Cell{};
+        last_key = key;
       }
+      Cell& c = cells[last_id];
+      c.sx += p.x();
+      c.sy += p.y();
+      c.sz += p.z();
+      c.si += static_cast<double>(in[idx]);
+      ++c.count;
+      point_cell[k] = last_id;
     }
     num_cells_ = num_cells;
     non_finite = bad;
-    return Pass::done;
+    return pass;
   }
 
   /// General path: keys are the doubles floor(p / leaf) themselves (any finite extent). Rare,

@@ -75,11 +75,6 @@ class PackedKeyTable {
     }
   }
 
-  /// This frame's table state by value, for hot loops: the compiler keeps it in registers instead
-  /// of reloading it after every store that might alias it. Valid until the next begin_frame().
-  class FrameProbe;
-  inline FrameProbe probe();
-
   /// Id of `key`, or kAbsent.
   LIDARLOC_ALWAYS_INLINE std::uint32_t find(std::uint64_t key) const {
     std::size_t s = slot_of(key);
@@ -107,46 +102,5 @@ class PackedKeyTable {
   unsigned shift_ = 60;
   std::size_t mask_ = 15;
 };
-
-/// find_or_insert and prefetch of PackedKeyTable over a copy of its frame state (same results).
-class PackedKeyTable::FrameProbe {
- public:
-  explicit FrameProbe(PackedKeyTable& t) : slots_(t.slots_.data()), gen_(t.gen_), shift_(t.shift_), mask_(t.mask_) {}
-
-  LIDARLOC_ALWAYS_INLINE void prefetch(std::uint64_t key) const {
-#if defined(__GNUC__) || defined(__clang__)
-    __builtin_prefetch(slots_ + slot_of(key), 1);
-#else
-    (void)key;
-#endif
-  }
-
-  LIDARLOC_ALWAYS_INLINE std::uint32_t find_or_insert(std::uint64_t key, std::uint32_t fresh) const {
-    std::size_t s = slot_of(key);
-    for (;;) {
-      Slot& e = slots_[s];
-      if (e.stamp != gen_) {
-        e.key = key;
-        e.stamp = gen_;
-        e.id = fresh;
-        return fresh;
-      }
-      if (e.key == key) return e.id;
-      s = (s + 1) & mask_;
-    }
-  }
-
- private:
-  LIDARLOC_ALWAYS_INLINE std::size_t slot_of(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift_);  // as PackedKeyTable
-  }
-
-  Slot* slots_;
-  std::uint32_t gen_;
-  unsigned shift_;
-  std::size_t mask_;
-};
-
-inline PackedKeyTable::FrameProbe PackedKeyTable::probe() { return FrameProbe(*this); }
 
 }  // namespace lidarloc::detail
