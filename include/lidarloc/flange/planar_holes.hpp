@@ -308,7 +308,10 @@ class PlanarHoleFinder {
       inliers_.swap(refined_);
     }
     Scalar ss = 0;
-    for (const std::uint32_t i : inliers_) ss += res.plane.signed_distance(view.point<Scalar>(i)) * res.plane.signed_distance(view.point<Scalar>(i));
+    for (const std::uint32_t i : inliers_) {
+      const Scalar d = res.plane.signed_distance(view.point<Scalar>(i));
+      ss += d * d;
+    }
     res.plane_inliers = inliers_.size();
     res.plane_rms = inliers_.empty() ? Scalar(0) : std::sqrt(ss / Scalar(inliers_.size()));
   }
