@@ -5,3 +5,4 @@
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/io/velodyne.hpp"  // VLP-16 packets (decoder, rotation assembler)
 #include "lidarloc/io/carmen.hpp"     // CARMEN logs (FLASER, ROBOTLASER1, ODOM)
+#include "lidarloc/io/pnm.hpp"       // PGM / PPM images (P2, P3, P5, P6)
