@@ -12,3 +12,5 @@
 #include "lidarloc/sim/kidnap_scenario.hpp"      // kidnapped-robot trials (reloc)
 #include "lidarloc/sim/arena.hpp"                // MBZIRC-like brick arena (bricks)
 #include "lidarloc/sim/flange_scenes.hpp"        // two-flange LiDAR + camera rig (flange)
+#include "lidarloc/sim/camera_renderer.hpp"  // RGB images by ray casting a Scene
+#include "lidarloc/sim/arena_camera.hpp"     // the arena robot's camera and surface colours
