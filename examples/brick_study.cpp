@@ -4,6 +4,10 @@
 //
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
 //               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
+//               [--colour [--camera-yaw-deg D] [--no-partial] [--no-reject-mismatch] [--no-reject-not-paint]]
+//
+// --colour: the colour path (bricks/colour_segments.hpp): every frame also gets the arena camera's
+// image (sim/arena_camera.hpp, rendered in memory as simulate_arena --images does, same seeds).
 //
 // Definitions (per frame, all frames of all seeds):
 //  - line segmentation, class c: a classified segment is true when the majority of its points hit
@@ -38,6 +42,8 @@
 #include "common/cli.hpp"
 #include "lidarloc/bricks/pipeline.hpp"
 #include "lidarloc/sim/arena.hpp"
+#include "lidarloc/sim/arena_camera.hpp"
+#include "lidarloc/sim/camera_renderer.hpp"
 #include "lidarloc/sim/lidar_simulator.hpp"
 
 using namespace lidarloc;
@@ -54,6 +60,8 @@ struct Counts {
   std::size_t wall_frames = 0, wall_good = 0, wall_flipped = 0, wall_seen_frames = 0;
   std::vector<double> wall_final_pos, wall_final_deg;
   std::vector<double> final_pos, final_deg, em_final_pos, em_final_deg, ransac_pos, ransac_deg;
+  std::size_t colour_frames = 0, colour_confirmed = 0, colour_mismatch = 0, colour_not_paint = 0, colour_partial = 0,
+              colour_uncoloured = 0, colour_splits = 0;
 };
 
 double pct(std::size_t a, std::size_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; }
@@ -79,7 +87,12 @@ int main(int argc, char** argv) {
                   {"--pattern-gate", "M", "gate distance to the predicted pile centre (m, default 0.5)"},
                   {"--pile-history", "N", "pile detector on the segments of the last N frames (default 3; 1: this frame only)"},
                   {"--fixed-z", "", "the thesis's ground filter (z < -0.4 m in the sensor frame)"},
-                  {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"}});
+                  {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"},
+                  {"--colour", "", "the colour path: a camera image per frame (sim/arena_camera.hpp)"},
+                  {"--camera-yaw-deg", "D", "camera azimuth on the robot (deg, default 90: looking left)"},
+                  {"--no-partial", "", "colour path: no partial faces assigned by colour"},
+                  {"--no-reject-mismatch", "", "colour path: keep pieces whose length class disagrees with their paint"},
+                  {"--no-reject-not-paint", "", "colour path: keep brick-length pieces of no paint colour"}});
   if (!args.ok()) return args.fail();
   const long long seeds = args.get_int("--seeds", 10), first = args.get_int("--first-seed", 1);
   const long long frames = args.get_int("--frames", 200);
@@ -109,7 +122,19 @@ int main(int argc, char** argv) {
       pp.require_dominant_colour = false;
       pp.pattern_gate_m = 0.0;
     }
+    const bool colour = args.has("--colour");
+    pp.colour.assign_partial = !args.has("--no-partial");
+    pp.colour.reject_mismatch = !args.has("--no-reject-mismatch");
+    pp.colour.reject_not_paint = !args.has("--no-reject-not-paint");
     BrickPipeline<float> pipe(pp);
+    const PinholeCamera<double> camera = sim::arena_camera();
+    const Rigid3d T_cam_lidar = sim::arena_T_cam_lidar(deg_to_rad(args.get_double("--camera-yaw-deg", 90.0)));
+    const Rigid3d T_lidar_cam = T_cam_lidar.inverse();
+    if (colour) pipe.set_camera(camera, T_cam_lidar);
+    const std::vector<Rgb8> albedo = colour ? sim::arena_albedo(arena) : std::vector<Rgb8>{};
+    sim::CameraRenderer renderer;
+    Rng image_rng(ap.seed ^ 0x63616d657261ULL);  // simulate_arena's camera stream
+    Image image;
     sim::LidarFrame<float> f;
     const Pose2d G = arena.T_map_pattern();
     BrickFrameResult r;
@@ -117,7 +142,19 @@ int main(int argc, char** argv) {
       arena.set_frame(k);
       const Rigid3d& T = arena.sensor_pose(k);
       lidar.simulate(arena.scene(), T, rng, f);
-      r = pipe.process(f.cloud.view(), T);
+      if (colour) {
+        renderer.render(arena.scene(), Span<const Rgb8>(albedo.data(), albedo.size()), camera, T * T_lidar_cam, {}, image_rng, image);
+        r = pipe.process(f.cloud.view(), T, &image);
+        n.colour_frames += r.colour_used;
+        n.colour_confirmed += r.colour_confirmed;
+        n.colour_mismatch += r.colour_rejected_mismatch;
+        n.colour_not_paint += r.colour_rejected_not_paint;
+        n.colour_partial += r.colour_partial;
+        n.colour_uncoloured += r.colour_uncoloured;
+        n.colour_splits += r.colour_split_segments;
+      } else {
+        r = pipe.process(f.cloud.view(), T);
+      }
       ++n.frames;
       const Eigen::Vector2d sxy = T.translation().head<2>();
       // Line segments: truth of every segment.
@@ -260,6 +297,11 @@ int main(int argc, char** argv) {
   }
   std::printf("brick_study: %lld runs x %lld frames (seeds %lld..%lld)%s%s\n\n", seeds, frames, first, first + seeds - 1,
               args.has("--fixed-z") ? ", fixed-z ground" : "", args.has("--thesis-lines") ? ", thesis line segmentation" : "");
+  if (args.has("--colour"))
+    std::printf("Colour path in %zu of %zu frames: brick-length pieces confirmed %zu, rejected (other paint) %zu, rejected (no paint) "
+                "%zu, without colour %zu; partial faces assigned %zu; segments split by colour %zu.\n\n",
+                n.colour_frames, n.frames, n.colour_confirmed, n.colour_mismatch, n.colour_not_paint, n.colour_uncoloured,
+                n.colour_partial, n.colour_splits);
   std::printf("| line segments | true | false | precision | recall | thesis precision (Table 4.2) |\n|---|---|---|---|---|---|\n");
   const char* thesis_seg[] = {"71.3 %", "75.0 %", "27.5 %", "61.5 %", "96.2 %"};
   for (std::size_t c = 0; c < kBrickClassCount; ++c)

@@ -31,6 +31,7 @@
 #include <Eigen/Geometry>
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/bricks/classify.hpp"
+#include "lidarloc/bricks/colour_segments.hpp"
 #include "lidarloc/bricks/ground_filter.hpp"
 #include "lidarloc/bricks/pattern_ransac.hpp"
 #include "lidarloc/bricks/symbolic_map.hpp"
@@ -129,6 +130,9 @@ struct BrickPipelineParams {
   /// long straight structures elsewhere (the arena's fence, a row of trunks) give single ones.
   double wall_min_cluster_confidence = 0.5;
   std::uint32_t pattern_every_n_frames = 1;  ///< EM pattern fit period (deterministic: §4.3)
+  /// The colour path (§3.6, Algorithm 6; colour_segments.hpp): used only in frames given an
+  /// image, with a camera set (BrickPipeline::set_camera).
+  BrickColourParams colour{};
 
   /// The thesis's values (Table 4.1) with the arena bounds set on the map and the pile detector.
   static BrickPipelineParams with_arena(double min_x, double max_x, double min_y, double max_y) {
@@ -160,6 +164,7 @@ struct BrickPipelineParams {
     if (pattern_every_n_frames < 1) return "BrickPipelineParams::pattern_every_n_frames must be >= 1";
     if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams::pile_history_frames must be in [1, 1000]";
     if (!(wall_min_cluster_confidence >= 0.0)) return "BrickPipelineParams::wall_min_cluster_confidence must be >= 0";
+    if (const char* w = colour.invalid_reason()) return w;
     if (wall_direction_memory < 1 || wall_direction_memory > 100000)
       return "BrickPipelineParams::wall_direction_memory must be in [1, 100000]";
     return nullptr;
@@ -240,6 +245,14 @@ struct BrickFrameResult {
   BrickPatternEstimate wall;
   std::uint32_t wall_votes_for = 0, wall_votes_against = 0;
   std::size_t map_objects = 0;
+  /// The colour path (frames given an image): whether it ran, else why not ("" when no image was
+  /// given), the points coloured, and what the colour did to the pieces of the segments.
+  bool colour_used = false;
+  const char* colour_reason = "";
+  std::size_t coloured_points = 0;
+  std::size_t colour_split_segments = 0;  ///< segments cut into several colour pieces
+  std::size_t colour_confirmed = 0, colour_rejected_mismatch = 0, colour_rejected_not_paint = 0, colour_partial = 0;
+  std::size_t colour_uncoloured = 0;      ///< brick-length pieces without colour (LiDAR-only decision)
   bool ok() const { return status == BrickPipelineStatus::ok; }
 };
 
@@ -273,8 +286,19 @@ class BrickPipeline {
   }
   const BrickPipelineParams& params() const { return params_; }
 
+  /// The camera of the colour path: intrinsics and LiDAR → camera extrinsics (p_cam = R p_lidar
+  /// + t). An invalid camera is reported here and frames then fall back to LiDAR only.
+  Status set_camera(const PinholeCamera<double>& camera, const Rigid3d& T_cam_lidar) {
+    return colour_.set_camera(camera, T_cam_lidar);
+  }
+
   /// One frame: `view` in the sensor frame, T_map_sensor the sensor's pose.
-  BrickFrameResult process(const PointView& view, const Rigid3d& T_map_sensor) {
+  BrickFrameResult process(const PointView& view, const Rigid3d& T_map_sensor) { return process(view, T_map_sensor, nullptr); }
+
+  /// One frame with the camera image taken with it (the colour path, §3.6); nullptr or a frame
+  /// the camera cannot colour (no camera set, another image size): LiDAR only, with the reason in
+  /// BrickFrameResult::colour_reason.
+  BrickFrameResult process(const PointView& view, const Rigid3d& T_map_sensor, const Image* image) {
     BrickFrameResult r;
     r.frame = frame_++;
     segments_.clear();
@@ -314,6 +338,14 @@ class BrickPipeline {
       lines_.clear();
     }
     r.line_segments = lines_.segments().size();
+    colour_frame_ = false;
+    if (image) {
+      const char* why = colour_.colour_points(view, IndexSpan(keep_.data(), keep_.size()), *image, params_.colour);
+      colour_frame_ = why == nullptr;
+      r.colour_used = colour_frame_;
+      r.colour_reason = why ? why : "";
+      r.coloured_points = colour_.coloured_points();
+    }
     collect_tall(view, T_map_sensor);
     classify(view, T_map_sensor, r);
     detect_piles(r);
@@ -438,6 +470,74 @@ class BrickPipeline {
     return std::abs(sc / nc - so / no);
   }
 
+  /// The colour path's classification of segment k (colour_segments.hpp, the rules there): its
+  /// colour pieces, each classified by its length and then confirmed, rejected or assigned by its
+  /// colour; the pipeline's segment tests as in classify().
+  void classify_coloured(const PointView& view, const Rigid3d& T, std::uint32_t k, double h, BrickFrameResult& r) {
+    const Segment& s = lines_.segments()[k];
+    const BrickColourParams& cp = params_.colour;
+    const auto& pieces = colour_.pieces(view, lines_.points(s), cp);
+    if (pieces.size() > 1) ++r.colour_split_segments;
+    for (const auto& piece : pieces) {
+      BrickClassification c = classify_segment(piece.length_m, piece.count, double(s.rms_m), h, params_.classify);
+      if (piece.has_colour && c.cls == BrickClass::none && c.rejection == BrickRejection::no_length_match && cp.assign_partial &&
+          is_brick_colour(piece.colour) && c.length_m >= cp.partial_min_length_m &&
+          c.length_m <= params_.classify.length_m[index_of(piece.colour)] + params_.classify.max_err_m[index_of(piece.colour)] &&
+          h >= params_.classify.brick_min_height_m && h <= params_.classify.brick_max_height_m) {
+        c.cls = piece.colour;  // a partial face of a brick of this paint
+        c.rejection = BrickRejection::accepted;
+        ++r.colour_partial;
+      } else if (is_brick_colour(c.cls)) {
+        if (!piece.has_colour) {
+          ++r.colour_uncoloured;
+        } else if (piece.colour == c.cls) {
+          ++r.colour_confirmed;
+        } else if (piece.colour == BrickClass::none) {
+          if (cp.reject_not_paint) {
+            ++r.colour_rejected_not_paint;
+            continue;
+          }
+        } else if (cp.reject_mismatch) {
+          ++r.colour_rejected_mismatch;
+          continue;
+        }
+      }
+      if (c.cls == BrickClass::none) continue;
+      BrickSegment b;
+      b.a = T * piece.a.template cast<double>();
+      b.b = T * piece.b.template cast<double>();
+      if (is_brick_colour(c.cls)) {
+        const Scalar mx = Scalar(0.5) * (piece.a.x() + piece.b.x()), my = Scalar(0.5) * (piece.a.y() + piece.b.y());
+        if (double(std::sqrt(mx * mx + my * my)) > params_.max_brick_range_m) {
+          ++r.rejected_range;
+          continue;
+        }
+        // Bulge and occlusion look at the whole segment (its arc, its ends): for its only piece.
+        if (pieces.size() == 1 && params_.max_bulge_m > 0.0 && bulge(view, s) > params_.max_bulge_m) {
+          ++r.rejected_bulge;
+          continue;
+        }
+        if (pieces.size() == 1 && params_.occlusion_margin_m > 0.0 && occluded(view, s)) {
+          ++r.rejected_occluded;
+          continue;
+        }
+        if (blocked(b.a, b.b)) {
+          ++r.rejected_clearance;
+          continue;
+        }
+      }
+      b.mid = 0.5 * (b.a.template head<2>() + b.b.template head<2>());
+      b.length_m = c.length_m;
+      b.height_m = h;
+      b.cls = c.cls;
+      b.layer = c.layer;
+      b.segment = k;
+      segments_.push_back(b);
+      ++r.per_class[index_of(c.cls)];
+      map_.insert(std::uint8_t(c.cls), b.mid, h, params_.segment_confidence, r.frame);
+    }
+  }
+
   void classify(const PointView& view, const Rigid3d& T, BrickFrameResult& r) {
     const auto& heights = ground_.heights();
     const auto& segs = lines_.segments();
@@ -446,6 +546,10 @@ class BrickPipeline {
       double hsum = 0.0;
       for (const std::uint32_t i : lines_.points(s)) hsum += double(heights[i]);
       const double h = hsum / double(s.count);
+      if (colour_frame_) {
+        classify_coloured(view, T, k, h, r);
+        continue;
+      }
       const BrickClassification c =
           classify_segment(double(s.length_m), s.count, double(s.rms_m), h, params_.classify);
       if (c.cls == BrickClass::none) continue;
@@ -745,6 +849,8 @@ class BrickPipeline {
   BrickPatternEstimate em_est_, ransac_est_, current_;
   std::uint32_t frame_ = 0;
   std::vector<std::uint32_t> keep_, pile_src_, em_type_;
+  BrickColourStage<Scalar> colour_;
+  bool colour_frame_ = false;
   std::vector<std::uint64_t> tall_;
   std::vector<std::uint32_t> ring_pos_;
   /// A brick segment of a recent frame (the pile detector's evidence).
