@@ -1,7 +1,7 @@
 // brick_detect — the brick pipeline (bricks/pipeline.hpp) over a sequence of LiDAR frames.
 //
 //   brick_detect --poses POSES.txt [--arena MINX,MAXX,MINY,MAXY] [--sensor-height H]
-//                [--no-ransac] [--no-em] FILE.pcd...
+//                [--no-ransac] [--no-em] [--camera CAMERA_FILE --images IMAGES.txt] FILE.pcd...
 //
 // POSES.txt: one line per frame, `file x y z roll pitch yaw` (the sensor in the map frame; m,
 // rad); a frame is matched by its path as given, else by its file name. Blank lines and lines
@@ -14,6 +14,16 @@
 //    "pattern_em": … or null, "wall": {"x", "y", "phi", "confidence", "source": "em"} or null
 //    (the UAV wall's pattern, wall_segments_pattern_frame()), "ransac": status, "map_objects"}
 // A frame that cannot be read or has no pose: {"file", "error"}; the exit code is then 1.
+//
+// Colour (paper 002 §3.6; bricks/colour_segments.hpp), only with both --camera and --images:
+// CAMERA_FILE is flange_locate's calibration format (flange/calibration.hpp: fx fy cx cy width
+// height k1 k2 p1 p2 [k3] R t, flange_* keys present but unused; simulate_arena --images writes
+// one), IMAGES.txt one line per frame `pcd_file image_file` (PGM/PPM; a relative image path is
+// relative to IMAGES.txt's folder; the frame matched like POSES.txt; blank and # lines skipped).
+// Each frame's line then also has "colour": true when the colour path ran, else false with
+// "colour_reason" (no image listed, the image cannot be read, another size than the camera's) —
+// the frame is then processed LiDAR-only; "coloured_points". Without the two flags the output is
+// exactly the LiDAR-only contract above.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -25,7 +35,9 @@
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
 #include "lidarloc/bricks/pipeline.hpp"
+#include "lidarloc/flange/calibration.hpp"
 #include "lidarloc/io/pcd.hpp"
+#include "lidarloc/io/pnm.hpp"
 
 using namespace lidarloc;
 
@@ -79,6 +91,39 @@ bool load_poses(const std::string& path, std::map<std::string, Rigid3d>& out, st
   return true;
 }
 
+/// Reads IMAGES.txt (`pcd_file image_file` per line); false with "file:line: cause".
+bool load_images(const std::string& path, std::map<std::string, std::string>& out, std::string& error) {
+  std::ifstream in(path);
+  if (!in) {
+    error = path + ": cannot open";
+    return false;
+  }
+  const auto slash = path.find_last_of('/');
+  const std::string folder = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream ss(line);
+    std::string pcd, image, extra;
+    ss >> pcd >> image >> extra;
+    if (image.empty() || !extra.empty()) {
+      error = path + ":" + std::to_string(n) + ": expected `pcd_file image_file`";
+      return false;
+    }
+    const std::string full = image[0] == '/' ? image : folder + image;
+    out[pcd] = full;
+    out.emplace(base_name(pcd), full);
+  }
+  if (out.empty()) {
+    error = path + ": no images";
+    return false;
+  }
+  return true;
+}
+
 std::string pattern_json(const BrickPatternEstimate& e) {
   if (!e.valid()) return "null";
   cli::JsonLine j;
@@ -99,7 +144,9 @@ int main(int argc, char** argv) {
                   {"--arena", "MINX,MAXX,MINY,MAXY", "arena bounds in the map frame (m, default -30,30,-20,20)"},
                   {"--sensor-height", "H", "sensor above the ground under the robot (m, default 0.45)"},
                   {"--no-ransac", "", "skip the RANSAC brick fit"},
-                  {"--no-em", "", "skip the EM pattern fit"}});
+                  {"--no-em", "", "skip the EM pattern fit"},
+                  {"--camera", "CAMERA_FILE", "camera intrinsics + LiDAR->camera extrinsics (flange_locate's calibration format)"},
+                  {"--images", "IMAGES.txt", "per frame: pcd_file image_file (PGM/PPM); with --camera: the colour path"}});
   if (!args.ok()) return args.fail();
   double bounds[4] = {-30, 30, -20, 20};
   if (args.has("--arena")) {
@@ -117,9 +164,33 @@ int main(int argc, char** argv) {
   std::map<std::string, Rigid3d> poses;
   std::string pose_error;
   if (args.ok() && !load_poses(args.get_string("--poses"), poses, pose_error)) args.set_error(pose_error);
+  const bool colour = args.has("--camera") || args.has("--images");
+  std::map<std::string, std::string> images;
+  FlangeCalibration calib;
+  if (args.ok() && colour) {
+    if (!args.has("--camera") || !args.has("--images")) {
+      args.set_error("--camera and --images go together");
+    } else {
+      const Result<FlangeCalibration> c = read_flange_calibration(args.get_string("--camera"));
+      std::string image_error;
+      if (!c.ok())
+        args.set_error(c.status().message());
+      else
+        calib = c.value();
+      if (args.ok() && !load_images(args.get_string("--images"), images, image_error)) args.set_error(image_error);
+    }
+  }
   if (!args.ok()) return args.fail();
 
   BrickPipeline<float> pipe(p);
+  if (colour) {
+    if (Status s = pipe.set_camera(calib.camera, calib.T_cam_lidar); !s.ok()) {
+      std::fprintf(stderr, "brick_detect: %s: %s\n", args.get_string("--camera").c_str(), s.message().c_str());
+      return 2;
+    }
+  }
+  Image image;
+  std::string colour_reason;
   PcdReader reader;
   PointCloudf cloud;
   int rc = 0;
@@ -141,8 +212,20 @@ int main(int argc, char** argv) {
       rc = 1;
       continue;
     }
+    const Image* frame_image = nullptr;
+    if (colour) {
+      auto im = images.find(file);
+      if (im == images.end()) im = images.find(base_name(file));
+      if (im == images.end()) {
+        colour_reason = "no image listed for this file in " + args.get_string("--images");
+      } else if (const Status s = read_pnm(im->second, image); !s.ok()) {
+        colour_reason = "cannot read the image: " + s.message();
+      } else {
+        frame_image = &image;
+      }
+    }
     const double t0 = steady_seconds();
-    const BrickFrameResult r = pipe.process(cloud.view(), it->second);
+    const BrickFrameResult r = pipe.process(cloud.view(), it->second, frame_image);
     const double ms = (steady_seconds() - t0) * 1e3;
     j.add("frame", static_cast<unsigned>(r.frame)).add("ms", ms);
     j.add("points", static_cast<unsigned long>(r.points)).add("ground_points", static_cast<unsigned long>(r.ground_points));
@@ -180,6 +263,11 @@ int main(int argc, char** argv) {
     j.add_raw("wall", pattern_json(r.wall));
     j.add("ransac", to_string(r.ransac));
     j.add("map_objects", static_cast<unsigned long>(r.map_objects));
+    if (colour) {
+      j.add("colour", r.colour_used);
+      if (!r.colour_used) j.add("colour_reason", frame_image ? std::string(r.colour_reason) : colour_reason);
+      j.add("coloured_points", static_cast<unsigned long>(r.coloured_points));
+    }
     std::puts(j.str().c_str());
   }
   return rc;
