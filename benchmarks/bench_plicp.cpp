@@ -100,6 +100,40 @@ void BM_Plicp(benchmark::State& state, IcpMetric metric, bool jump) {
   state.counters["ok_fraction"] = ok / pairs_n;
 }
 
+// Coarse to fine at a fixed stride (PlicpParams::coarse_stride = range(1), coarse_min_points = 1; 1 = off): the same pairs and counters,
+// plus the coarse phase's iterations.
+void BM_PlicpCoarseStride(benchmark::State& state) {
+  const int n = int(state.range(0));
+  const Pairs& P = pairs(n);
+  PlicpParams params;
+  params.coarse_stride = int(state.range(1));
+  params.coarse_min_points = 1;  // the stride as given
+  PlicpMatcher<double> m(params);
+  std::vector<PolarScan<double>> ref(P.ref.size()), sens(P.sens.size());
+  for (std::size_t k = 0; k < P.ref.size(); ++k) {
+    ref[k].assign(P.ref[k]);
+    sens[k].assign(P.sens[k]);
+  }
+  double iters = 0, coarse = 0, err = 0, ok = 0;
+  for (std::size_t k = 0; k < P.ref.size(); ++k) {
+    const auto r = m.match(ref[k], sens[k], Pose2d());
+    iters += r.iterations;
+    coarse += r.coarse_iterations;
+    err += std::hypot(r.T_ref_sens.x - P.truth[k].x, r.T_ref_sens.y - P.truth[k].y);
+    ok += r.ok();
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.match(ref[k], sens[k], Pose2d()).T_ref_sens);
+    k = (k + 1) % P.ref.size();
+  }
+  const double pairs_n = double(P.ref.size());
+  state.counters["iterations"] = iters / pairs_n;
+  state.counters["coarse_iterations"] = coarse / pairs_n;
+  state.counters["error_mm"] = 1e3 * err / pairs_n;
+  state.counters["ok_fraction"] = ok / pairs_n;
+}
+
 void BM_PlicpPairFromLaserScans(benchmark::State& state) {
   // Including the conversion of both LaserScans (jump tables of the reference).
   const Pairs& P = pairs(int(state.range(0)));
@@ -215,6 +249,10 @@ void BM_IntelLog(benchmark::State& state, bool mapping) {
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line, IcpMetric::point_to_line, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line_bruteforce, IcpMetric::point_to_line, false)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_point, IcpMetric::point_to_point, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlicpCoarseStride)
+    ->ArgNames({"beams", "stride"})
+    ->ArgsProduct({{180, 360, 1081}, {1, 2, 3, 4, 6, 8}})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlicpPairFromLaserScans)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlicpFloat)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_CorrespondencesOnePass, jump_tables, true)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);

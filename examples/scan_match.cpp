@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
                   {"--epsilon-xy", "M", "stopping threshold, m (Table 4.1: 1e-6)"},
                   {"--epsilon-theta", "RAD", "stopping threshold, rad (Table 4.1: 1e-6)"},
                   {"--outliers-max-perc", "F", "fraction of correspondences kept (Table 4.1: 0.90)"},
+                  {"--coarse-stride", "K", "PLICP coarse-to-fine: first every K-th point (speed; 1 = off)"},
+                  {"--coarse-min-points", "N", "coarse-to-fine only when the coarse set keeps >= N points (120)"},
+                  {"--coarse-min-conditioning", "F", "use the coarse answer only above this translation conditioning"},
                   {"--max-segment-length", "M", "drop correspondences on longer segments (0 = off)"},
                   {"--point-to-point", "", "classic ICP metric instead of point-to-line"},
                   {"--keyframe-distance", "M", "new keyframe after this translation (default 0.10)"},
@@ -67,6 +70,9 @@ int main(int argc, char** argv) {
   p.plicp.epsilon_xy_m = args.get_double("--epsilon-xy", p.plicp.epsilon_xy_m);
   p.plicp.epsilon_theta_rad = args.get_double("--epsilon-theta", p.plicp.epsilon_theta_rad);
   p.plicp.outliers_max_perc = args.get_double("--outliers-max-perc", p.plicp.outliers_max_perc);
+  p.plicp.coarse_stride = int(args.get_int("--coarse-stride", p.plicp.coarse_stride));
+  p.plicp.coarse_min_points = int(args.get_int("--coarse-min-points", p.plicp.coarse_min_points));
+  p.plicp.coarse_min_conditioning = args.get_double("--coarse-min-conditioning", p.plicp.coarse_min_conditioning);
   p.plicp.max_segment_length_m = args.get_double("--max-segment-length", p.plicp.max_segment_length_m);
   if (args.has("--point-to-point")) p.plicp.metric = IcpMetric::point_to_point;
   p.plicp.compute_covariance = false;

@@ -77,6 +77,20 @@ struct PlicpParams {
   double min_valid_fraction = 0.05;        ///< fail below this fraction of sensor points matched (csm)
   int min_correspondences = 5;             ///< …or below this count
   int sensor_stride = 1;                   ///< use every k-th sensor point (sub-sampling)
+  /// Coarse to fine (speed only): first iterate on every k-th sensor point until that problem
+  /// converges, then on all of them from its answer with the same convergence test, so the answer
+  /// is a full-resolution fixed point. k = min(coarse_stride, points / coarse_min_points); k ≤ 1:
+  /// no coarse phase (Censi's PLICP from the guess). The coarse problem must keep enough points
+  /// for its answer to be a better start than the guess: on the Intel log (180 beams) coarse
+  /// sets of 30–90 points doubled the relation error (docs/algorithms/scan2d.md, "Speed"), so
+  /// with the defaults 180-beam scans run without it, 360 beams at k = 3, 1081 at k = 6.
+  int coarse_stride = 6;
+  int coarse_min_points = 120;
+  /// The coarse answer is used only when its translation is well constrained: λ_min / λ_max of
+  /// the translation block of its last step's normal matrix (Σ n nᵀ) at least this; otherwise the
+  /// full problem starts at the guess (a weakly constrained coarse answer sent one of the 16
+  /// benchmark pairs at 1081 beams into a wrong fixed point, 0.18 m off, at k = 4).
+  double coarse_min_conditioning = 0.25;
   bool compute_covariance = true;
   double range_sigma_m = 0.01;             ///< range noise σ for the covariance (Censi 2007)
 
@@ -98,6 +112,10 @@ struct PlicpParams {
     if (!(min_valid_fraction >= 0 && min_valid_fraction <= 1)) return bad("PlicpParams.min_valid_fraction must be in [0, 1]");
     if (min_correspondences < 3) return bad("PlicpParams.min_correspondences must be >= 3");
     if (sensor_stride < 1) return bad("PlicpParams.sensor_stride must be >= 1");
+    if (coarse_stride < 0 || coarse_stride > 64) return bad("PlicpParams.coarse_stride must be in [0, 64]");
+    if (coarse_min_points < 1) return bad("PlicpParams.coarse_min_points must be >= 1");
+    if (!(coarse_min_conditioning >= 0 && coarse_min_conditioning <= 1))
+      return bad("PlicpParams.coarse_min_conditioning must be in [0, 1]");
     if (!(range_sigma_m > 0)) return bad("PlicpParams.range_sigma_m must be > 0");
     return {};
   }
@@ -129,7 +147,8 @@ struct PlicpResult {
   PlicpStatus status = PlicpStatus::invalid_input;
   const char* reason = "not run";      ///< static text saying why (never allocated)
   Pose2<Scalar> T_ref_sens;            ///< the answer (also set, as last estimate, on failure)
-  int iterations = 0;
+  int iterations = 0;                  ///< full-resolution iterations
+  int coarse_iterations = 0;           ///< iterations of the coarse phase (PlicpParams::coarse_stride)
   int valid_correspondences = 0;       ///< kept after trimming, last iteration
   int candidate_correspondences = 0;   ///< found before doubles/trimming, last iteration
   int sensor_points = 0;               ///< valid sensor points considered
@@ -181,59 +200,36 @@ class PlicpMatcher {
     prepare_(ref, sens);
     res.sensor_points = int(sens_idx_.size());
 
-    Pose2d x_old = T_ref_sens_guess.template cast<double>();
-    Pose2d x_new = x_old;
-    int it = 0;
-    bool converged = false;
-    for (; it < params_.max_iterations; ++it) {
-      project_(sens, x_old);
-      if (!params_.use_jump_tables) find_correspondences_brute_(ref);
-      else if (ref.circular()) find_correspondences_jump_<true>(ref);
-      else find_correspondences_jump_<false>(ref);
-      const int found = count_valid_();
-      res.candidate_correspondences = found;
-      if (too_few_(found)) {
-        res.iterations = it + 1;
-        res.T_ref_sens = x_old.template cast<Scalar>();
-        return fail_(res, PlicpStatus::too_few_correspondences, "too few correspondences before trimming");
-      }
-      if (params_.outliers_remove_doubles) kill_doubles_(ref.size());
-      trim_(ref);
-      const int kept = count_valid_();
-      res.valid_correspondences = kept;
-      if (too_few_(kept)) {
-        res.iterations = it + 1;
-        res.T_ref_sens = x_old.template cast<Scalar>();
-        return fail_(res, PlicpStatus::too_few_correspondences, "too few correspondences after trimming");
-      }
-      if (!solve_(ref, sens, x_old, x_new)) {
-        res.iterations = it + 1;
-        res.T_ref_sens = x_old.template cast<Scalar>();
-        return fail_(res, PlicpStatus::solver_failed, "closed-form step singular or not finite");
-      }
-      const double dxy = std::hypot(x_new.x - x_old.x, x_new.y - x_old.y);
-      const double dth = std::abs(angle_diff(x_new.yaw, x_old.yaw));
-      const std::uint64_t h = hash_correspondences_();
-      bool repeated = false;
-      for (int a = 0; a < it; ++a) repeated = repeated || hashes_[std::size_t(a)] == h;
-      hashes_[std::size_t(it)] = h;
-      x_old = x_new;
-      if ((dxy < params_.epsilon_xy_m && dth < params_.epsilon_theta_rad) ||
-          (repeated && params_.metric == IcpMetric::point_to_line)) {
-        converged = true;
-        ++it;
-        break;
-      }
+    // Coarse to fine: iterate on every coarse_stride-th sensor point until that problem
+    // converges, then on all of them from its answer. The answer is still a fixed point of the
+    // full-resolution iteration (same Table 4.1 convergence test); the coarse phase only buys a
+    // start near it for ≈ 1/coarse_stride of the cost per iteration.
+    Pose2d x = T_ref_sens_guess.template cast<double>();
+    res.coarse_iterations = 0;
+    const std::size_t coarse_step = std::min(std::size_t(std::max(1, params_.coarse_stride)),
+                                             sens_idx_.size() / std::size_t(params_.coarse_min_points));
+    if (coarse_step > 1) {
+      set_active_(coarse_step);
+      Pose2d xc = x;
+      const Phase ph = iterate_(ref, sens, xc, res);
+      res.coarse_iterations = ph.iterations;
+      // A failed or out-of-bounds coarse phase is ignored: the full problem starts at the guess.
+      if (ph.fail == PlicpStatus::converged && within_corrections_(xc, T_ref_sens_guess) &&
+          solver_translation_conditioning_() >= params_.coarse_min_conditioning)
+        x = xc;
+      set_active_(1);
     }
-    res.iterations = std::min(it, params_.max_iterations);
-    res.T_ref_sens = x_new.template cast<Scalar>();
+    const Phase ph = iterate_(ref, sens, x, res);
+    res.iterations = ph.iterations;
+    res.T_ref_sens = x.template cast<Scalar>();
+    if (ph.fail != PlicpStatus::converged) return fail_(res, ph.fail, ph.why);
+    const bool converged = ph.converged;
+    const Pose2d x_new = x;
     res.mean_error_m = mean_error_;
     res.total_error_m = total_error_;
     if (params_.compute_covariance) covariance_(ref, sens, x_new, res);
 
-    const double lin = std::hypot(x_new.x - double(T_ref_sens_guess.x), x_new.y - double(T_ref_sens_guess.y));
-    const double ang = std::abs(angle_diff(x_new.yaw, double(T_ref_sens_guess.yaw)));
-    if (lin > params_.max_linear_correction_m || ang > deg_to_rad(params_.max_angular_correction_deg))
+    if (!within_corrections_(x_new, T_ref_sens_guess))
       return fail_(res, PlicpStatus::correction_exceeded, "result farther from the guess than the max corrections");
     res.status = converged ? PlicpStatus::converged : PlicpStatus::max_iterations;
     res.reason = converged ? "converged" : "iteration limit reached";
@@ -249,6 +245,99 @@ class PlicpMatcher {
   }
 
  private:
+  // One run of the iteration (steps 1–5 above) on the active sensor points from x; x ends as the
+  // last estimate (on failure: the one before the failed step). `fail` is `converged` when the
+  // run ended normally (converged or at the iteration limit, see `converged`).
+  struct Phase {
+    int iterations = 0;
+    bool converged = false;
+    PlicpStatus fail = PlicpStatus::converged;
+    const char* why = nullptr;
+  };
+  Phase iterate_(const PolarScan<Scalar>& ref, const PolarScan<Scalar>& sens, Pose2d& x, PlicpResult<Scalar>& res) {
+    Phase ph;
+    Pose2d x_old = x;
+    Pose2d x_new = x_old;
+    int it = 0;
+    auto failed = [&](PlicpStatus s, const char* why) {
+      ph.iterations = it + 1;
+      ph.fail = s;
+      ph.why = why;
+      x = x_old;
+      return ph;
+    };
+    for (; it < params_.max_iterations; ++it) {
+      project_(sens, x_old);
+      if (!params_.use_jump_tables) find_correspondences_brute_(ref);
+      else if (ref.circular()) find_correspondences_jump_<true>(ref);
+      else find_correspondences_jump_<false>(ref);
+      const int found = count_valid_();
+      res.candidate_correspondences = found;
+      if (too_few_(found)) return failed(PlicpStatus::too_few_correspondences, "too few correspondences before trimming");
+      if (params_.outliers_remove_doubles) kill_doubles_(ref.size());
+      trim_(ref);
+      const int kept = count_valid_();
+      res.valid_correspondences = kept;
+      if (too_few_(kept)) return failed(PlicpStatus::too_few_correspondences, "too few correspondences after trimming");
+      if (!solve_(ref, sens, x_old, x_new)) return failed(PlicpStatus::solver_failed, "closed-form step singular or not finite");
+      const double dxy = std::hypot(x_new.x - x_old.x, x_new.y - x_old.y);
+      const double dth = std::abs(angle_diff(x_new.yaw, x_old.yaw));
+      const std::uint64_t h = hash_correspondences_();
+      bool repeated = false;
+      for (int a = 0; a < it; ++a) repeated = repeated || hashes_[std::size_t(a)] == h;
+      hashes_[std::size_t(it)] = h;
+      x_old = x_new;
+      if ((dxy < params_.epsilon_xy_m && dth < params_.epsilon_theta_rad) ||
+          (repeated && params_.metric == IcpMetric::point_to_line)) {
+        ph.converged = true;
+        ++it;
+        break;
+      }
+    }
+    ph.iterations = std::min(it, params_.max_iterations);
+    x = x_new;
+    return ph;
+  }
+
+  // λ_min / λ_max of the translation block of the last step's normal matrix (1: isotropic).
+  double solver_translation_conditioning_() const {
+    const Eigen::Matrix2d A = solver_.M.template topLeftCorner<2, 2>();
+    const Eigen::Vector2d ev = symmetric_eigen2<double>(A).values;  // λ1 ≥ λ2
+    return ev(0) > 0 ? std::max(0.0, ev(1)) / ev(0) : 0.0;
+  }
+
+  bool within_corrections_(const Pose2d& x, const Pose2<Scalar>& guess) const {
+    const double lin = std::hypot(x.x - double(guess.x), x.y - double(guess.y));
+    const double ang = std::abs(angle_diff(x.yaw, double(guess.yaw)));
+    return lin <= params_.max_linear_correction_m && ang <= deg_to_rad(params_.max_angular_correction_deg);
+  }
+
+  // Makes every step-th point of the prepared sensor points active (1: all). The buffers were
+  // sized for all of them by prepare_, so shrinking and regrowing allocates nothing. Going back
+  // to all points, each inherits the warm start (previous j1) of the coarse point before it: it
+  // changes only where the search starts, not what it finds.
+  void set_active_(std::size_t step) {
+    const std::size_t m_prev = sens_idx_.size();
+    const std::size_t step_prev = active_step_;
+    sens_idx_.clear();
+    for (std::size_t k = 0; k < all_idx_.size(); k += step) sens_idx_.push_back(all_idx_[k]);
+    const std::size_t m = sens_idx_.size();
+    pw_.resize(m);
+    corr_.resize(m);
+    window_.resize(m);
+    weights_.resize(m);
+    sort_buf_.resize(m);
+    select_buf_.resize(m);
+    if (step == 1 && step_prev > 1) {
+      prev_j1_.resize(m);
+      for (std::size_t k = m; k-- > 0;) prev_j1_[k] = prev_j1_[std::min(k / step_prev, m_prev - 1)];
+    } else {
+      prev_j1_.assign(m, -1);
+    }
+    have_quantile_hint_ = false;
+    active_step_ = step;
+  }
+
   struct Window {  // one sensor point's search window (find_correspondences_jump_, pass 1)
     double rho = 0;
     long start_cell = 0, from = 0, to = 0;
@@ -279,6 +368,8 @@ class PlicpMatcher {
     const std::size_t stride = std::size_t(params_.sensor_stride);
     for (std::size_t k = 0; k < sens.size(); k += stride)
       if (sens.valid(k)) sens_idx_.push_back(k);
+    all_idx_ = sens_idx_;  // (no allocation once its capacity suffices)
+    active_step_ = 1;
     const std::size_t m = sens_idx_.size();
     pw_.resize(m);
     corr_.resize(m);
@@ -728,7 +819,9 @@ class PlicpMatcher {
 
   PlicpParams params_;
   PolarScan<Scalar> ref_buf_, sens_buf_;
-  std::vector<std::size_t> sens_idx_;
+  std::vector<std::size_t> sens_idx_;  // the active sensor points (bins), see set_active_
+  std::vector<std::size_t> all_idx_;   // every valid sensor point (after sensor_stride)
+  std::size_t active_step_ = 1;
   std::vector<long> prev_j1_;  // per sensor point: its j1 (bin) in the previous iteration, −1: none
   std::vector<Eigen::Vector2d> pw_;
   std::vector<Corr> corr_;
