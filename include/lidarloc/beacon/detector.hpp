@@ -348,13 +348,16 @@ class BeaconDetector {
     c.plane_distance_m = std::abs(c.normal.dot(c.centroid));  // eq. (8)
     Vec3 h_axis, v_axis;
     face_axes(c.normal, h_axis, v_axis);
+    // The voxel centroids are the grid's own float cloud: read its arrays directly (a
+    // PointView::point() per inlier is a type switch per coordinate).
+    const PointCloud<float>& vc = voxel_.cloud();
     double hmin = 1e300, hmax = -1e300, vmin = 1e300, vmax = -1e300, isum = 0;
     for (const std::uint32_t i : inliers_) {
-      const Vec3 p = voxels.point<double>(i);
+      const Vec3 p(double(vc.x[i]), double(vc.y[i]), double(vc.z[i]));
       const double u = h_axis.dot(p), v = v_axis.dot(p);
       hmin = std::min(hmin, u), hmax = std::max(hmax, u);
       vmin = std::min(vmin, v), vmax = std::max(vmax, v);
-      isum += voxels.intensity_at(i);
+      isum += vc.intensity[i];
     }
     c.width_m = hmax - hmin;
     c.height_m = vmax - vmin;
@@ -532,16 +535,32 @@ class BeaconDetector {
     count = 0;
     const double thr = params_.plane_threshold();
     const double d = -c.normal.dot(c.centroid);
-    for (std::uint32_t k = 0; k < c.inlier_count; ++k) {
-      const std::uint32_t voxel = inliers_store_[c.inlier_begin + k];
-      for (const std::uint32_t i : voxel_.source_indices(voxel)) {
-        const Vec3 p = cloud.point<double>(i);
-        if (std::abs(c.normal.dot(p) + d) > thr) continue;
-        raw_.push_back(p);
-        raw_ring_.push_back(cloud.has_ring() ? static_cast<std::int32_t>(cloud.ring_at(i)) : -1);
-        ++count;
+    // One dispatch on the stored coordinate type per stripe, not a type switch per point.
+    visit_xyz(cloud, [&](const auto& acc) {
+      for (std::uint32_t k = 0; k < c.inlier_count; ++k) {
+        const std::uint32_t voxel = inliers_store_[c.inlier_begin + k];
+        for (const std::uint32_t i : voxel_.source_indices(voxel)) {
+          const Vec3 p = acc.template operator[]<double>(i);
+          if (std::abs(c.normal.dot(p) + d) > thr) continue;
+          raw_.push_back(p);
+          raw_index_.push_back(i);
+          ++count;
+        }
       }
+    });
+  }
+
+  /// The rings of raw_[begin, end) (their view indices in raw_index_), −1 without a ring field.
+  void gather_rings(const PointView& cloud, std::size_t begin, std::size_t end) {
+    raw_ring_.resize(end);
+    if (!cloud.has_ring()) {
+      for (std::size_t k = begin; k < end; ++k) raw_ring_[k] = -1;
+      return;
     }
+    visit_field(cloud.ring, [&](const auto& f) {
+      for (std::size_t k = begin; k < end; ++k)
+        raw_ring_[k] = static_cast<std::int32_t>(static_cast<std::uint32_t>(f[raw_index_[k]]));
+    });
   }
 
   /// Mean over rings of each ring's extreme face coordinates (all points when there is no ring).
@@ -582,10 +601,11 @@ class BeaconDetector {
     const BeaconCluster& L = clusters_[std::size_t(li)];
     const BeaconCluster& R = clusters_[std::size_t(ri)];
     raw_.clear();
-    raw_ring_.clear();
+    raw_index_.clear();
     std::size_t nl = 0, nr = 0;
     gather_raw(cloud, L, nl);
     gather_raw(cloud, R, nr);
+    gather_rings(cloud, 0, nl + nr);
     r.left.raw_point_count = static_cast<std::uint32_t>(nl);
     r.right.raw_point_count = static_cast<std::uint32_t>(nr);
     if (nl < 3 || nr < 3) return paper_pose(r);
@@ -670,6 +690,7 @@ class BeaconDetector {
   std::vector<std::uint32_t> inliers_store_;
   std::vector<BeaconCluster> clusters_;
   std::vector<Vec3> raw_;
+  std::vector<std::uint32_t> raw_index_;  // view index of raw_[k]
   std::vector<std::int32_t> raw_ring_;
   std::vector<RingExtent> ring_lo_;
 };

@@ -81,11 +81,15 @@ struct IntensityPred {
       const unsigned char* p = f.data + i * f.stride;
       const std::size_t s = f.stride;
       if (std::is_same_v<T, float> && s == sizeof(float)) {
-        for (unsigned q = 0; q < 4; ++q) {
-          const __m128 v = _mm_loadu_ps(reinterpret_cast<const float*>(p + 16 * q));
-          m |= std::uint32_t(_mm_movemask_ps(_mm_cmpge_ps(v, tv))) << (4 * q);
-        }
-        return m;
+        // Written out: g++ -O2 keeps a four-trip loop here, which cost as many instructions as
+        // the compares themselves.
+        const float* const fp = reinterpret_cast<const float*>(p);
+        const __m128 c0 = _mm_cmpge_ps(_mm_loadu_ps(fp), tv), c1 = _mm_cmpge_ps(_mm_loadu_ps(fp + 4), tv);
+        const __m128 c2 = _mm_cmpge_ps(_mm_loadu_ps(fp + 8), tv), c3 = _mm_cmpge_ps(_mm_loadu_ps(fp + 12), tv);
+        // Packs the four lane masks into 16 bits in order (saturating packs keep -1 / 0).
+        const __m128i w01 = _mm_packs_epi32(_mm_castps_si128(c0), _mm_castps_si128(c1));
+        const __m128i w23 = _mm_packs_epi32(_mm_castps_si128(c2), _mm_castps_si128(c3));
+        return std::uint32_t(_mm_movemask_epi8(_mm_packs_epi16(w01, w23)));
       }
       for (unsigned q = 0; q < 4; ++q, p += 4 * s) {
         const __m128 v = _mm_set_ps(load(p + 3 * s), load(p + 2 * s), load(p + s), load(p));
