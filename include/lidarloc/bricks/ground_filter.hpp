@@ -360,11 +360,20 @@ class GroundFilter {
     });
     // The summaries in a second, short loop: it keeps the arithmetic above free of the table's
     // load–compare–store chains.
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t c = cell_of_[i];
-      if (c == kNone) continue;
-      ++counts_[c];
-      subs_[c * n_sub + sub_of_[i]].add(pts_[i].z(), rho_[i], std::uint32_t(i));
+    {
+      // (Local pointers: through the members, GCC reloaded every vector's data pointer per point.)
+      const std::uint32_t* const cell_of = cell_of_.data();
+      const std::uint16_t* const sub_of = sub_of_.data();
+      const Vec3* const pts = pts_.data();
+      const Scalar* const rho = rho_.data();
+      std::uint32_t* const counts = counts_.data();
+      SubBin* const subs = subs_.data();
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t c = cell_of[i];
+        if (c == kNone) continue;
+        ++counts[c];
+        subs[c * n_sub + sub_of[i]].add(pts[i].z(), rho[i], std::uint32_t(i));
+      }
     }
 
     // Planes, sector by sector, outwards.
@@ -440,9 +449,10 @@ class GroundFilter {
         if (sp.z1 - sp.z0 > vext + tan_slope * (sp.r1 - sp.r0)) continue;  // a vertical surface
         const Vec3& q = pts_[sp.low];
         const Scalar h = prior.normal.dot(q) + prior.offset;
-        if (std::abs(h) > band + tan_slope * std::max(Scalar(0), sp.low_rho - edge)) continue;
+        const Scalar low_rho = rho_[sp.low];
+        if (std::abs(h) > band + tan_slope * std::max(Scalar(0), low_rho - edge)) continue;
         cand_.push_back(q - ref);
-        cand_rho_.push_back(sp.low_rho);
+        cand_rho_.push_back(low_rho);
       }
     }
     if (cand_.size() < p.min_inliers) return;
@@ -534,17 +544,19 @@ class GroundFilter {
 
   static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
-  /// A sub-bin's points: z and range extent, and the lowest one (view index and range).
+  /// A sub-bin's points: z and range extent, and the lowest one (view index; its range is
+  /// rho_[low]). 20 bytes for float: the table (cells × 32 sub-bins) is written once per frame.
   struct SubBin {
     Scalar z0 = std::numeric_limits<Scalar>::infinity(), z1 = -std::numeric_limits<Scalar>::infinity();
     Scalar r0 = std::numeric_limits<Scalar>::infinity(), r1 = -std::numeric_limits<Scalar>::infinity();
-    Scalar low_rho = 0;
     std::uint32_t low = kNone;
     void add(Scalar z, Scalar r, std::uint32_t i) {
-      const bool lower = z < z0;  // selects, not a branch: which point is lowest is noise
-      low = lower ? i : low;
-      low_rho = lower ? r : low_rho;
-      z0 = lower ? z : z0;
+      // Which point is lowest is noise: an integer mask, not `lower ? i : low`, which GCC -O2
+      // compiled into a branch that mispredicted about every other point (perf: the loop's
+      // hottest instructions sat right behind it).
+      const std::uint32_t mask = 0u - std::uint32_t(z < z0);
+      low = (i & mask) | (low & ~mask);
+      z0 = std::min(z0, z);  // (z < z0 ? z : z0, as before)
       z1 = std::max(z1, z);
       r0 = std::min(r0, r);
       r1 = std::max(r1, r);
