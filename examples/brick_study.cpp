@@ -4,7 +4,8 @@
 //
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
 //               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
-//               [--colour [--camera-yaw-deg D] [--no-partial] [--no-reject-mismatch] [--no-reject-not-paint]]
+//               [--colour [--camera-yaw-deg D] [--no-partial] [--partial-colours RGBO] [--no-reject-mismatch]
+//                [--reject-not-paint]]
 //
 // --colour: the colour path (bricks/colour_segments.hpp): every frame also gets the arena camera's
 // image (sim/arena_camera.hpp, rendered in memory as simulate_arena --images does, same seeds).
@@ -91,8 +92,9 @@ int main(int argc, char** argv) {
                   {"--colour", "", "the colour path: a camera image per frame (sim/arena_camera.hpp)"},
                   {"--camera-yaw-deg", "D", "camera azimuth on the robot (deg, default 90: looking left)"},
                   {"--no-partial", "", "colour path: no partial faces assigned by colour"},
+                  {"--partial-colours", "RGBO", "colour path: partial faces of these paints, e.g. 0111 (default 0111)"},
                   {"--no-reject-mismatch", "", "colour path: keep pieces whose length class disagrees with their paint"},
-                  {"--no-reject-not-paint", "", "colour path: keep brick-length pieces of no paint colour"}});
+                  {"--reject-not-paint", "", "colour path: reject brick-length pieces of no paint colour (default: kept)"}});
   if (!args.ok()) return args.fail();
   const long long seeds = args.get_int("--seeds", 10), first = args.get_int("--first-seed", 1);
   const long long frames = args.get_int("--frames", 200);
@@ -124,8 +126,12 @@ int main(int argc, char** argv) {
     }
     const bool colour = args.has("--colour");
     pp.colour.assign_partial = !args.has("--no-partial");
+    if (args.has("--partial-colours")) {
+      const std::string m = args.get_string("--partial-colours");
+      for (std::size_t c = 0; c < kBrickColourCount; ++c) pp.colour.partial_colours[c] = c < m.size() && m[c] == '1';
+    }
     pp.colour.reject_mismatch = !args.has("--no-reject-mismatch");
-    pp.colour.reject_not_paint = !args.has("--no-reject-not-paint");
+    if (args.has("--reject-not-paint")) pp.colour.reject_not_paint = true;
     BrickPipeline<float> pipe(pp);
     const PinholeCamera<double> camera = sim::arena_camera();
     const Rigid3d T_cam_lidar = sim::arena_T_cam_lidar(deg_to_rad(args.get_double("--camera-yaw-deg", 90.0)));

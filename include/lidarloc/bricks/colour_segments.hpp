@@ -25,11 +25,12 @@
 ///  - fewer than min_coloured_fraction of its points coloured (out of the image): no colour, the
 ///    LiDAR-only decision stands;
 ///  - K = L: confirmed; K ≠ L (another paint): rejected (a partial face of a neighbouring pile,
-///    a person in red); K = not paint (sand, the grey wall, clothes, trunks): rejected;
-///  - no length class (too short or between classes) but K a paint, the piece at least
-///    partial_min_length_m long and not longer than K's brick + max_err: a partial face of a K
-///    brick — assigned class K when assign_partial (a face cut by the field of view or
-///    occlusion still tells where its pile is).
+///    a person in red); K = not paint (sand, the grey wall, clothes, trunks, a shaded face):
+///    kept by default (reject_not_paint, see there);
+///  - no length class (too short or between classes) but K a paint other than red
+///    (partial_colours), the piece at least partial_min_length_m long and not longer than K's
+///    brick + max_err: a partial face of a K brick — assigned class K (a face cut by the field
+///    of view or occlusion still tells where its pile is).
 ///
 /// Heap: the stage owns its buffers (projection, colours, clusters); after a frame of the same
 /// size, no allocation. Thread safety: one per pipeline. No exceptions.
@@ -69,8 +70,16 @@ struct BrickColourParams {
   ProjectionParams projection{0.3, 30.0, true, 0.0};  ///< depth window [0.3, 30] m (bricks are seen at 1–10 m)
   double min_coloured_fraction = 0.5;  ///< of a piece's points, else it has no colour
   bool reject_mismatch = true;         ///< length class ≠ colour → rejected
-  bool reject_not_paint = true;        ///< colour matches no paint → rejected
+  /// Colour matches no paint → rejected. Off: on seeds 1–10 it rejected 2382 brick-length pieces,
+  /// among them shaded true red faces (red line recall 46.7 → 43.8 %, red pile recall 91.3 →
+  /// 90.8 %); a face of no paint colour is inconclusive (shadow, glare), another paint is not.
+  bool reject_not_paint = false;
   bool assign_partial = true;          ///< no length class + paint colour → a partial face of that colour
+  /// Paints whose partial faces are assigned (red, green, blue, orange).
+  /// Not red: a red brick is 0.3 m, so its partial faces (0.15–0.34 m) are the size of any
+  /// clutter piece of a red-ish surface; with red partials the red piles' precision fell to
+  /// 99.5 % on seeds 1–10 (3 false of 609), without them 100 %.
+  std::array<bool, kBrickColourCount> partial_colours = {false, true, true, true};
   double partial_min_length_m = 0.15;
 
   const char* invalid_reason() const {

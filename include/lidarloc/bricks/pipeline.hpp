@@ -184,6 +184,8 @@ struct BrickSegment {
   BrickClass cls = BrickClass::none;
   int layer = 0;
   std::uint32_t segment = 0;  ///< index into BrickPipeline::line_segments()
+  /// Colour path: a partial face assigned by its colour (pile evidence, not a RANSAC brick).
+  bool partial = false;
 };
 
 /// A pile accepted by the EM pile detector in this frame.
@@ -479,13 +481,20 @@ class BrickPipeline {
     const auto& pieces = colour_.pieces(view, lines_.points(s), cp);
     if (pieces.size() > 1) ++r.colour_split_segments;
     for (const auto& piece : pieces) {
-      BrickClassification c = classify_segment(piece.length_m, piece.count, double(s.rms_m), h, params_.classify);
+      // One piece: the segment's own line endpoints and length (as the LiDAR-only path); a
+      // piece of a split: its first and last point.
+      const bool whole = pieces.size() == 1;
+      const typename Segment::Vec3 pa = whole ? s.a : piece.a, pb = whole ? s.b : piece.b;
+      const double length = whole ? double(s.length_m) : piece.length_m;
+      BrickClassification c = classify_segment(length, piece.count, double(s.rms_m), h, params_.classify);
+      bool partial = false;
       if (piece.has_colour && c.cls == BrickClass::none && c.rejection == BrickRejection::no_length_match && cp.assign_partial &&
-          is_brick_colour(piece.colour) && c.length_m >= cp.partial_min_length_m &&
+          is_brick_colour(piece.colour) && cp.partial_colours[index_of(piece.colour)] && c.length_m >= cp.partial_min_length_m &&
           c.length_m <= params_.classify.length_m[index_of(piece.colour)] + params_.classify.max_err_m[index_of(piece.colour)] &&
           h >= params_.classify.brick_min_height_m && h <= params_.classify.brick_max_height_m) {
         c.cls = piece.colour;  // a partial face of a brick of this paint
         c.rejection = BrickRejection::accepted;
+        partial = true;
         ++r.colour_partial;
       } else if (is_brick_colour(c.cls)) {
         if (!piece.has_colour) {
@@ -504,10 +513,10 @@ class BrickPipeline {
       }
       if (c.cls == BrickClass::none) continue;
       BrickSegment b;
-      b.a = T * piece.a.template cast<double>();
-      b.b = T * piece.b.template cast<double>();
+      b.a = T * pa.template cast<double>();
+      b.b = T * pb.template cast<double>();
       if (is_brick_colour(c.cls)) {
-        const Scalar mx = Scalar(0.5) * (piece.a.x() + piece.b.x()), my = Scalar(0.5) * (piece.a.y() + piece.b.y());
+        const Scalar mx = Scalar(0.5) * (pa.x() + pb.x()), my = Scalar(0.5) * (pa.y() + pb.y());
         if (double(std::sqrt(mx * mx + my * my)) > params_.max_brick_range_m) {
           ++r.rejected_range;
           continue;
@@ -532,6 +541,7 @@ class BrickPipeline {
       b.cls = c.cls;
       b.layer = c.layer;
       b.segment = k;
+      b.partial = partial;
       segments_.push_back(b);
       ++r.per_class[index_of(c.cls)];
       map_.insert(std::uint8_t(c.cls), b.mid, h, params_.segment_confidence, r.frame);
@@ -648,6 +658,7 @@ class BrickPipeline {
         const HistorySegment& h = history_[pile_src_[m]];
         if (h.frame != r.frame) continue;  // RANSAC: this frame's view only
         const BrickSegment& s = segments_[h.segment];
+        if (s.partial) continue;  // a partial face's midpoint is not its brick's face centre
         DetectedBrick d;
         d.xy = s.mid;
         d.colour = s.cls;
