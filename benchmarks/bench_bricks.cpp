@@ -6,7 +6,11 @@
 //  - its stages: ground filter (local planes, and the thesis's fixed z), rings + split-and-merge;
 //  - BM_EmPattern/N — the EM pattern fitter against the map size: N clusters (16 on the piles, the
 //    rest clutter of random colours over the 60 m × 40 m arena), cold start (φ₀ = 0, φ + π restart
-//    and 8 starts) and warm start (the previous estimate, as the pipeline runs it).
+//    and 8 starts) and warm start (the previous estimate, as the pipeline runs it);
+//  - BM_BrickPipelineColour/em:1 — the pipeline with the colour path (bricks/colour_segments.hpp)
+//    on the same frames, each with its 320 × 240 arena camera image (sim/arena_camera.hpp): the
+//    colour path's per-frame cost is its difference to BM_BrickPipeline/em:1;
+//  - BM_ArenaCameraRender — sim::CameraRenderer, one 320 × 240 arena image (the simulator's cost).
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -15,6 +19,8 @@
 
 #include "lidarloc/bricks/pipeline.hpp"
 #include "lidarloc/sim/arena.hpp"
+#include "lidarloc/sim/arena_camera.hpp"
+#include "lidarloc/sim/camera_renderer.hpp"
 #include "lidarloc/sim/lidar_simulator.hpp"
 
 using namespace lidarloc;
@@ -24,6 +30,7 @@ namespace {
 struct Frames {
   std::vector<PointCloudf> clouds;
   std::vector<Rigid3d> poses;
+  std::vector<Image> images;  ///< the arena camera's image per frame (colour benchmarks)
 };
 
 const Frames& arena_frames() {
@@ -36,11 +43,18 @@ const Frames& arena_frames() {
     sim::LidarSimulator lidar(sim::LidarModel::vlp16());
     Rng rng(11);
     sim::LidarFrame<float> frame;
+    const std::vector<Rgb8> albedo = sim::arena_albedo(arena);
+    sim::CameraRenderer renderer;
+    Rng image_rng(12);
+    const Rigid3d T_lidar_cam = sim::arena_T_cam_lidar().inverse();
     for (std::size_t k = 0; k < arena.frame_count(); k += 5) {
       arena.set_frame(k);
       lidar.simulate(arena.scene(), arena.sensor_pose(k), rng, frame);
       out.clouds.push_back(frame.cloud);
       out.poses.push_back(arena.sensor_pose(k));
+      out.images.emplace_back();
+      renderer.render(arena.scene(), Span<const Rgb8>(albedo.data(), albedo.size()), sim::arena_camera(),
+                      arena.sensor_pose(k) * T_lidar_cam, {}, image_rng, out.images.back());
     }
     return out;
   }();
@@ -64,6 +78,41 @@ void BM_BrickPipeline(benchmark::State& state) {
   state.counters["map_objects"] = double(pipe.map().size());
 }
 BENCHMARK(BM_BrickPipeline)->ArgName("em")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_BrickPipelineColour(benchmark::State& state) {
+  const Frames& f = arena_frames();
+  BrickPipelineParams p = BrickPipelineParams::with_arena(-30, 30, -20, 20);
+  p.run_pattern_em = state.range(0) != 0;
+  BrickPipeline<float> pipe(p);
+  pipe.set_camera(sim::arena_camera(), sim::arena_T_cam_lidar());
+  for (std::size_t k = 0; k < f.clouds.size(); ++k) pipe.process(f.clouds[k].view(), f.poses[k], &f.images[k]);  // warm-up
+  std::size_t k = 0, coloured = 0;
+  for (auto _ : state) {
+    const BrickFrameResult r = pipe.process(f.clouds[k].view(), f.poses[k], &f.images[k]);
+    benchmark::DoNotOptimize(r.piles);
+    coloured += r.coloured_points;
+    k = (k + 1) % f.clouds.size();
+  }
+  state.counters["coloured_points"] = benchmark::Counter(double(coloured), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_BrickPipelineColour)->ArgName("em")->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_ArenaCameraRender(benchmark::State& state) {
+  sim::ArenaParams ap;
+  ap.seed = 1;
+  sim::MbzircArena arena(ap);
+  arena.set_frame(40);
+  const std::vector<Rgb8> albedo = sim::arena_albedo(arena);
+  sim::CameraRenderer renderer;
+  Rng rng(3);
+  Image image;
+  const Rigid3d T = arena.sensor_pose(40) * sim::arena_T_cam_lidar().inverse();
+  for (auto _ : state) {
+    renderer.render(arena.scene(), Span<const Rgb8>(albedo.data(), albedo.size()), sim::arena_camera(), T, {}, rng, image);
+    benchmark::DoNotOptimize(image.samples.data());
+  }
+}
+BENCHMARK(BM_ArenaCameraRender)->Unit(benchmark::kMillisecond);
 
 void BM_GroundFilter(benchmark::State& state) {
   const Frames& f = arena_frames();
