@@ -273,20 +273,27 @@ class GroundFilter {
   /// Cell (sector · range_bins + bin) and sub-bin (azimuth slot · sub_bins + range slot) of a
   /// point from its azimuth and xy range — one atan2 per point serves both. Branch-free: the
   /// points of one VLP-16 column fall into different range bins in turn, so a search loop over
-  /// the edges mispredicts about once per point.
-  void bin_of(Scalar az, Scalar rho, std::uint32_t& cell, std::uint32_t& sub) const {
-    const Scalar sec = (az + pi_v<Scalar>) * sector_scale_;  // > 0: az in (−π, π]
-    const std::uint32_t s_raw = std::uint32_t(sec);
-    const Scalar frac = sec - Scalar(s_raw);
-    const std::uint32_t s = std::min(s_raw, params_.sectors - 1);
-    std::uint32_t b = 0;
-    for (std::size_t k = 1; k < edges_.size(); ++k) b += rho >= edges_[k] ? 1u : 0u;  // unused edges: +inf
-    const std::uint32_t a = std::min(std::uint32_t(frac * Scalar(params_.sub_sectors)), params_.sub_sectors - 1);
-    const std::int32_t r = std::int32_t((rho - edges_[b]) * sub_scale_[b]);
-    const std::uint32_t rc = std::uint32_t(std::max(0, std::min(std::int32_t(params_.sub_bins) - 1, r)));
-    cell = s * params_.range_bins + b;
-    sub = a * params_.sub_bins + rc;
-  }
+  /// the edges mispredicts about once per point. The table is a value (copied into the binning
+  /// loop: read through `this`, GCC reloaded every field per point).
+  struct BinTable {
+    Scalar sector_scale = 1;
+    std::uint32_t sectors = 1, range_bins = 1, sub_sectors = 1, sub_bins = 1;
+    std::array<Scalar, 8> edges{}, sub_scale{};
+    void bin(Scalar az, Scalar rho, std::uint32_t& cell, std::uint32_t& sub) const {
+      const Scalar sec = (az + pi_v<Scalar>) * sector_scale;  // > 0: az in (−π, π]
+      const std::uint32_t s_raw = std::uint32_t(sec);
+      const Scalar frac = sec - Scalar(s_raw);
+      const std::uint32_t s = std::min(s_raw, sectors - 1);
+      std::uint32_t b = 0;
+      for (std::size_t k = 1; k < edges.size(); ++k) b += rho >= edges[k] ? 1u : 0u;  // unused edges: +inf
+      const std::uint32_t a = std::min(std::uint32_t(frac * Scalar(sub_sectors)), sub_sectors - 1);
+      const std::int32_t r = std::int32_t((rho - edges[b]) * sub_scale[b]);
+      const std::uint32_t rc = std::uint32_t(std::max(0, std::min(std::int32_t(sub_bins) - 1, r)));
+      cell = s * range_bins + b;
+      sub = a * sub_bins + rc;
+    }
+  };
+  void bin_of(Scalar az, Scalar rho, std::uint32_t& cell, std::uint32_t& sub) const { bins_.bin(az, rho, cell, sub); }
   std::size_t cell_of(Scalar az, Scalar rho) const {
     std::uint32_t c = 0, sb = 0;
     bin_of(az, rho, c, sb);
@@ -297,13 +304,17 @@ class GroundFilter {
   }
   /// The Scalar copies of the range edges and the sub-bin scales (once per frame).
   void prepare_bins(const GroundFilterParams& p) {
-    sector_scale_ = Scalar(double(p.sectors) / (2.0 * pi_v<double>));
-    edges_.fill(std::numeric_limits<Scalar>::infinity());
-    sub_scale_.fill(Scalar(0));
+    bins_.sector_scale = Scalar(double(p.sectors) / (2.0 * pi_v<double>));
+    bins_.sectors = p.sectors;
+    bins_.range_bins = p.range_bins;
+    bins_.sub_sectors = p.sub_sectors;
+    bins_.sub_bins = p.sub_bins;
+    bins_.edges.fill(std::numeric_limits<Scalar>::infinity());
+    bins_.sub_scale.fill(Scalar(0));
     for (std::uint32_t b = 0; b < p.range_bins; ++b) {
-      edges_[b] = Scalar(p.range_edges_m[b]);
+      bins_.edges[b] = Scalar(p.range_edges_m[b]);
       const double width = b + 1 < p.range_bins ? p.range_edges_m[b + 1] - p.range_edges_m[b] : double(4 * p.sub_bins);
-      sub_scale_[b] = Scalar(double(p.sub_bins) / width);
+      bins_.sub_scale[b] = Scalar(double(p.sub_bins) / width);
     }
   }
   void apply_fixed(const PointView& view, const GroundFilterParams& p, GroundFilterResult& res) {
@@ -340,23 +351,31 @@ class GroundFilter {
     counts_.assign(n_cells, 0u);
     subs_.assign(n_cells * n_sub, SubBin{});
     visit_xyz(view, [&](const auto& xyz) {
+      // Locals, not members, in the loop (GCC reloaded the members after every store).
+      const BinTable bins = bins_;
+      std::uint32_t* const cell_of = cell_of_.data();
+      std::uint16_t* const sub_of = sub_of_.data();
+      Vec3* const pts = pts_.data();
+      Scalar* const rho_of = rho_.data();
+      std::size_t finite = 0;
       for (std::size_t i = 0; i < n; ++i) {
         const Vec3 q = xyz.template operator[]<Scalar>(i);
         if (!q.allFinite()) {
-          cell_of_[i] = kNone;
-          ++res.n_non_finite;
+          cell_of[i] = kNone;
           continue;
         }
-        ++res.points;
-        pts_[i] = q;
+        ++finite;
+        pts[i] = q;
         const Scalar az = detail::fast_atan2(q.y(), q.x());
         const Scalar rho = std::sqrt(q.x() * q.x() + q.y() * q.y());
         std::uint32_t c = 0, sb = 0;
-        bin_of(az, rho, c, sb);
-        cell_of_[i] = c;
-        sub_of_[i] = std::uint16_t(sb);
-        rho_[i] = rho;
+        bins.bin(az, rho, c, sb);
+        cell_of[i] = c;
+        sub_of[i] = std::uint16_t(sb);
+        rho_of[i] = rho;
       }
+      res.points += finite;
+      res.n_non_finite += n - finite;
     });
     // The summaries in a second, short loop: it keeps the arithmetic above free of the table's
     // load–compare–store chains.
@@ -405,17 +424,27 @@ class GroundFilter {
       }
     }
     // Pass 2: heights and the ground mask.
+    // (Locals again; the mask is a store, not a branch: a column's rings alternate between ground
+    // and not.)
     const Scalar thr = Scalar(p.ground_threshold_m);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t c = cell_of_[i];
-      if (c == kNone) continue;
-      const Plane<Scalar>& pl = cells_[c].plane;
-      const Scalar h = pl.normal.dot(pts_[i]) + pl.offset;
-      heights_[i] = h;
-      if (h < thr) {
-        ground_[i] = 1;
-        ++res.ground_points;
+    {
+      const std::uint32_t* const cell_of = cell_of_.data();
+      const Vec3* const pts = pts_.data();
+      const Cell* const cells = cells_.data();
+      Scalar* const heights = heights_.data();
+      std::uint8_t* const ground = ground_.data();
+      std::size_t n_ground = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t c = cell_of[i];
+        if (c == kNone) continue;
+        const Plane<Scalar>& pl = cells[c].plane;
+        const Scalar h = pl.normal.dot(pts[i]) + pl.offset;
+        heights[i] = h;
+        const bool g = h < thr;
+        ground[i] = std::uint8_t(g);
+        n_ground += g ? 1u : 0u;
       }
+      res.ground_points += n_ground;
     }
   }
 
@@ -564,8 +593,7 @@ class GroundFilter {
   };
 
   GroundFilterParams params_{};
-  Scalar sector_scale_ = 1;
-  std::array<Scalar, 8> edges_{}, sub_scale_{};
+  BinTable bins_;
   std::vector<SubBin> subs_;  ///< cell · (sub_sectors · sub_bins) + sub-bin
   std::vector<Scalar> heights_, rho_, cand_rho_, cand_h_;
   std::vector<std::uint16_t> sub_of_;
