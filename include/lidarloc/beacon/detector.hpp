@@ -569,15 +569,27 @@ class BeaconDetector {
     for (std::size_t k = begin; k < end; ++k) {
       const double u = axis.dot(raw_[k]);
       const std::int32_t ring = raw_ring_[k];
-      auto it = std::find_if(ring_lo_.begin(), ring_lo_.end(), [&](const RingExtent& e) { return e.ring == ring; });
-      if (it == ring_lo_.end()) {
+      // Rings 0…255 (every sensor lidarloc knows) find their entry through a slot table; a
+      // linear search per return was a loop exit the predictor missed on every point.
+      const bool small = ring >= 0 && ring < std::int32_t(kRingSlots);
+      RingExtent* e = nullptr;
+      if (small) {
+        if (ring_slot_[std::size_t(ring)] >= 0) e = &ring_lo_[std::size_t(ring_slot_[std::size_t(ring)])];
+      } else {
+        auto it = std::find_if(ring_lo_.begin(), ring_lo_.end(), [&](const RingExtent& x) { return x.ring == ring; });
+        if (it != ring_lo_.end()) e = &*it;
+      }
+      if (e == nullptr) {
+        if (small) ring_slot_[std::size_t(ring)] = static_cast<std::int16_t>(ring_lo_.size());
         ring_lo_.push_back({ring, u, u, 1});
       } else {
-        it->lo = std::min(it->lo, u);
-        it->hi = std::max(it->hi, u);
-        ++it->n;
+        e->lo = std::min(e->lo, u);
+        e->hi = std::max(e->hi, u);
+        ++e->n;
       }
     }
+    for (const RingExtent& x : ring_lo_)
+      if (x.ring >= 0 && x.ring < std::int32_t(kRingSlots)) ring_slot_[std::size_t(x.ring)] = -1;
     // Rings with a single return say little about the edges; use them only if nothing else.
     double slo = 0, shi = 0;
     int used = 0;
@@ -693,6 +705,14 @@ class BeaconDetector {
   std::vector<std::uint32_t> raw_index_;  // view index of raw_[k]
   std::vector<std::int32_t> raw_ring_;
   std::vector<RingExtent> ring_lo_;
+  static constexpr std::size_t kRingSlots = 256;
+  std::array<std::int16_t, kRingSlots> ring_slot_ = filled_slots();  // ring → index in ring_lo_, −1: none
+
+  static std::array<std::int16_t, kRingSlots> filled_slots() {
+    std::array<std::int16_t, kRingSlots> a{};
+    a.fill(-1);
+    return a;
+  }
 };
 
 }  // namespace lidarloc
