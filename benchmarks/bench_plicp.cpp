@@ -100,8 +100,9 @@ void BM_Plicp(benchmark::State& state, IcpMetric metric, bool jump) {
   state.counters["ok_fraction"] = ok / pairs_n;
 }
 
-// Coarse to fine at a fixed stride (PlicpParams::coarse_stride = range(1), coarse_min_points = 1; 1 = off): the same pairs and counters,
-// plus the coarse phase's iterations.
+// Coarse to fine at a fixed stride (PlicpParams::coarse_stride = range(1) with
+// coarse_min_points = 1; stride 1 = off): the same pairs and counters, plus the coarse phase's
+// iterations.
 void BM_PlicpCoarseStride(benchmark::State& state) {
   const int n = int(state.range(0));
   const Pairs& P = pairs(n);
