@@ -199,16 +199,14 @@ bool ransac_score(const Problem& problem, const Model& m, Scalar t, RansacScore 
       if ((i & 31u) == 31u && cost > best.cost) return false;
     }
   } else {
-    // Branch-free tally (an inlier test per item is a coin flip the predictor keeps missing on
-    // mixed clusters). Adding +0 for an outlier leaves the sum bit-identical. The bound
-    // count + (n − 1 − i) is unchanged by an inlier and drops by one per outlier, so testing it
-    // after every item exits at the same item as testing it after outliers only.
     for (std::size_t i = 0; i < n; ++i) {
       const Scalar r = problem.residual(m, std::uint32_t(i));
-      const bool in = r <= t;
-      count += in ? 1u : 0u;
-      cost += in ? r * r : Scalar(0);
-      if (count + (n - 1 - i) < best.count) return false;  // even if every remaining item were an inlier, no improvement
+      if (r <= t) {
+        ++count;
+        cost += r * r;
+      } else if (count + (n - 1 - i) < best.count) {
+        return false;  // even if every remaining item were an inlier, no improvement
+      }
     }
   }
   out.count = count;
@@ -218,21 +216,16 @@ bool ransac_score(const Problem& problem, const Model& m, Scalar t, RansacScore 
 
 template <typename Problem, typename Model, typename Scalar>
 Scalar ransac_collect(const Problem& problem, const Model& m, Scalar t, std::vector<std::uint32_t>& inliers) {
-  // Branch-free compaction into a buffer of n slots (resize keeps the capacity: no allocation
-  // once a problem this size was seen); +0 for an outlier leaves the sum bit-identical.
-  const std::size_t n = problem.size();
-  inliers.resize(n);
-  std::uint32_t* const out = inliers.data();
-  std::size_t k = 0;
+  inliers.clear();
   Scalar sse = 0;
+  const std::size_t n = problem.size();
   for (std::size_t i = 0; i < n; ++i) {
     const Scalar r = problem.residual(m, std::uint32_t(i));
-    const bool in = r <= t;
-    out[k] = std::uint32_t(i);
-    k += in ? 1u : 0u;
-    sse += in ? r * r : Scalar(0);
+    if (r <= t) {
+      inliers.push_back(std::uint32_t(i));
+      sse += r * r;
+    }
   }
-  inliers.resize(k);
   return sse;
 }
 
