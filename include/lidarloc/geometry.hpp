@@ -9,4 +9,5 @@
 #include "lidarloc/geometry/pca.hpp"
 #include "lidarloc/geometry/plane.hpp"
 #include "lidarloc/geometry/plane_ransac.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 #include "lidarloc/geometry/symmetric_eigen.hpp"

@@ -1,7 +1,11 @@
 // Camera model: distortion Jacobian, projection ↔ undistortion round trips, back-projection,
 // validation, extrinsics helpers.
 #include <cmath>
+#include <limits>
 #include <vector>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 #include <catch2/catch.hpp>
 
@@ -161,4 +165,39 @@ TEST_CASE("extrinsics: the paper's printed R is accepted and orthonormalized", "
   CHECK((o * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitZ()).norm() < 1e-15);
   CHECK((o * Eigen::Vector3d::UnitY() + Eigen::Vector3d::UnitX()).norm() < 1e-15);
   CHECK((o * Eigen::Vector3d::UnitZ() + Eigen::Vector3d::UnitY()).norm() < 1e-15);
+}
+
+TEST_CASE("nearest_rotation matches the SVD's polar factor, reflections and rank 2 included", "[camera]") {
+  lidarloc::Rng rng(99);
+  auto svd_oracle = [](const Eigen::Matrix3d& m) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d u = svd.matrixU();
+    if ((u * svd.matrixV().transpose()).determinant() < 0) u.col(2) = -u.col(2);
+    return Eigen::Matrix3d(u * svd.matrixV().transpose());
+  };
+  for (int rep = 0; rep < 200; ++rep) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(rng.uniform(-3.1, 3.1), axis).toRotationMatrix();
+    Eigen::Matrix3d m = r;
+    for (int i = 0; i < 9; ++i) m(i / 3, i % 3) += 0.05 * rng.normal();
+    if (rep % 4 == 1) m *= 3.0;                   // scaled
+    if (rep % 4 == 2) m.col(1) = -m.col(1);       // a reflection (det < 0)
+    double dev = -1;
+    const Eigen::Matrix3d got = lidarloc::nearest_rotation(m, &dev);
+    CHECK((got - svd_oracle(m)).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK(got.determinant() == Approx(1.0).margin(1e-12));
+    CHECK(dev == Approx((m - got).norm()));
+    // An exact rotation comes back unchanged.
+    CHECK((lidarloc::nearest_rotation(r) - r).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  // Rank 2: still a proper rotation that matches the oracle.
+  Eigen::Matrix3d m2 = Eigen::Matrix3d::Identity();
+  m2(2, 2) = 0;
+  const Eigen::Matrix3d g2 = lidarloc::nearest_rotation(m2);
+  CHECK((g2 - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-12);
+  // Zero: no information, the identity; non-finite: NaN.
+  CHECK(lidarloc::nearest_rotation(Eigen::Matrix3d::Zero().eval()).isIdentity());
+  Eigen::Matrix3d bad = Eigen::Matrix3d::Identity();
+  bad(0, 1) = std::numeric_limits<double>::infinity();
+  CHECK(std::isnan(lidarloc::nearest_rotation(bad)(0, 0)));
 }

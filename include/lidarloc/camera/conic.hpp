@@ -19,11 +19,11 @@
 #include <utility>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
+#include <Eigen/LU>  // 3×3 inverse()
 
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/geometry/fit_status.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 #include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
@@ -153,13 +153,15 @@ EllipseFitResult<Scalar> fit_ellipse(Span<const Eigen::Matrix<Scalar, 2, 1>> poi
     s2.noalias() += d1 * d2.transpose();
     s3.noalias() += d2 * d2.transpose();
   }
-  const Eigen::FullPivLU<Eigen::Matrix3d> lu3(s3);
-  if (lu3.rank() < 3) {
+  // S3 = Σ d2 d2ᵀ is positive definite unless the points are collinear (then rank 2).
+  Eigen::Matrix3d l3;
+  if (!cholesky_factor<double, 3>(s3, l3, 1e-12)) {
     res.status = FitStatus::degenerate;
     res.reason = "the points are collinear";
     return res;
   }
-  const Eigen::Matrix3d t = -lu3.solve(s2.transpose());
+  Eigen::Matrix3d t;
+  for (int j = 0; j < 3; ++j) t.col(j) = -cholesky_substitute<double, 3>(l3, s2.row(j).transpose());
   // Reduced scatter m0 = S1 − S2 S3⁻¹ S2ᵀ (symmetric, positive semi-definite): the quadratic
   // coefficients a1 solve m0 a1 = λ C1 a1 with C1 the constraint 4ac − b² = a1ᵀ C1 a1. Halíř &
   // Flusser take the eigenvectors of the non-symmetric C1⁻¹ m0; we solve the same pencil through
@@ -170,29 +172,24 @@ EllipseFitResult<Scalar> fit_ellipse(Span<const Eigen::Matrix<Scalar, 2, 1>> poi
   // turns that direction into K's dominant one, so the null vector is still found.
   Eigen::Matrix3d m0 = s1 + s2 * t;
   m0 = 0.5 * (m0 + m0.transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es_m0(m0);
-  if (es_m0.info() != Eigen::Success) {
+  const SymmetricEigen3<double> es_m0 = symmetric_eigen3(m0);
+  const Eigen::Vector3d ev = es_m0.values;
+  if (!ev.allFinite()) {
     res.status = FitStatus::degenerate;
     res.reason = "the eigen-decomposition failed";
     return res;
   }
-  const Eigen::Vector3d ev = es_m0.eigenvalues();
   const double ev_floor = std::max(ev.maxCoeff(), 0.0) * 1e-14 + std::numeric_limits<double>::min();
-  Eigen::Matrix3d w = es_m0.eigenvectors();  // columns scaled by E^-½ below
+  Eigen::Matrix3d w = es_m0.vectors;  // columns scaled by E^-½ below
   for (int k = 0; k < 3; ++k) w.col(k) /= std::sqrt(std::max(ev(k), ev_floor));
   Eigen::Matrix3d c1;
   c1 << 0, 0, 2, 0, -1, 0, 2, 0, 0;
   Eigen::Matrix3d k_sym = w.transpose() * c1 * w;
   k_sym = 0.5 * (k_sym + k_sym.transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es_k(k_sym);
-  if (es_k.info() != Eigen::Success) {
-    res.status = FitStatus::degenerate;
-    res.reason = "the eigen-decomposition failed";
-    return res;
-  }
-  // Eigenvalues ascending: the last one is the positive one, if the pencil has an elliptic solution.
-  Eigen::Vector3d a1 = w * es_k.eigenvectors().col(2);
-  if (!(es_k.eigenvalues()(2) > 0.0) || !a1.allFinite() || !(4.0 * a1(0) * a1(2) - a1(1) * a1(1) > 0.0)) {
+  const SymmetricEigen3<double> es_k = symmetric_eigen3(k_sym);
+  // Eigenvalues descending: the first one is the positive one, if the pencil has an elliptic solution.
+  Eigen::Vector3d a1 = w * es_k.vectors.col(0);
+  if (!(es_k.values(0) > 0.0) || !a1.allFinite() || !(4.0 * a1(0) * a1(2) - a1(1) * a1(1) > 0.0)) {
     res.status = FitStatus::degenerate;
     res.reason = "no elliptic solution (points on a line or a hyperbola)";
     return res;

@@ -11,13 +11,15 @@
 /// Heap: none. Thread safety: pure functions.
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Core>
-#include <Eigen/SVD>
+#include <Eigen/Geometry>  // cross(), unitOrthogonal()
 
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rigid3.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
 
@@ -30,15 +32,42 @@ Eigen::Matrix<Scalar, 3, 3> rotation_optical_from_rep103() {
   return r;
 }
 
-/// Nearest rotation matrix (Frobenius norm) to m: U Vᵀ of its SVD with the sign fixed so that
-/// det = +1. `deviation` (optional) gets ‖m − R‖_F.
+/// Nearest rotation matrix (Frobenius norm) to m: U diag(1, 1, ±1) Vᵀ of its SVD m = U Σ Vᵀ, the
+/// sign making det = +1. `deviation` (optional) gets ‖m − R‖_F.
+///
+/// The SVD comes from the symmetric eigen-decomposition of mᵀm = V Σ² Vᵀ (symmetric_eigen3;
+/// Eigen's JacobiSVD costs seconds of compile time per translation unit): the two leading left
+/// singular vectors are u_i = m v_i / σ_i (re-orthonormalised), and with V right-handed the sign
+/// fix makes the third column u1 × u2 whatever det m is. So R = [u1, u2, u1 × u2] Vᵀ, which only
+/// needs rank m ≥ 2 (below that no rotation is nearest; a deterministic one is returned).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> nearest_rotation(const Eigen::Matrix<Scalar, 3, 3>& m, Scalar* deviation = nullptr) {
-  const Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix<Scalar, 3, 3> u = svd.matrixU();
-  const Eigen::Matrix<Scalar, 3, 3> v = svd.matrixV();
-  if ((u * v.transpose()).determinant() < Scalar(0)) u.col(2) = -u.col(2);
-  const Eigen::Matrix<Scalar, 3, 3> r = u * v.transpose();
+  using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+  if (!m.allFinite()) {
+    if (deviation) *deviation = std::numeric_limits<Scalar>::quiet_NaN();
+    return Mat3::Constant(std::numeric_limits<Scalar>::quiet_NaN());
+  }
+  const SymmetricEigen3<Scalar> e = symmetric_eigen3<Scalar>(m.transpose() * m);
+  Mat3 v = e.vectors;
+  v.col(2) = v.col(0).cross(v.col(1));  // right-handed
+  Vec3 u1 = m * v.col(0), u2 = m * v.col(1);
+  const Scalar n1 = u1.norm();
+  if (!(n1 > Scalar(0))) {  // m = 0: no information
+    if (deviation) *deviation = (m - Mat3::Identity()).norm();
+    return Mat3::Identity();
+  }
+  u1 /= n1;
+  u2 -= u1.dot(u2) * u1;
+  const Scalar n2 = u2.norm();
+  if (n2 > std::numeric_limits<Scalar>::epsilon() * n1) {
+    u2 /= n2;
+  } else {  // rank 1: any unit vector orthogonal to u1
+    u2 = u1.unitOrthogonal();
+  }
+  Mat3 u;
+  u << u1, u2, u1.cross(u2);
+  const Mat3 r = u * v.transpose();
   if (deviation) *deviation = (m - r).norm();
   return r;
 }

@@ -27,9 +27,7 @@
 #include <cstdint>
 #include <limits>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "lidarloc/camera/circle_pose.hpp"
@@ -39,6 +37,8 @@
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/flange/rim.hpp"
 #include "lidarloc/geometry/fit_status.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
 
@@ -112,8 +112,7 @@ struct FlangeFitResult {
   bool ok() const { return status == FitStatus::ok; }
   /// √ of the largest eigenvalue of the centre covariance (m).
   double center_sigma_max() const {
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(center_covariance);
-    const double l = es.eigenvalues().maxCoeff();
+    const double l = symmetric_eigen3(center_covariance).values(0);
     return l > 0 ? std::sqrt(l) : 0.0;
   }
 };
@@ -305,13 +304,8 @@ FlangeFitResult fit_flange(const FlangeFitProblem<Scalar>& pb, const Eigen::Vect
     for (int attempt = 0; attempt < 10 && !accepted; ++attempt) {
       Mat5 a = ev.jtj;
       for (int i = 0; i < 5; ++i) a(i, i) += lambda * (ev.jtj(i, i) > 0 ? ev.jtj(i, i) : 1.0) + 1e-12;
-      const Eigen::LDLT<Mat5> ldlt(a);
-      if (ldlt.info() != Eigen::Success) {
-        lambda *= 10;
-        continue;
-      }
-      const Vec5 s = -ldlt.solve(ev.jtr);
-      if (!s.allFinite()) {
+      Vec5 s;
+      if (!cholesky_solve<double, 5>(a, -ev.jtr, s)) {  // not positive definite yet: damp more
         lambda *= 10;
         continue;
       }
@@ -361,14 +355,14 @@ FlangeFitResult fit_flange(const FlangeFitProblem<Scalar>& pb, const Eigen::Vect
   res.face_nrms = ev.face_n ? std::sqrt(ev.face_wsse / double(ev.face_n)) : 0.0;
   res.rim_nrms = ev.rim_n ? std::sqrt(ev.rim_wsse / double(ev.rim_n)) : 0.0;
   // Observability: all five directions must be informed (relative to the best one).
-  const Eigen::SelfAdjointEigenSolver<Mat5> es(ev.jtj);
-  const double lmax = es.eigenvalues().maxCoeff(), lmin = es.eigenvalues().minCoeff();
-  if (!(lmax > 0.0) || !(lmin > 1e-10 * lmax)) {
+  const SymmetricEigenN<double, 5> es = symmetric_eigen_jacobi<double, 5>(ev.jtj);
+  const double lmax = es.values(0), lmin = es.values(4);
+  if (!es.converged || !(lmax > 0.0) || !(lmin > 1e-10 * lmax)) {
     res.status = FitStatus::degenerate;
     res.reason = "the data do not determine the flange pose (a single scanline without the camera?)";
     return res;
   }
-  const Mat5 cov = es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+  const Mat5 cov = es.vectors * es.values.cwiseInverse().asDiagonal() * es.vectors.transpose();
   res.center_covariance = cov.topLeftCorner<3, 3>();
   if (!res.center.allFinite()) {
     res.status = FitStatus::degenerate;

@@ -39,7 +39,6 @@
 #include <limits>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -52,6 +51,7 @@
 #include "lidarloc/geometry/circle.hpp"
 #include "lidarloc/geometry/plane.hpp"
 #include "lidarloc/geometry/plane_ransac.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 
 namespace lidarloc {
 
@@ -526,14 +526,12 @@ class PlanarHoleFinder {
     const Scalar nan = PlanarHole<Scalar>::nan;
     if (fixed_radius) {  // centre only: the 2×2 block
       const Eigen::Matrix2d a = jtj.topLeftCorner<2, 2>();
-      const Eigen::LDLT<Eigen::Matrix2d> ldlt(a);
-      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return Vec3::Constant(nan);
-      const Eigen::Matrix2d cov = ldlt.solve(Eigen::Matrix2d::Identity());
+      Eigen::Matrix2d cov;
+      if (!cholesky_inverse<double, 2>(a, cov)) return Vec3::Constant(nan);
       return Vec3(Scalar(std::sqrt(cov(0, 0))), Scalar(std::sqrt(cov(1, 1))), Scalar(0));
     }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(jtj);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return Vec3::Constant(nan);
-    const Eigen::Matrix3d cov = ldlt.solve(Eigen::Matrix3d::Identity());
+    Eigen::Matrix3d cov;
+    if (!cholesky_inverse<double, 3>(jtj, cov)) return Vec3::Constant(nan);
     return Vec3(Scalar(std::sqrt(cov(0, 0))), Scalar(std::sqrt(cov(1, 1))), Scalar(std::sqrt(cov(2, 2))));
   }
 

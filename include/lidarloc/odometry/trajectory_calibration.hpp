@@ -35,13 +35,12 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/Cholesky>
-#include <Eigen/SVD>
 
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 #include "lidarloc/odometry/detail/sinc.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
@@ -332,10 +331,7 @@ inline bool solve_active(Matrix6d A, Vector6d b, int active, Vector6d& x) {
     A(i, i) = 1;
     b[i] = 0;
   }
-  const Eigen::LLT<Matrix6d> llt(A);
-  if (llt.info() != Eigen::Success) return false;
-  x = llt.solve(b);
-  return x.allFinite();
+  return cholesky_solve<double, 6>(A, b, x);
 }
 
 }  // namespace odometry_detail
@@ -454,8 +450,8 @@ inline TrajectoryCalibrationResult calibrate_trajectory(Span<const CalibrationRu
   for (int i = 0; i < active; ++i)
     for (int j = 0; j < active; ++j) Hs(i, j) = H(i, j) / std::sqrt(std::max(H(i, i) * H(j, j), 1e-300));
   // Singular values = eigenvalues for this symmetric positive semi-definite matrix.
-  const Eigen::JacobiSVD<Matrix6d> svd(Hs);
-  const double lmax = svd.singularValues()[0], lmin = svd.singularValues()[5];
+  const SymmetricEigenN<double, 6> eig = symmetric_eigen_jacobi<double, 6>(Hs);
+  const double lmax = std::abs(eig.values[0]), lmin = std::max(eig.values[5], 0.0);
   res.condition_number = lmin > 0 ? lmax / lmin : std::numeric_limits<double>::infinity();
   const std::size_t m = res.samples * (cp.heading_weight_m_per_rad > 0 ? 3 : 2);
   const double sigma2 = m > std::size_t(active) ? c / double(m - std::size_t(active)) : 0.0;

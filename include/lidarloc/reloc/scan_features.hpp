@@ -31,10 +31,10 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/LU>
-#include <Eigen/Eigenvalues>
+#include <Eigen/LU>  // 3×3 determinant
 
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 
 namespace lidarloc {
 
@@ -66,9 +66,8 @@ CircleFit<Scalar> fit_circle(const Eigen::Matrix<Scalar, 2, 1>* pts, std::size_t
     AtA += row * row.transpose();
     Atb -= row * q.squaredNorm();
   }
-  Eigen::LDLT<Eigen::Matrix3d> ldlt(AtA);
-  if (ldlt.info() != Eigen::Success || std::abs(AtA.determinant()) < 1e-18) return fit;
-  const Eigen::Vector3d def = ldlt.solve(Atb);
+  Eigen::Vector3d def;
+  if (std::abs(AtA.determinant()) < 1e-18 || !cholesky_solve<double, 3>(AtA, Atb, def)) return fit;
   Eigen::Vector2d c(-def(0) / 2, -def(1) / 2);
   double r2 = c.squaredNorm() - def(2);
   if (!(r2 > 0) || !std::isfinite(r2)) return fit;
@@ -87,8 +86,8 @@ CircleFit<Scalar> fit_circle(const Eigen::Matrix<Scalar, 2, 1>* pts, std::size_t
       H += J * J.transpose();
       g += J * res;
     }
-    const Eigen::Vector3d step = H.ldlt().solve(-g);
-    if (!step.allFinite()) break;
+    Eigen::Vector3d step;
+    if (!cholesky_solve<double, 3>(H, -g, step)) break;
     c += step.head<2>();
     r += step(2);
     if (step.norm() < 1e-10 * (1.0 + r)) {

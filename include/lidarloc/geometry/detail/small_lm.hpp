@@ -6,8 +6,9 @@
 #include <cmath>
 #include <cstdint>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
+
+#include "lidarloc/geometry/small_linalg.hpp"
 
 namespace lidarloc::detail {
 
@@ -42,13 +43,8 @@ SmallLmOutcome<Scalar, N> small_lm(Eigen::Matrix<Scalar, N, 1> x, std::uint32_t 
     for (int attempt = 0; attempt < 8 && !improved; ++attempt) {
       Mat a = jtj;
       for (int i = 0; i < N; ++i) a(i, i) += lambda * (jtj(i, i) > Scalar(0) ? jtj(i, i) : Scalar(1));
-      const Eigen::LDLT<Mat> ldlt(a);
-      if (ldlt.info() != Eigen::Success) {
-        lambda *= Scalar(10);
-        continue;
-      }
-      const Vec step = -ldlt.solve(jtr);
-      if (!step.allFinite()) {
+      Vec step;
+      if (!cholesky_solve<Scalar, N>(a, -jtr, step)) {  // not positive definite yet: damp more
         lambda *= Scalar(10);
         continue;
       }
