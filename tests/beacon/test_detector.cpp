@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
 
 #include "beacon_test_support.hpp"

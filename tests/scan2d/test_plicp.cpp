@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
+#include "lidarloc/geometry/symmetric_eigen.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"
 
@@ -221,19 +222,19 @@ TEST_CASE("PLICP in a featureless corridor reports the missing direction", "[sca
     CHECK(std::abs(world.y - truth.y) < 0.01);
     CHECK(std::abs(angle_diff(world.yaw, truth.yaw)) < deg_to_rad(0.3));
     // The covariance is large along the corridor axis (x of the world = yaw −a.yaw in the reference).
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(r.covariance.topLeftCorner<2, 2>());
-    const Eigen::Vector2d axis = es.eigenvectors().col(1);
+    const SymmetricEigen2<double> es = symmetric_eigen2<double>(r.covariance.topLeftCorner<2, 2>());  // descending
+    const Eigen::Vector2d axis = es.vectors.col(0);
     CHECK(std::abs(axis.dot(Eigen::Vector2d(std::cos(-a.yaw), std::sin(-a.yaw)))) > 0.99);
     if (sigma == 0.0) {
       // Exact normals: no information at all along the axis.
       CHECK(r.translation_conditioning < 1e-6);
       CHECK(r.hessian_eigenvalues(0) < 1e-6 * r.hessian_eigenvalues(2));
-      CHECK(es.eigenvalues()(1) > 1e6 * es.eigenvalues()(0));
+      CHECK(es.values(0) > 1e6 * es.values(1));
       CHECK(std::abs(world.x - (a * Pose2d(0.1, 0.0, 0.0)).x) < 0.02);  // stays at the guess
     } else {
       // Noisy normals from neighbouring points leak a little information along the axis.
       CHECK(r.translation_conditioning < 0.05);
-      CHECK(es.eigenvalues()(1) > 20 * es.eigenvalues()(0));
+      CHECK(es.values(0) > 20 * es.values(1));
     }
   }
   // In a room, the same matcher is well conditioned.

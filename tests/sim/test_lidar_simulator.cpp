@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/angles.hpp"

@@ -38,7 +38,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/SVD>
 
 #include "lidarloc/camera/extrinsics.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"

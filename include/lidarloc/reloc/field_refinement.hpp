@@ -13,12 +13,12 @@
 #include <cstddef>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
 
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/geometry/small_linalg.hpp"
 #include "lidarloc/reloc/likelihood_field.hpp"
 
 namespace lidarloc {
@@ -102,8 +102,8 @@ FieldRefinementResult<Scalar> refine_on_field(const LikelihoodField& field,
     }
     Eigen::Matrix3d A = H;
     A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
-    const Eigen::Vector3d step = A.ldlt().solve(-g);
-    if (!step.allFinite()) break;
+    Eigen::Vector3d step;
+    if (!cholesky_solve<double, 3>(A, -g, step)) break;
     const Pose2<Scalar> cand(T.x + Scalar(step(0)), T.y + Scalar(step(1)), T.yaw + Scalar(step(2)));
     const bool too_far = (cand.translation() - initial.translation()).norm() > Scalar(params.max_correction_m) ||
                          std::abs(angle_diff(cand.yaw, initial.yaw)) > Scalar(params.max_correction_rad);

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Cholesky>  // ldlt() of the covariance
 #include <Eigen/LU>
 
 #include "lidarloc/core/angles.hpp"

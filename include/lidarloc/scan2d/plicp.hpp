@@ -36,7 +36,6 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
@@ -803,13 +802,16 @@ class PlicpMatcher {
         }
       }
     }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
-    Eigen::Vector3d ev = es.eigenvalues();
+    // symmetric_eigen3 sorts descending; the result reports them ascending (as Eigen's solver did).
+    const SymmetricEigen3<double> es = symmetric_eigen3(H);
+    const Eigen::Vector3d ev(es.values(2), es.values(1), es.values(0));
+    Eigen::Matrix3d evec;
+    evec << es.vectors.col(2), es.vectors.col(1), es.vectors.col(0);
     res.hessian_eigenvalues = ev;
     const double floor_ev = std::max(1e-300, 1e-12 * std::abs(ev(2)));
     Eigen::Vector3d inv_ev;
     for (int i = 0; i < 3; ++i) inv_ev(i) = 1.0 / std::max(ev(i), floor_ev);
-    const Eigen::Matrix3d Hinv = es.eigenvectors() * inv_ev.asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::Matrix3d Hinv = evec * inv_ev.asDiagonal() * evec.transpose();
     const double sigma2 = params_.range_sigma_m * params_.range_sigma_m;
     res.covariance = sigma2 * Hinv * G * Hinv;
     const Eigen::Matrix2d Ht = H.topLeftCorner<2, 2>();
