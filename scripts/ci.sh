@@ -18,12 +18,26 @@ CXX=clang++ LIDARLOC_UNITY=1 LIDARLOC_EXTRA_CMAKE="-DLIDARLOC_BUILD_BENCHMARKS=O
 stage "clang++ AddressSanitizer + UndefinedBehaviorSanitizer: build + all tests (tools included)"
 CXX=clang++ LIDARLOC_UNITY=1 LIDARLOC_SANITIZE=1 LIDARLOC_EXTRA_CMAKE="-DLIDARLOC_HEADER_CHECK=OFF" bash scripts/test.sh build-ci-asan
 
+# Packaging and firmware are mostly single-file compiles one after another (one core busy most of
+# the time): they run side by side; the packaging log is printed when both are done.
+pkg_pid=""
 if [ -x scripts/ci_packaging.sh ]; then
-  stage "packaging: find_package, add_subdirectory, vendored headers"
-  bash scripts/ci_packaging.sh
+  pkg_log=$(mktemp)
+  bash scripts/ci_packaging.sh >"$pkg_log" 2>&1 &
+  pkg_pid=$!
 fi
+fw_status=0
 if [ -x scripts/ci_firmware.sh ]; then
   stage "firmware: Cortex-M4F and aarch64 cross builds, aarch64 tests under qemu-user"
-  bash scripts/ci_firmware.sh
+  bash scripts/ci_firmware.sh || fw_status=$?
 fi
+if [ -n "$pkg_pid" ]; then
+  pkg_status=0
+  wait "$pkg_pid" || pkg_status=$?
+  stage "packaging: find_package, add_subdirectory, vendored headers (ran beside the firmware stage)"
+  cat "$pkg_log"
+  rm -f "$pkg_log"
+  if [ "$pkg_status" != 0 ]; then echo "packaging FAILED (exit $pkg_status)"; exit "$pkg_status"; fi
+fi
+if [ "$fw_status" != 0 ]; then echo "firmware FAILED (exit $fw_status)"; exit "$fw_status"; fi
 stage "CI passed"
