@@ -5,7 +5,10 @@
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
 //               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
 //               [--colour [--camera-yaw-deg D] [--no-partial] [--partial-colours RGBO] [--no-reject-mismatch]
-//                [--reject-not-paint]]
+//                [--reject-not-paint]] [--dump FILE]
+//
+// --dump FILE: every frame's results (segments, piles, pattern and wall estimates) printed with
+// %.17g, one line each, to compare two builds bit for bit.
 //
 // --colour: the colour path (bricks/colour_segments.hpp): every frame also gets the arena camera's
 // image (sim/arena_camera.hpp, rendered in memory as simulate_arena --images does, same seeds).
@@ -71,6 +74,24 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
 }
+/// One frame's results, %.17g (see --dump).
+void dump_frame(std::FILE* out, long long seed, std::size_t k, const BrickFrameResult& r, const BrickPipeline<float>& pipe) {
+  std::fprintf(out, "seed %lld frame %zu status %s lines %zu coloured %zu split %zu\n", seed, k, to_string(r.status), r.line_segments,
+               r.coloured_points, r.colour_split_segments);
+  for (const BrickSegment& b : pipe.segments())
+    std::fprintf(out, " seg %s %d %u %d a %.17g %.17g %.17g b %.17g %.17g %.17g len %.17g h %.17g\n", to_string(b.cls), b.layer,
+                 b.segment, int(b.partial), b.a.x(), b.a.y(), b.a.z(), b.b.x(), b.b.y(), b.b.z(), b.length_m, b.height_m);
+  for (const BrickPile& p : pipe.piles())
+    std::fprintf(out, " pile %s %.17g %.17g %u\n", to_string(p.colour), p.center.x(), p.center.y(), p.members);
+  const auto est = [&](const char* name, const BrickPatternEstimate& e) {
+    std::fprintf(out, " %s %s %.17g %.17g %.17g %.17g %u\n", name, to_string(e.source), e.T_map_pattern.x, e.T_map_pattern.y,
+                 e.T_map_pattern.yaw, e.confidence, e.frame);
+  };
+  est("pattern", r.pattern);
+  est("em", r.pattern_em);
+  est("ransac", r.pattern_ransac);
+  est("wall", r.wall);
+}
 double maxv(const std::vector<double>& v) {
   double m = 0;
   for (double x : v) m = std::max(m, x);
@@ -94,12 +115,21 @@ int main(int argc, char** argv) {
                   {"--no-partial", "", "colour path: no partial faces assigned by colour"},
                   {"--partial-colours", "RGBO", "colour path: partial faces of these paints, e.g. 0111 (default 0111)"},
                   {"--no-reject-mismatch", "", "colour path: keep pieces whose length class disagrees with their paint"},
-                  {"--reject-not-paint", "", "colour path: reject brick-length pieces of no paint colour (default: kept)"}});
+                  {"--reject-not-paint", "", "colour path: reject brick-length pieces of no paint colour (default: kept)"},
+                  {"--dump", "FILE", "every frame's results with %.17g into FILE (bit-for-bit comparisons)"}});
   if (!args.ok()) return args.fail();
   const long long seeds = args.get_int("--seeds", 10), first = args.get_int("--first-seed", 1);
   const long long frames = args.get_int("--frames", 200);
   if (seeds < 1 || seeds > 1000 || frames < 10 || frames > 10000) args.set_error("--seeds in [1, 1000], --frames in [10, 10000]");
   if (!args.ok()) return args.fail();
+  std::FILE* dump = nullptr;
+  if (args.has("--dump")) {
+    dump = std::fopen(args.get_string("--dump").c_str(), "w");
+    if (!dump) {
+      std::fprintf(stderr, "brick_study: %s: cannot open for writing\n", args.get_string("--dump").c_str());
+      return 1;
+    }
+  }
   Counts n;
   for (long long s = 0; s < seeds; ++s) {
     sim::ArenaParams ap;
@@ -162,6 +192,7 @@ int main(int argc, char** argv) {
         r = pipe.process(f.cloud.view(), T);
       }
       ++n.frames;
+      if (dump) dump_frame(dump, first + s, k, r, pipe);
       const Eigen::Vector2d sxy = T.translation().head<2>();
       // Line segments: truth of every segment.
       std::vector<int> seg_cls(pipe.line_segments().size(), -1);
@@ -301,6 +332,7 @@ int main(int argc, char** argv) {
       n.em_final_deg.push_back(std::abs(rad_to_deg(wrap_angle(P.yaw - G.yaw))));
     }
   }
+  if (dump) std::fclose(dump);
   std::printf("brick_study: %lld runs x %lld frames (seeds %lld..%lld)%s%s\n\n", seeds, frames, first, first + seeds - 1,
               args.has("--fixed-z") ? ", fixed-z ground" : "", args.has("--thesis-lines") ? ", thesis line segmentation" : "");
   if (args.has("--colour"))

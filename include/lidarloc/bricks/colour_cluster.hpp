@@ -80,6 +80,29 @@ struct BrickPalette {
   }
 };
 
+/// A palette's CIELAB, recomputed only when its sRGB colours change: rgb_to_lab costs three pow
+/// and three cbrt per colour, and the clusterer names every cluster (once per segment in the
+/// brick pipeline: hundreds per frame).
+class PaletteLabCache {
+ public:
+  const std::array<Lab, kBrickColourCount>& get(const BrickPalette& p) {
+    bool same = valid_;
+    for (std::size_t k = 0; same && k < kBrickColourCount; ++k)
+      same = p.rgb[k].r == rgb_[k].r && p.rgb[k].g == rgb_[k].g && p.rgb[k].b == rgb_[k].b;
+    if (!same) {
+      rgb_ = p.rgb;
+      lab_ = p.lab();
+      valid_ = true;
+    }
+    return lab_;
+  }
+
+ private:
+  bool valid_ = false;
+  std::array<Rgb8, kBrickColourCount> rgb_{};
+  std::array<Lab, kBrickColourCount> lab_{};
+};
+
 struct ColourClusterParams {
   double cluster_distance_m = 0.07;  ///< C (3D distance to the cluster's last point)
   double colour_distance = 25.0;     ///< T: ΔE*ab to the cluster's running mean colour
@@ -155,7 +178,7 @@ class ColourClusterer {
       return res;
     }
     LIDARLOC_ASSERT(lab.size() >= view.size(), "one colour per view point");
-    palette_ = params.palette.lab();
+    palette_ = palette_cache_.get(params.palette);
     const Scalar c2 = Scalar(params.cluster_distance_m * params.cluster_distance_m);
     const float t = float(params.colour_distance);
     cur_.clear();
@@ -253,6 +276,7 @@ class ColourClusterer {
   std::vector<std::uint32_t> point_indices_, cur_, pending_, held_;  // cur_, pending_, held_: ring positions
   IndexSpan ring_;
   std::array<Lab, kBrickColourCount> palette_{};
+  PaletteLabCache palette_cache_;
 };
 
 }  // namespace lidarloc

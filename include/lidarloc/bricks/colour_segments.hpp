@@ -129,10 +129,17 @@ class BrickColourStage {
   bool has_camera() const { return has_camera_; }
   const LidarCameraProjector<Scalar>& projector() const { return projector_; }
 
-  /// Colours the points `subset` of the view from `image`; the other points get NaN. Returns
+  /// Colours the points `subset` of the view from `image`; the other points get NaN (the
+  /// pipeline passes the points of the segments whose class can depend on colour). Returns
   /// nullptr on success, else why the frame has no colour (no camera, an image of another size).
   const char* colour_points(const PointView& view, IndexSpan subset, const Image& image, const BrickColourParams& params) {
-    lab_.assign(view.size(), Lab::Constant(std::numeric_limits<float>::quiet_NaN()));
+    // lab_ stays NaN but for the points coloured by the previous call (projected_.index): reset
+    // those instead of refilling the whole view (12 bytes per point, ~17k points a frame).
+    const Lab nan = Lab::Constant(std::numeric_limits<float>::quiet_NaN());
+    for (const std::uint32_t i : projected_.index)
+      if (i < lab_.size()) lab_[i] = nan;
+    projected_.clear();
+    lab_.resize(view.size(), nan);
     coloured_ = 0;
     if (!has_camera_) return "no valid camera";
     const PinholeCamera<Scalar>& cam = projector_.camera();
@@ -191,7 +198,7 @@ class BrickColourStage {
     p.has_colour = p.coloured > 0 && double(p.coloured) >= params.min_coloured_fraction * double(p.count);
     if (p.has_colour) {
       const Lab mean = sum / float(p.coloured);
-      const std::array<Lab, kBrickColourCount> pal = params.cluster.palette.lab();
+      const std::array<Lab, kBrickColourCount>& pal = palette_cache_.get(params.cluster.palette);
       float best = std::numeric_limits<float>::infinity();
       for (std::size_t k = 0; k < kBrickColourCount; ++k) {
         const float e = delta_e76(mean, pal[k]);
@@ -230,6 +237,7 @@ class BrickColourStage {
   ColourClusterer<Scalar> clusterer_;
   std::vector<Piece> pieces_;
   std::array<float, 256> linear_{};
+  PaletteLabCache palette_cache_;
 };
 
 }  // namespace lidarloc

@@ -248,7 +248,8 @@ struct BrickFrameResult {
   std::uint32_t wall_votes_for = 0, wall_votes_against = 0;
   std::size_t map_objects = 0;
   /// The colour path (frames given an image): whether it ran, else why not ("" when no image was
-  /// given), the points coloured, and what the colour did to the pieces of the segments.
+  /// given), the points coloured (those of the segments whose class the colour can change:
+  /// BrickPipeline::segment_heights), and what the colour did to the pieces of the segments.
   bool colour_used = false;
   const char* colour_reason = "";
   std::size_t coloured_points = 0;
@@ -340,9 +341,10 @@ class BrickPipeline {
       lines_.clear();
     }
     r.line_segments = lines_.segments().size();
+    segment_heights();
     colour_frame_ = false;
     if (image) {
-      const char* why = colour_.colour_points(view, IndexSpan(keep_.data(), keep_.size()), *image, params_.colour);
+      const char* why = colour_.colour_points(view, IndexSpan(colour_idx_.data(), colour_idx_.size()), *image, params_.colour);
       colour_frame_ = why == nullptr;
       r.colour_used = colour_frame_;
       r.colour_reason = why ? why : "";
@@ -472,11 +474,80 @@ class BrickPipeline {
     return std::abs(sc / nc - so / no);
   }
 
+  /// Mean height above the local ground of every line segment (seg_h_), and colour_idx_: the
+  /// points of the segments whose class can depend on colour. A segment too curved, of too few
+  /// points or of a mean height outside the brick and wall windows gets no class from any of its
+  /// colour pieces (they share its RMS and height, and have fewer points), so it needs no colour.
+  void segment_heights() {
+    const auto& heights = ground_.heights();
+    const auto& segs = lines_.segments();
+    seg_h_.resize(segs.size());
+    colour_idx_.clear();
+    for (std::uint32_t k = 0; k < segs.size(); ++k) {
+      const Segment& s = segs[k];
+      double hsum = 0.0;
+      for (const std::uint32_t i : lines_.points(s)) hsum += double(heights[i]);
+      const double h = hsum / double(s.count);
+      seg_h_[k] = h;
+      if (!colour_candidate(s, h)) continue;
+      const IndexSpan pts = lines_.points(s);
+      colour_idx_.insert(colour_idx_.end(), pts.begin(), pts.end());
+    }
+  }
+  bool colour_candidate(const Segment& s, double h) const {
+    const BrickClassifyParams& cp = params_.classify;
+    return s.count >= cp.min_points && double(s.rms_m) <= cp.max_rms_m && h >= std::min(cp.brick_min_height_m, cp.wall_min_height_m) &&
+           h <= std::max(cp.brick_max_height_m, cp.wall_max_height_m);
+  }
+
+  /// The segment tests of both paths (range, bulge, occlusion, clearance) on a classified piece
+  /// a–b (sensor frame) of segment k, then the piece into segments_ and the map. Bulge and
+  /// occlusion look at the whole segment (its arc, its ends): only for a piece that is the whole
+  /// segment.
+  void accept_segment(const PointView& view, const Rigid3d& T, std::uint32_t k, const typename Segment::Vec3& pa,
+                      const typename Segment::Vec3& pb, bool whole, const BrickClassification& c, double h, bool partial,
+                      BrickFrameResult& r) {
+    const Segment& s = lines_.segments()[k];
+    BrickSegment b;
+    b.a = T * pa.template cast<double>();
+    b.b = T * pb.template cast<double>();
+    if (is_brick_colour(c.cls)) {
+      const Scalar mx = Scalar(0.5) * (pa.x() + pb.x()), my = Scalar(0.5) * (pa.y() + pb.y());
+      if (double(std::sqrt(mx * mx + my * my)) > params_.max_brick_range_m) {
+        ++r.rejected_range;
+        return;
+      }
+      if (whole && params_.max_bulge_m > 0.0 && bulge(view, s) > params_.max_bulge_m) {
+        ++r.rejected_bulge;
+        return;
+      }
+      if (whole && params_.occlusion_margin_m > 0.0 && occluded(view, s)) {
+        ++r.rejected_occluded;
+        return;
+      }
+      if (blocked(b.a, b.b)) {
+        ++r.rejected_clearance;
+        return;
+      }
+    }
+    b.mid = 0.5 * (b.a.template head<2>() + b.b.template head<2>());
+    b.length_m = c.length_m;
+    b.height_m = h;
+    b.cls = c.cls;
+    b.layer = c.layer;
+    b.segment = k;
+    b.partial = partial;
+    segments_.push_back(b);
+    ++r.per_class[index_of(c.cls)];
+    map_.insert(std::uint8_t(c.cls), b.mid, h, params_.segment_confidence, r.frame);
+  }
+
   /// The colour path's classification of segment k (colour_segments.hpp, the rules there): its
   /// colour pieces, each classified by its length and then confirmed, rejected or assigned by its
   /// colour; the pipeline's segment tests as in classify().
   void classify_coloured(const PointView& view, const Rigid3d& T, std::uint32_t k, double h, BrickFrameResult& r) {
     const Segment& s = lines_.segments()[k];
+    if (!colour_candidate(s, h)) return;  // no piece can get a class (segment_heights())
     const BrickColourParams& cp = params_.colour;
     const auto& pieces = colour_.pieces(view, lines_.points(s), cp);
     if (pieces.size() > 1) ++r.colour_split_segments;
@@ -484,7 +555,6 @@ class BrickPipeline {
       // One piece: the segment's own line endpoints and length (as the LiDAR-only path); a
       // piece of a split: its first and last point.
       const bool whole = pieces.size() == 1;
-      const typename Segment::Vec3 pa = whole ? s.a : piece.a, pb = whole ? s.b : piece.b;
       const double length = whole ? double(s.length_m) : piece.length_m;
       BrickClassification c = classify_segment(length, piece.count, double(s.rms_m), h, params_.classify);
       bool partial = false;
@@ -512,50 +582,15 @@ class BrickPipeline {
         }
       }
       if (c.cls == BrickClass::none) continue;
-      BrickSegment b;
-      b.a = T * pa.template cast<double>();
-      b.b = T * pb.template cast<double>();
-      if (is_brick_colour(c.cls)) {
-        const Scalar mx = Scalar(0.5) * (pa.x() + pb.x()), my = Scalar(0.5) * (pa.y() + pb.y());
-        if (double(std::sqrt(mx * mx + my * my)) > params_.max_brick_range_m) {
-          ++r.rejected_range;
-          continue;
-        }
-        // Bulge and occlusion look at the whole segment (its arc, its ends): for its only piece.
-        if (pieces.size() == 1 && params_.max_bulge_m > 0.0 && bulge(view, s) > params_.max_bulge_m) {
-          ++r.rejected_bulge;
-          continue;
-        }
-        if (pieces.size() == 1 && params_.occlusion_margin_m > 0.0 && occluded(view, s)) {
-          ++r.rejected_occluded;
-          continue;
-        }
-        if (blocked(b.a, b.b)) {
-          ++r.rejected_clearance;
-          continue;
-        }
-      }
-      b.mid = 0.5 * (b.a.template head<2>() + b.b.template head<2>());
-      b.length_m = c.length_m;
-      b.height_m = h;
-      b.cls = c.cls;
-      b.layer = c.layer;
-      b.segment = k;
-      b.partial = partial;
-      segments_.push_back(b);
-      ++r.per_class[index_of(c.cls)];
-      map_.insert(std::uint8_t(c.cls), b.mid, h, params_.segment_confidence, r.frame);
+      accept_segment(view, T, k, whole ? s.a : piece.a, whole ? s.b : piece.b, whole, c, h, partial, r);
     }
   }
 
   void classify(const PointView& view, const Rigid3d& T, BrickFrameResult& r) {
-    const auto& heights = ground_.heights();
     const auto& segs = lines_.segments();
     for (std::uint32_t k = 0; k < segs.size(); ++k) {
       const Segment& s = segs[k];
-      double hsum = 0.0;
-      for (const std::uint32_t i : lines_.points(s)) hsum += double(heights[i]);
-      const double h = hsum / double(s.count);
+      const double h = seg_h_[k];
       if (colour_frame_) {
         classify_coloured(view, T, k, h, r);
         continue;
@@ -563,37 +598,7 @@ class BrickPipeline {
       const BrickClassification c =
           classify_segment(double(s.length_m), s.count, double(s.rms_m), h, params_.classify);
       if (c.cls == BrickClass::none) continue;
-      BrickSegment b;
-      b.a = T * s.a.template cast<double>();
-      b.b = T * s.b.template cast<double>();
-      if (is_brick_colour(c.cls)) {
-        const Scalar mx = Scalar(0.5) * (s.a.x() + s.b.x()), my = Scalar(0.5) * (s.a.y() + s.b.y());
-        if (double(std::sqrt(mx * mx + my * my)) > params_.max_brick_range_m) {
-          ++r.rejected_range;
-          continue;
-        }
-        if (params_.max_bulge_m > 0.0 && bulge(view, s) > params_.max_bulge_m) {
-          ++r.rejected_bulge;
-          continue;
-        }
-        if (params_.occlusion_margin_m > 0.0 && occluded(view, s)) {
-          ++r.rejected_occluded;
-          continue;
-        }
-        if (blocked(b.a, b.b)) {
-          ++r.rejected_clearance;
-          continue;
-        }
-      }
-      b.mid = 0.5 * (b.a.template head<2>() + b.b.template head<2>());
-      b.length_m = c.length_m;
-      b.height_m = h;
-      b.cls = c.cls;
-      b.layer = c.layer;
-      b.segment = k;
-      segments_.push_back(b);
-      ++r.per_class[index_of(c.cls)];
-      map_.insert(std::uint8_t(c.cls), b.mid, h, params_.segment_confidence, r.frame);
+      accept_segment(view, T, k, s.a, s.b, true, c, h, false, r);
     }
   }
 
@@ -864,6 +869,8 @@ class BrickPipeline {
   bool colour_frame_ = false;
   std::vector<std::uint64_t> tall_;
   std::vector<std::uint32_t> ring_pos_;
+  std::vector<double> seg_h_;             ///< mean height of each line segment
+  std::vector<std::uint32_t> colour_idx_;  ///< points of the segments the colour can change
   /// A brick segment of a recent frame (the pile detector's evidence).
   struct HistorySegment {
     Eigen::Vector2d mid = Eigen::Vector2d::Zero();
