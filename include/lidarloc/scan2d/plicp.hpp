@@ -327,6 +327,7 @@ class PlicpMatcher {
     weights_.resize(m);
     sort_buf_.resize(m);
     select_buf_.resize(m);
+    select_cls_.resize(m);
     if (step == 1 && step_prev > 1) {
       prev_j1_.resize(m);
       for (std::size_t k = m; k-- > 0;) prev_j1_[k] = prev_j1_[std::min(k / step_prev, m_prev - 1)];
@@ -376,6 +377,7 @@ class PlicpMatcher {
     prev_j1_.assign(m, -1);
     sort_buf_.resize(m);
     select_buf_.resize(m);
+    select_cls_.resize(m);
     have_quantile_hint_ = false;
     weights_.resize(m);
     best_per_ref_.resize(ref.size());
@@ -414,6 +416,25 @@ class PlicpMatcher {
       if (double(d.norm()) > params_.max_segment_length_m) return false;
     }
     return true;
+  }
+
+  using Ref = PolarScan<Scalar>;
+
+  // True when every valid point of bin k's range block is farther from a point at range ρ than
+  // √best: |p − q| ≥ |ρ − |q|| (triangle inequality). The margin (1e-5 relative, ≫ the rounding
+  // of float points' norms against their stored ranges) keeps the test exact.
+  static bool skip_block_(const Ref& ref, std::size_t k, double rho, double best) {
+    const double gap = std::max(double(ref.block_range_min(k)) - rho, rho - double(ref.block_range_max(k))) -
+                       1e-5 * (1.0 + rho);
+    return gap > 0 && gap * gap > best;
+  }
+
+  // The same for all blocks meeting bins [a, b]: true when the walk can stop there.
+  static bool range_stop_(const Ref& ref, std::size_t a, std::size_t b, double rho, double best) {
+    Scalar lo, hi;
+    ref.range_bounds(a, b, lo, hi);
+    const double gap = std::max(double(lo) - rho, rho - double(hi)) - 1e-5 * (1.0 + rho);
+    return gap > 0 && gap * gap > best;
   }
 
   // Censi 2008 §V: the search in the reference's angular order, starting where the previous sensor
@@ -489,14 +510,22 @@ class PlicpMatcher {
         start = lb;
       }
       start = std::min(std::max(start, from), to);
-
       // One direction after the other (csm alternates them to find a good bound early; with the
       // warm start the best is usually the first point visited, and the alternation's
       // data-dependent branches cost more than they save). The answer does not depend on the
       // order: the bound ρ·sin Δθ holds for every point beyond, whatever its range, and the jumps
       // do not depend on the best distance.
+      //
+      // Long walks (a start far from the bearing's bin: the near side has no bound; points so
+      // near the sensor that ρ·sin Δθ ≤ ρ stays below √best; points with no match, which walk
+      // until the bound reaches the maximum distance) get exact skips by range once they have
+      // visited long_walk bins: a block of range_block bins (or the rest of the window) none of
+      // whose ranges lies within √best of ρ holds no nearer point (|p − q| ≥ |ρ − |q||), so the
+      // walk passes it. Shorter walks — nearly all — do not pay for the test.
+      constexpr int long_walk = 16;
       long j1 = std::numeric_limits<long>::min();
       double best = max_d2;
+      int steps = 0;
       for (long down = start; down >= from;) {
         const std::size_t j = real(down);
         if (!ref.valid(j)) { --down; continue; }
@@ -513,7 +542,19 @@ class PlicpMatcher {
         } else {
           --down;
         }
+        if constexpr (!circ) {
+          if (++steps > long_walk && down >= from) {
+            if (range_stop_(ref, std::size_t(from), std::size_t(down), rho, best)) break;
+            // Pass the rest of down's block, but not start_cell from above: the bound and the
+            // jumps start below it, so the walk must reach start_cell − 1 as before.
+            if (skip_block_(ref, std::size_t(down), rho, best)) {
+              const long block_lo = long(std::size_t(down) / Ref::range_block * Ref::range_block);
+              down = (down >= start_cell ? std::max(block_lo, start_cell) : block_lo) - 1;
+            }
+          }
+        }
       }
+      steps = 0;
       for (long up = start + 1; up <= to;) {
         const std::size_t j = real(up);
         if (!ref.valid(j)) { ++up; continue; }
@@ -527,6 +568,15 @@ class PlicpMatcher {
           up += double(ref.range(j)) < rho ? ref.up_bigger(j) : ref.up_smaller(j);
         } else {
           ++up;
+        }
+        if constexpr (!circ) {
+          if (++steps > long_walk && up <= to) {
+            if (range_stop_(ref, std::size_t(up), std::size_t(to), rho, best)) break;
+            if (skip_block_(ref, std::size_t(up), rho, best)) {
+              const long block_hi = long(std::size_t(up) / Ref::range_block * Ref::range_block + Ref::range_block - 1);
+              up = (up <= start_cell ? std::min(block_hi, start_cell) : block_hi) + 1;
+            }
+          }
         }
       }
       if (j1 == std::numeric_limits<long>::min()) continue;
@@ -648,10 +698,12 @@ class PlicpMatcher {
   }
 
   // The values of ranks lo ≤ hi among sort_buf_[0, m) (what std::nth_element gives: exact, any
-  // hint). The trimming quantiles move little from one iteration to the next, so the last ones
-  // (widened by 10 %) split the values into below / between / above in one branch-free pass, and
-  // nth_element then runs on the part holding each rank — about a fifth of the values instead of
-  // all of them (nth_element's comparisons mispredict about every other time).
+  // hint). The trimming quantiles move little from one iteration to the next, so a bracket of
+  // ±3 % around each of the last ones (merged when they overlap) splits the values into five
+  // classes — below, around q_lo, between, around q_hi, above — in one branch-free counting pass
+  // and one scatter, and nth_element then runs on the class holding each rank: a few dozen
+  // values instead of all of them (nth_element's comparisons mispredict about every other
+  // time). A rank outside its bracket is still found exactly, in the larger class it fell in.
   void select_two_(std::size_t m, std::size_t lo, std::size_t hi, double& q_lo, double& q_hi) {
     double* const buf = sort_buf_.data();
     if (!have_quantile_hint_) {
@@ -660,29 +712,33 @@ class PlicpMatcher {
       std::nth_element(buf + lo, buf + hi, buf + m);
       q_hi = buf[hi];
     } else {
-      const double a = 0.9 * hint_lo_, b = 1.1 * hint_hi_;
-      std::size_t below = 0, upto = 0;  // counts of x < a and of x ≤ b
-      for (std::size_t i = 0; i < m; ++i) {
-        below += buf[i] < a ? 1u : 0u;
-        upto += buf[i] <= b ? 1u : 0u;
-      }
-      double* const out = select_buf_.data();
-      std::size_t ca = 0, cb = below, cc = upto;
+      // Class bounds e[0] ≤ … ≤ e[3]: class c holds e[c−1] ≤ x < e[c] (e[−1] = −∞, e[4] = +∞).
+      double e[4] = {0.97 * hint_lo_, 1.03 * hint_lo_, 0.97 * hint_hi_, 1.03 * hint_hi_};
+      if (e[2] < e[1]) e[2] = e[1];  // overlapping brackets: an empty middle class
+      std::size_t cnt[5] = {0, 0, 0, 0, 0};
       for (std::size_t i = 0; i < m; ++i) {
         const double x = buf[i];
-        const bool in_a = x < a, in_b = !in_a && x <= b;
-        out[in_a ? ca : (in_b ? cb : cc)] = x;
-        ca += in_a ? 1u : 0u;
-        cb += in_b ? 1u : 0u;
-        cc += (in_a || in_b) ? 0u : 1u;
+        const std::size_t c = std::size_t(x >= e[0]) + std::size_t(x >= e[1]) + std::size_t(x >= e[2]) + std::size_t(x >= e[3]);
+        select_cls_[i] = std::uint8_t(c);
+        ++cnt[c];
       }
-      auto part_end = [&](std::size_t r) { return r < below ? below : (r < upto ? upto : m); };
-      auto part_begin = [&](std::size_t r) { return r < below ? std::size_t(0) : (r < upto ? below : upto); };
-      std::nth_element(out + part_begin(lo), out + lo, out + part_end(lo));
+      std::size_t beg[6];
+      beg[0] = 0;
+      for (int c = 0; c < 5; ++c) beg[c + 1] = beg[c] + cnt[c];
+      std::size_t pos[5] = {beg[0], beg[1], beg[2], beg[3], beg[4]};
+      double* const out = select_buf_.data();
+      for (std::size_t i = 0; i < m; ++i) out[pos[select_cls_[i]]++] = buf[i];
+      auto cls = [&](std::size_t r) {
+        int c = 0;
+        while (r >= beg[c + 1]) ++c;
+        return c;
+      };
+      const int cl = cls(lo), ch = cls(hi);
+      std::nth_element(out + beg[cl], out + lo, out + beg[cl + 1]);
       q_lo = out[lo];
-      // Everything in lo's part below position lo is ≤ q_lo, so hi (≥ lo) is found from lo on.
-      const std::size_t hb = part_begin(hi) > lo ? part_begin(hi) : lo;
-      std::nth_element(out + hb, out + hi, out + part_end(hi));
+      // Everything in lo's class below position lo is ≤ q_lo, so hi (≥ lo) is found from lo on.
+      const std::size_t hb = beg[ch] > lo ? beg[ch] : lo;
+      std::nth_element(out + hb, out + hi, out + beg[ch + 1]);
       q_hi = out[hi];
     }
     hint_lo_ = q_lo;
@@ -829,6 +885,7 @@ class PlicpMatcher {
   std::vector<Corr> corr_;
   std::vector<Window> window_;
   std::vector<double> sort_buf_, select_buf_, weights_, best_per_ref_;
+  std::vector<std::uint8_t> select_cls_;  // select_two_: each value's class
   double hint_lo_ = 0, hint_hi_ = 0;  // last trimming quantiles (select_two_)
   bool have_quantile_hint_ = false;
   std::vector<Eigen::Vector3d> cov_cols_;

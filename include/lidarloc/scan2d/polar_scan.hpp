@@ -140,6 +140,24 @@ class PolarScan {
   long next_valid_up(std::size_t k) const { return next_up_[k]; }
   long next_valid_down(std::size_t k) const { return next_down_[k]; }
 
+  /// Range bounds for exact skips in the correspondence search: any point at range ρ is at least
+  /// max(lo − ρ, ρ − hi) from every valid point of the bins counted (triangle inequality).
+  /// Bins are grouped in blocks of `range_block` (8); a block's bounds are the smallest and
+  /// largest valid range in it, (+∞, −∞) when it has none.
+  static constexpr std::size_t range_block = 8;
+  Scalar block_range_min(std::size_t k) const { return blk_min_[k / range_block]; }
+  Scalar block_range_max(std::size_t k) const { return blk_max_[k / range_block]; }
+  /// The same over all blocks meeting bins [a, b] (a ≤ b < size(); a superset of [a, b], so
+  /// conservative), in O(1) from a sparse table built with the jump tables.
+  void range_bounds(std::size_t a, std::size_t b, Scalar& lo, Scalar& hi) const {
+    const std::size_t b0 = a / range_block, b1 = b / range_block;
+    const std::size_t l = std::size_t(log2_[b1 - b0 + 1]);
+    const std::size_t nb = blocks_;
+    const std::size_t i0 = l * nb + b0, i1 = l * nb + b1 + 1 - (std::size_t(1) << l);
+    lo = std::min(blk_min_[i0], blk_min_[i1]);
+    hi = std::max(blk_max_[i0], blk_max_[i1]);
+  }
+
  private:
   void resize_(std::size_t n, Scalar angle_min, Scalar increment) {
     angle_min_ = angle_min;
@@ -238,6 +256,35 @@ class PolarScan {
     jump_table_(+1, false, up_smaller_);
     jump_table_(-1, true, down_bigger_);
     jump_table_(-1, false, down_smaller_);
+    range_blocks_();
+  }
+
+  // Per-block range bounds and their sparse table: level l, block b covers blocks [b, b + 2^l).
+  void range_blocks_() {
+    const std::size_t n = size();
+    const std::size_t nb = (n + range_block - 1) / range_block;
+    std::size_t levels = 1;
+    while ((std::size_t(1) << levels) <= nb) ++levels;
+    blocks_ = nb;
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    blk_min_.assign(levels * nb, inf);
+    blk_max_.assign(levels * nb, -inf);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!valid_[k]) continue;
+      const std::size_t b = k / range_block;
+      blk_min_[b] = std::min(blk_min_[b], range_[k]);
+      blk_max_[b] = std::max(blk_max_[b], range_[k]);
+    }
+    for (std::size_t l = 1; l < levels; ++l) {
+      const std::size_t half = std::size_t(1) << (l - 1);
+      for (std::size_t b = 0; b + (std::size_t(1) << l) <= nb; ++b) {
+        blk_min_[l * nb + b] = std::min(blk_min_[(l - 1) * nb + b], blk_min_[(l - 1) * nb + b + half]);
+        blk_max_[l * nb + b] = std::max(blk_max_[(l - 1) * nb + b], blk_max_[(l - 1) * nb + b + half]);
+      }
+    }
+    log2_.resize(nb + 1);
+    log2_[0] = 0;
+    for (std::size_t m = 1; m <= nb; ++m) log2_[m] = m == 1 ? 0 : log2_[m / 2] + 1;
   }
 
   Scalar angle_min_ = 0, increment_ = 1;
@@ -249,6 +296,9 @@ class PolarScan {
   std::vector<Vec2> point_, dir_;
   std::vector<int> up_bigger_, up_smaller_, down_bigger_, down_smaller_;
   std::vector<int> next_up_, next_down_;
+  std::vector<Scalar> blk_min_, blk_max_;  // range_blocks_: [level · blocks_ + block]
+  std::vector<std::uint8_t> log2_;         // ⌊log2 m⌋ for m ≤ blocks_
+  std::size_t blocks_ = 0;
   std::vector<long> stack_;
 };
 
