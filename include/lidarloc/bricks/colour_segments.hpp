@@ -115,8 +115,14 @@ class BrickColourStage {
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   using Piece = BrickColourPiece<Scalar>;
 
+  /// Intervals of the CIELAB f(t) table over [0, kLabTableMax] (see lab_of).
+  static constexpr std::size_t kLabTableSize = 4096;
+  static constexpr float kLabTableMax = 1.0625f;  ///< X/Xn, Y/Yn, Z/Zn of sRGB are ≤ 1.0000x
+
   BrickColourStage() {
     for (int i = 0; i < 256; ++i) linear_[std::size_t(i)] = float(detail::srgb_to_linear(i / 255.0));
+    for (std::size_t i = 0; i <= kLabTableSize; ++i)
+      lab_f_[i] = float(detail::lab_f(double(kLabTableMax) * double(i) / double(kLabTableSize)));
   }
 
   /// Camera and LiDAR → camera extrinsics (p_cam = R p_lidar + t). Invalid: reported, no colour.
@@ -214,19 +220,32 @@ class BrickColourStage {
     return pieces_;
   }
 
- private:
+  /// rgb_to_lab (colour_cluster.hpp) as the colour path computes it: the sRGB linearisation from
+  /// a 256-entry table, float XYZ, and CIELAB's f(t) (cube root above (6/29)³, linear below) by
+  /// linear interpolation in a 4097-entry table over [0, 1.0625] instead of cbrtf (≈ 30 % of the
+  /// colour path's time). f is C¹ (its linear part is tangent to the cube root at (6/29)³), so
+  /// the interpolation error is ≤ h²/8 · max|f''| = 4.9e-6 for h = 1.0625/4096 (f'' peaks at
+  /// the joint, 2/9 · t^(−5/3) = 5.9e2): ≤ 5.7e-4 in L*, ≤ 4.9e-3 in a*, ≤ 2.0e-3 in b*. Measured
+  /// over the whole 8-bit cube against the double rgb_to_lab: ≤ 2.6e-3 ΔE*ab (L* 5.4e-4, a*
+  /// 2.3e-3, b* 9.4e-4; the float cbrtf path was 8e-5) — four orders below the clustering's
+  /// T = 25 (tests/bricks/test_colour_fast_lab.cpp).
   Lab lab_of(const std::uint8_t rgb[3]) const {
-    // rgb_to_lab with the sRGB linearisation from a table (the same formulas, float).
     const float r = linear_[rgb[0]], g = linear_[rgb[1]], b = linear_[rgb[2]];
     const float x = (0.4124564f * r + 0.3575761f * g + 0.1804375f * b) / 0.95047f;
     const float y = (0.2126729f * r + 0.7151522f * g + 0.0721750f * b);
     const float z = (0.0193339f * r + 0.1191920f * g + 0.9503041f * b) / 1.08883f;
-    auto f = [](float t) {
-      constexpr float d = 6.f / 29.f;
-      return t > d * d * d ? std::cbrt(t) : t / (3.f * d * d) + 4.f / 29.f;
-    };
-    const float fx = f(x), fy = f(y), fz = f(z);
+    const float fx = lab_f(x), fy = lab_f(y), fz = lab_f(z);
     return Lab(116.f * fy - 16.f, 500.f * (fx - fy), 200.f * (fy - fz));
+  }
+
+ private:
+  float lab_f(float t) const {
+    constexpr float scale = float(kLabTableSize) / kLabTableMax;
+    const float s = std::max(0.f, t * scale);
+    // Above the table (t > 1.0625, not reached by 8-bit sRGB): the last interval extrapolated.
+    const std::size_t i = std::min(std::size_t(s), kLabTableSize - 1);
+    const float w = s - float(i);
+    return lab_f_[i] + w * (lab_f_[i + 1] - lab_f_[i]);
   }
 
   LidarCameraProjector<Scalar> projector_;
@@ -237,6 +256,7 @@ class BrickColourStage {
   ColourClusterer<Scalar> clusterer_;
   std::vector<Piece> pieces_;
   std::array<float, 256> linear_{};
+  std::array<float, kLabTableSize + 1> lab_f_{};
   PaletteLabCache palette_cache_;
 };
 
