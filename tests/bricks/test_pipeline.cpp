@@ -1,8 +1,7 @@
 // BrickPipeline (ground → rings → lines → classes → symbolic map → piles → RANSAC / EM pattern)
 // on the simulated MBZIRC arena (sim/arena.hpp): truth from the simulator's per-point labels.
-// The allocation counter is defined in this TU (the only one of test_bricks that defines it).
-#define LIDARLOC_DEFINE_ALLOCATION_COUNTER
-#include "support/allocation_counter.hpp"
+// The allocation counter is defined in allocation_counter_definition.cpp (no order between files).
+#include "support/allocation_counter.hpp"  // defined in allocation_counter_definition.cpp
 
 #include <cmath>
 #include <cstdint>
