@@ -5,10 +5,13 @@
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
 //               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
 //               [--colour [--camera-yaw-deg D] [--no-partial] [--partial-colours RGBO] [--no-reject-mismatch]
-//                [--reject-not-paint]] [--dump FILE]
+//                [--reject-not-paint]] [--dump FILE] [--misses RGBO]
 //
 // --dump FILE: every frame's results (segments, piles, pattern and wall estimates) printed with
 // %.17g, one line each, to compare two builds bit for bit.
+// --misses RGBO: for the missed detectable frames of these colours (e.g. 1000: red), one line
+// each on stderr: why the pipeline reported no true pile, this frame's segments of the colour
+// near the pile and elsewhere, and the other colours' segments near it.
 //
 // --colour: the colour path (bricks/colour_segments.hpp): every frame also gets the arena camera's
 // image (sim/arena_camera.hpp, rendered in memory as simulate_arena --images does, same seeds).
@@ -116,7 +119,8 @@ int main(int argc, char** argv) {
                   {"--partial-colours", "RGBO", "colour path: partial faces of these paints, e.g. 0111 (default 0111)"},
                   {"--no-reject-mismatch", "", "colour path: keep pieces whose length class disagrees with their paint"},
                   {"--reject-not-paint", "", "colour path: reject brick-length pieces of no paint colour (default: kept)"},
-                  {"--dump", "FILE", "every frame's results with %.17g into FILE (bit-for-bit comparisons)"}});
+                  {"--dump", "FILE", "every frame's results with %.17g into FILE (bit-for-bit comparisons)"},
+                  {"--misses", "RGBO", "explain the missed detectable frames of these colours on stderr, e.g. 1000"}});
   if (!args.ok()) return args.fail();
   const long long seeds = args.get_int("--seeds", 10), first = args.get_int("--first-seed", 1);
   const long long frames = args.get_int("--frames", 200);
@@ -130,6 +134,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  const std::string misses = args.get_string("--misses", "");
   Counts n;
   for (long long s = 0; s < seeds; ++s) {
     sim::ArenaParams ap;
@@ -270,6 +275,29 @@ int main(int argc, char** argv) {
             hit = hit || d < 0.5;
             off = off || d < 1.0;
             off_d = std::min(off_d, d);
+          }
+          if (!hit && c < misses.size() && misses[c] == '1') {
+            const Eigen::Vector2d pc = arena.pile_center(BrickClass(c));
+            int near_own = 0, near_other = 0, far_own = 0, near_true = 0;
+            double far_nearest = 1e9;
+            for (const BrickSegment& b : pipe.segments()) {
+              if (!is_brick_colour(b.cls)) continue;
+              const double d = (b.mid - pc).norm();
+              if (index_of(b.cls) == c) {
+                if (d <= 1.0) {
+                  ++near_own;
+                  near_true += seg_cls[b.segment] == int(c);
+                } else {
+                  ++far_own;
+                  far_nearest = std::min(far_nearest, d);
+                }
+              } else if (d <= 1.0) {
+                ++near_other;
+              }
+            }
+            std::fprintf(stderr, "miss %s seed %lld frame %zu range %.2f reason \"%s\" rules %u%u%u%u own_near %d (true %d, layers %d%d) other_near %d own_far %d (nearest %.2f m) faces %d\n",
+                         to_string(BrickClass(c)), first + s, k, (pc - sxy).norm(), r.pile_reason[c], r.pile_rejected_by[c][0], r.pile_rejected_by[c][1], r.pile_rejected_by[c][2], r.pile_rejected_by[c][3], near_own, near_true,
+                         int(cls_layer[c][0]), int(cls_layer[c][1]), near_other, far_own, far_nearest, face_segs[c]);
           }
           if (hit) {
             ++n.pile_found_visible[c];

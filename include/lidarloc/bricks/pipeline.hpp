@@ -234,6 +234,11 @@ struct BrickFrameResult {
   std::size_t piles = 0;
   std::size_t piles_rejected_colour = 0;  ///< rule (e)
   std::size_t piles_rejected_pattern = 0; ///< farther than pattern_gate_m from the predicted centre
+  /// Per colour: "" when a pile was accepted (or the detector did not run), else why not (too few segments, the detector's
+  /// reason, rule (e), the pattern gate) — a diagnostic, static strings.
+  std::array<const char*, kBrickColourCount> pile_reason{{"", "", "", ""}};
+  /// Per colour: hypotheses the detector rejected, per is_pile rule (a)–(d) (PileRule order).
+  std::array<std::array<std::uint32_t, 4>, kBrickColourCount> pile_rejected_by{};
   PatternRansacStatus ransac = PatternRansacStatus::empty_input;
   EmStatus em = EmStatus::empty_input;
   bool em_ran = false;
@@ -636,21 +641,30 @@ class BrickPipeline {
           pile_h_.push_back(history_[k].height_m);
           pile_src_.push_back(k);
         }
-      if (pile_xy_.size() < params_.pile.min_segments) continue;
+      if (pile_xy_.size() < params_.pile.min_segments) {
+        r.pile_reason[c] = "fewer segments than min_segments";
+        continue;
+      }
       EmPileParams pp = params_.pile;
       // Rule (b) is waived for the single-stack piles (thesis §3.3: orange and blue).
       if (BrickClass(c) == BrickClass::blue || BrickClass(c) == BrickClass::orange) pp.min_unique_places = 1;
       const EmPileResult<double> pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
                                                             Span<const double>(pile_h_.data(), pile_h_.size()),
                                                             Span<const double>(), pp);
-      if (!pr.found()) continue;
+      r.pile_rejected_by[c] = pr.rejected_by;
+      if (!pr.found()) {
+        r.pile_reason[c] = pr.reason;
+        continue;
+      }
       if (params_.require_dominant_colour && !dominant(BrickClass(c), pr.center, pr.members)) {
         ++r.piles_rejected_colour;
+        r.pile_reason[c] = "rule (e): another colour dominates";
         continue;
       }
       if (params_.pattern_gate_m > 0.0 && current_.valid() &&
           (pr.center - model_.pile_center(current_.T_map_pattern, BrickClass(c))).norm() > params_.pattern_gate_m) {
         ++r.piles_rejected_pattern;
+        r.pile_reason[c] = "pattern gate";
         continue;
       }
       BrickPile p;
