@@ -105,6 +105,23 @@ struct IntensityPred {
     }
     return m;
   }
+  /// For "all points" of a contiguous float field: true when none of the 64 points at i is
+  /// kept — sixteen compares OR-ed into one movemask (NaN compares false, as in operator()).
+  /// Any other layout answers false (the caller then tests the masks).
+  bool none64(const AllIndices&, std::size_t i) const {
+    if (!(std::is_same_v<T, float> && f.stride == sizeof(float))) return false;
+    const __m128 tv = _mm_set1_ps(t);
+    const float* const fp = reinterpret_cast<const float*>(f.data + i * f.stride);
+    __m128 a0 = _mm_cmpge_ps(_mm_loadu_ps(fp), tv), a1 = _mm_cmpge_ps(_mm_loadu_ps(fp + 4), tv);
+    __m128 a2 = _mm_cmpge_ps(_mm_loadu_ps(fp + 8), tv), a3 = _mm_cmpge_ps(_mm_loadu_ps(fp + 12), tv);
+    for (unsigned q = 16; q < 64; q += 16) {
+      a0 = _mm_or_ps(a0, _mm_cmpge_ps(_mm_loadu_ps(fp + q), tv));
+      a1 = _mm_or_ps(a1, _mm_cmpge_ps(_mm_loadu_ps(fp + q + 4), tv));
+      a2 = _mm_or_ps(a2, _mm_cmpge_ps(_mm_loadu_ps(fp + q + 8), tv));
+      a3 = _mm_or_ps(a3, _mm_cmpge_ps(_mm_loadu_ps(fp + q + 12), tv));
+    }
+    return _mm_movemask_ps(_mm_or_ps(_mm_or_ps(a0, a1), _mm_or_ps(a2, a3))) == 0;
+  }
   static float load(const unsigned char* p) {
     T v;
     std::memcpy(&v, p, sizeof(T));

@@ -90,6 +90,15 @@ template <typename Keep>
 struct has_mask16<Keep, std::void_t<decltype(std::declval<const Keep&>().mask16(AllIndices{}, std::size_t(0)))>>
     : std::true_type {};
 
+/// keep.none64(ids, i): true only when none of ids[i, i + 64) is kept (false is always allowed:
+/// it just means "test these 64 one mask at a time").
+template <typename Keep, typename Indices, typename = void>
+struct has_none64 : std::false_type {};
+template <typename Keep, typename Indices>
+struct has_none64<Keep, Indices,
+                  std::void_t<decltype(std::declval<const Keep&>().none64(std::declval<const Indices&>(), std::size_t(0)))>>
+    : std::true_type {};
+
 /// Calls keep(index) for every index of `ids` (in order) and hands the kept ones, a block at a
 /// time and still in order, to sink(std::uint32_t* kept, std::size_t count). Points are tested 16
 /// at a time into a bit mask (by keep.mask16(ids, i) when the predicate has a vectorised form),
@@ -103,20 +112,32 @@ void select_blocks(const Indices& ids, const Keep& keep, Sink&& sink) {
     const std::size_t e = std::min(n, b + kSelectBlock);
     std::size_t k = 0;
     std::size_t i = b;
-    for (; i + 16 <= e; i += 16) {
+    const auto select16 = [&](std::size_t at) {
       std::uint32_t m;
-      if constexpr (has_mask16<Keep>::value) m = keep.mask16(ids, i);
-      else m = generic_mask16(ids, i, keep);
+      if constexpr (has_mask16<Keep>::value) m = keep.mask16(ids, at);
+      else m = generic_mask16(ids, at, keep);
       if (m == 0xffffu) {  // all 16 kept (a range or box filter keeping most points)
-        for (unsigned j = 0; j < 16; ++j) buf[k + j] = ids[i + j];
+        for (unsigned j = 0; j < 16; ++j) buf[k + j] = ids[at + j];
         k += 16;
-        continue;
+        return;
       }
       while (m != 0) {
-        buf[k++] = ids[i + lowest_bit(m)];
+        buf[k++] = ids[at + lowest_bit(m)];
         m &= m - 1;
       }
+    };
+    if constexpr (has_none64<Keep, Indices>::value) {
+      // A reflective filter keeps ≈ 1 point in 70, in runs: most 64-point groups keep nothing
+      // and are passed over with one test instead of four masks.
+      for (; i + 64 <= e; i += 64) {
+        if (keep.none64(ids, i)) continue;
+        select16(i);
+        select16(i + 16);
+        select16(i + 32);
+        select16(i + 48);
+      }
     }
+    for (; i + 16 <= e; i += 16) select16(i);
     for (; i < e; ++i) {
       const std::uint32_t idx = ids[i];
       buf[k] = idx;
