@@ -215,11 +215,20 @@ class UniformGridSearch {
     if (single_cell_ || double(radius) > cell_size_ * (1.0 - 1e-5)) return consume_in_radius(q, radius, accept);
     const std::uint32_t c = cell_of_[index];
     if (c != near_cell_) load_neighbours(c);
+    // Cells only lose points until the next build: once every neighbour cell of c is empty, all
+    // later queries from c find nothing. Region growing asks from the same cell again and again
+    // after the first query emptied it, so answer those without walking the neighbours.
+    else if (!near_live_) return 0;
     const Scalar r2 = radius * radius;
     std::size_t removed = 0;
+    bool live = false;
     for (std::uint32_t k = 0; k < near_count_; ++k) {
       Cell& cell = cells_[near_[k]];
-      if (cell.live_end == cell.begin || box_dist_sq(cell, q) > r2) continue;
+      const bool empty = cell.live_end == cell.begin;
+      if (empty || box_dist_sq(cell, q) > r2) {
+        live = live || !empty;
+        continue;
+      }
       std::uint32_t j = cell.begin;
       while (j < cell.live_end) {
         const Rec& t = recs_[j];
@@ -231,13 +240,16 @@ class UniformGridSearch {
           ++j;
         }
       }
+      live = live || cell.live_end != cell.begin;
     }
+    near_live_ = live;
     return removed;
   }
 
   /// Makes every indexed point live again.
   void restore() {
     for (Cell& c : cells_) c.live_end = c.end;
+    near_live_ = true;
   }
 
  private:
@@ -270,6 +282,7 @@ class UniformGridSearch {
           if (n != detail::PackedKeyTable::kAbsent) near_[near_count_++] = n;
         }
     near_cell_ = c;
+    near_live_ = true;
   }
 
   /// Squared distance from q to the cell's bounding box (0 inside). Rounding is monotone, so it
@@ -455,6 +468,7 @@ class UniformGridSearch {
   std::uint32_t near_cell_ = detail::PackedKeyTable::kAbsent;
   std::uint32_t near_[27] = {};
   std::uint32_t near_count_ = 0;
+  bool near_live_ = true;  // false: every cell in near_ is empty (see consume_near)
 };
 
 }  // namespace lidarloc
