@@ -252,6 +252,10 @@ int main(int argc, char** argv) {
       for (const BrickPile& p : pipe.piles()) {
         const bool ok = (p.center - arena.pile_center(p.colour)).norm() < 0.5;
         (ok ? n.pile_true : n.pile_false)[index_of(p.colour)] += 1;
+        if (!ok && index_of(p.colour) < misses.size() && misses[index_of(p.colour)] == '1')
+          std::fprintf(stderr, "false %s seed %lld frame %zu at %.2f %.2f: %.2f m from its true centre, %u members, range %.2f\n",
+                       to_string(p.colour), first + s, k, p.center.x(), p.center.y(), (p.center - arena.pile_center(p.colour)).norm(),
+                       p.members, (p.center - sxy).norm());
         const std::size_t c = index_of(p.colour);
         if (ok && pile_segs[c] >= 2 && layer_seen[c][0] && layer_seen[c][1]) found[c] = true;
         // Lenient: within the pile radius (1 m) of its own pile and nearer to it than to any other.

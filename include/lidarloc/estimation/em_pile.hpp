@@ -3,7 +3,8 @@
 /// EmPileDetector — the thesis's pile detector (paper 002, §3.3, Algorithm 4): EM for the centre of
 /// a pile (a 2D Gaussian of fixed variance, mean only, fixed iteration count; em_gaussian.hpp) over
 /// line-segment detections, then the is_pile rules on the segments within pile_radius_m of it:
-///   (a) at least two unique heights;
+///   (a) at least two unique heights (heights within height_tolerance_m of a group's lowest are
+///       one height; see unique_heights());
 ///   (b) at least two unique places (x, y) — waived (min_unique_places ≤ 1) for piles that are
 ///       single stacks (the thesis: orange and blue);
 ///   (c) max − min height smaller than the pile height;
@@ -244,13 +245,22 @@ class EmPileDetector {
     return c;
   }
 
+  /// Rule (a)'s count: groups of heights within tol of the group's lowest (sorted, greedy). Not
+  /// a chain over consecutive heights: with many segments (a pile seen from close by, rings at
+  /// every height of its faces) consecutive heights are all < tol apart, and the chained count
+  /// merged 0.03–0.4 m into "one height" — it rejected 31 of the 49 missed red frames of seeds
+  /// 1–10 (docs/algorithms/bricks.md, "Why red piles were missed").
   std::uint32_t unique_heights(Span<const Scalar> height, double tol) {
     hs_.clear();
     for (const std::uint32_t i : members_) hs_.push_back(double(height[i]));
     std::sort(hs_.begin(), hs_.end());
-    std::uint32_t n = hs_.empty() ? 0 : 1;
-    for (std::size_t k = 1; k < hs_.size(); ++k)
-      if (hs_[k] - hs_[k - 1] > tol) ++n;
+    std::uint32_t n = 0;
+    double group_low = 0.0;
+    for (const double h : hs_)
+      if (n == 0 || h - group_low > tol) {
+        ++n;
+        group_low = h;
+      }
     return n;
   }
   std::uint32_t unique_places(Span<const Vec2> xy, double tol) {
