@@ -248,8 +248,8 @@ class EmPileDetector {
   /// Rule (a)'s count: groups of heights within tol of the group's lowest (sorted, greedy). Not
   /// a chain over consecutive heights: with many segments (a pile seen from close by, rings at
   /// every height of its faces) consecutive heights are all < tol apart, and the chained count
-  /// merged 0.03–0.4 m into "one height" — it rejected 31 of the 49 missed red frames of seeds
-  /// 1–10 (docs/algorithms/bricks.md, "Why red piles were missed").
+  /// merged 0.03–0.4 m into "one height" — it rejected a hypothesis in 33 of the 49 missed red
+  /// frames of seeds 1–10 (31 of 49 green; docs/algorithms/bricks.md, "Why piles were missed").
   std::uint32_t unique_heights(Span<const Scalar> height, double tol) {
     hs_.clear();
     for (const std::uint32_t i : members_) hs_.push_back(double(height[i]));
