@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/data_lines.hpp"
 #include "common/json_writer.hpp"
 #include "lidarloc/bricks/pipeline.hpp"
 #include "lidarloc/flange/calibration.hpp"
@@ -53,75 +54,46 @@ std::string base_name(const std::string& path) {
 
 /// Reads POSES.txt; false with "file:line: cause" on the first malformed line.
 bool load_poses(const std::string& path, std::map<std::string, Rigid3d>& out, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  return cli::read_data_lines(path, "poses", error, [&](const std::string& line, std::string& cause) {
     std::istringstream ss(line);
     std::string file;
     double v[6];
     ss >> file;
     for (double& x : v) ss >> x;
-    std::string extra;
     if (ss.fail()) {
-      error = path + ":" + std::to_string(n) + ": expected `file x y z roll pitch yaw`";
+      cause = "expected `file x y z roll pitch yaw`";
       return false;
     }
     bool finite = true;
     for (const double x : v) finite = finite && std::isfinite(x);
     if (!finite) {
-      error = path + ":" + std::to_string(n) + ": non-finite pose";
+      cause = "non-finite pose";
       return false;
     }
     const Rigid3d T = rigid_from_xyz_rpy<double>(v[0], v[1], v[2], v[3], v[4], v[5]);
     out[file] = T;
     out.emplace(base_name(file), T);
-  }
-  if (out.empty()) {
-    error = path + ": no poses";
-    return false;
-  }
-  return true;
+    return true;
+  });
 }
 
 /// Reads IMAGES.txt (`pcd_file image_file` per line); false with "file:line: cause".
 bool load_images(const std::string& path, std::map<std::string, std::string>& out, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open";
-    return false;
-  }
   const auto slash = path.find_last_of('/');
   const std::string folder = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  return cli::read_data_lines(path, "images", error, [&](const std::string& line, std::string& cause) {
     std::istringstream ss(line);
     std::string pcd, image, extra;
     ss >> pcd >> image >> extra;
     if (image.empty() || !extra.empty()) {
-      error = path + ":" + std::to_string(n) + ": expected `pcd_file image_file`";
+      cause = "expected `pcd_file image_file`";
       return false;
     }
     const std::string full = image[0] == '/' ? image : folder + image;
     out[pcd] = full;
     out.emplace(base_name(pcd), full);
-  }
-  if (out.empty()) {
-    error = path + ": no images";
-    return false;
-  }
-  return true;
+    return true;
+  });
 }
 
 std::string pattern_json(const BrickPatternEstimate& e) {
