@@ -16,6 +16,7 @@
 /// Heap: grows its vectors to the largest bin count seen; same-size reuse allocates nothing.
 /// Not thread-safe for writes; const access is safe.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
