@@ -153,4 +153,13 @@ TEST_CASE("brick pipeline colour path: LiDAR-only unchanged without an image, ru
   const std::size_t n = test::count_allocations([&] { r = coloured.process(f.cloud.view(), T, &image); });
   CHECK(r.colour_used);
   CHECK(n == 0);
+  // The counter is live (defined in allocation_counter_definition.cpp): a fresh colour stage's
+  // first frame allocates its buffers.
+  BrickColourStage<float> fresh;
+  REQUIRE(fresh.set_camera(sim::arena_camera(), sim::arena_T_cam_lidar()).ok());
+  std::vector<std::uint32_t> all_points(f.cloud.size());
+  for (std::uint32_t i = 0; i < all_points.size(); ++i) all_points[i] = i;
+  const std::size_t first = test::count_allocations(
+      [&] { (void)fresh.colour_points(f.cloud.view(), IndexSpan(all_points.data(), all_points.size()), image, BrickColourParams{}); });
+  CHECK(first > 0);
 }

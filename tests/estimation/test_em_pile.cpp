@@ -167,6 +167,17 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
     CHECK(rr.status == PileStatus::no_pile);
     CHECK(rr.rejected_by[std::size_t(PileRule::unique_heights)] == 1);
   }
+  SECTION("rule (a) does not chain: many segments at every height of the faces are many heights") {
+    // A pile seen from close by: rings cross its faces at heights 0.03, 0.05, ..., 0.39 m, each
+    // < height_tolerance_m from the next (a chained count called that one height).
+    Items close;
+    int k = 0;
+    for (double z = 0.03; z < 0.4; z += 0.02, ++k) close.add(8 + 0.3 * (k % 4), 5 + 0.1 * (k % 3), z);
+    const auto r = run(close, p, det);
+    REQUIRE(r.found());
+    CHECK(r.unique_heights >= 7);  // groups of 0.05 m from 0.03 to 0.39
+    CHECK(r.unique_heights <= 8);
+  }
   SECTION("a single stack fails rule (b) unless it is waived (blue, orange)") {
     Items stack;
     for (const double z : {0.06, 0.15, 0.26, 0.35}) stack.add(6, 2, z);
