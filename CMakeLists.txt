@@ -23,9 +23,11 @@ option(LIDARLOC_TEST_PCH "Precompiled Catch2/Eigen header for the test executabl
 # Unity (jumbo) builds of the test executables: their translation units share
 # the same heavy templates (Eigen, Catch2, the algorithms), so batching them cuts the build — the
 # suite is built three times in CI — by avoiding re-instantiating them per file. The library
-# headers stay self-contained (the header check compiles each one alone).
+# headers stay self-contained (the header check compiles each one alone). A batch of 16 is a
+# whole module's suite (12 files at most): g++ -O2 CPU for all suites 671 s in batches of 6,
+# 388 s in batches of 16 (2026-12-13); the largest translation unit (flange) takes ≈ 60 s.
 option(LIDARLOC_UNITY_BUILD "Unity-build the test executables (batches of LIDARLOC_UNITY_BATCH files)" OFF)
-set(LIDARLOC_UNITY_BATCH 6 CACHE STRING "Translation units per unity batch")
+set(LIDARLOC_UNITY_BATCH 16 CACHE STRING "Translation units per unity batch")
 set(LIDARLOC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the real public datasets the tests read (tests skip with a message when absent)")
 

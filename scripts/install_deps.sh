@@ -5,7 +5,7 @@
 #   scripts/install_deps.sh --cross    also the Cortex-M4F / aarch64 cross toolchains and qemu-user
 #   scripts/install_deps.sh --optional also PCL (side-by-side benchmarks)
 set -euo pipefail
-pkgs=(cmake g++ make python3 libeigen3-dev libnanoflann-dev catch2 libbenchmark-dev nlohmann-json3-dev libopencv-dev)
+pkgs=(cmake g++ make ninja-build python3 libeigen3-dev libnanoflann-dev catch2 libbenchmark-dev nlohmann-json3-dev libopencv-dev)
 for arg in "$@"; do
   case "$arg" in
     --cross) pkgs+=(clang gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-aarch64-linux-gnu qemu-user libclang-rt-14-dev) ;;

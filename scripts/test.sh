@@ -24,6 +24,11 @@ if [ "${LIDARLOC_SANITIZE:-0}" = 1 ]; then
           -DLIDARLOC_BUILD_BENCHMARKS=OFF)
 fi
 read -r -a more <<< "${LIDARLOC_EXTRA_CMAKE:-}"
-cmake -S . -B "$dir" -DLIDARLOC_WERROR=ON "${extra[@]}" "${more[@]}" >/dev/null
+# Ninja for a new build tree when it is installed (install_deps.sh installs it): it starts a
+# target's compiles before the libraries it links are done and has less per-target overhead than
+# make. An existing tree keeps its generator (CMake refuses to switch).
+gen=()
+if [ ! -f "$dir/CMakeCache.txt" ] && command -v ninja >/dev/null 2>&1; then gen=(-G Ninja); fi
+cmake -S . -B "$dir" "${gen[@]}" -DLIDARLOC_WERROR=ON "${extra[@]}" "${more[@]}" >/dev/null
 cmake --build "$dir" -j"$(nproc)"
 ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"

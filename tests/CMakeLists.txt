@@ -58,12 +58,24 @@ if(TARGET lidarloc_opencv_frontend)
 endif()
 
 # Every public header compiles on its own (one generated translation unit per header).
+# Umbrella headers — nothing but #pragma once, comments and #include "lidarloc/....hpp" — are
+# self-contained when what they include is, and every included header has its own check, so they
+# are not compiled again (≈ 90 s of g++ for the umbrellas, 30 s of it for lidarloc.hpp, which
+# test_no_exceptions compiles anyway). A header with anything else in it is checked.
 if(LIDARLOC_HEADER_CHECK)
 file(GLOB_RECURSE _lidarloc_headers RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS
      ${PROJECT_SOURCE_DIR}/include/lidarloc/*.hpp)
 set(_hc_srcs)
+set(_hc_umbrellas 0)
 foreach(h IN LISTS _lidarloc_headers)
   if(h MATCHES "/detail/" OR h MATCHES "/pcl/" OR h MATCHES "/opencv/")
+    continue()
+  endif()
+  file(READ ${PROJECT_SOURCE_DIR}/include/${h} _hc_text)
+  string(REGEX REPLACE "#pragma once|//[^\n]*|#include \"lidarloc/[A-Za-z0-9_/]+\\.hpp\"" "" _hc_rest "${_hc_text}")
+  string(STRIP "${_hc_rest}" _hc_rest)
+  if(_hc_rest STREQUAL "")
+    math(EXPR _hc_umbrellas "${_hc_umbrellas} + 1")
     continue()
   endif()
   string(REPLACE "/" "__" _name ${h})
@@ -71,6 +83,7 @@ foreach(h IN LISTS _lidarloc_headers)
   file(CONFIGURE OUTPUT ${_src} CONTENT "#include <${h}>\n#include <${h}>  // include guard works\n")
   list(APPEND _hc_srcs ${_src})
 endforeach()
+message(STATUS "lidarloc: header check of ${_hc_umbrellas} umbrella headers skipped (only includes of checked headers)")
 add_library(lidarloc_header_check OBJECT ${_hc_srcs})
 target_link_libraries(lidarloc_header_check PRIVATE lidarloc::headers)
 lidarloc_strict_warnings(lidarloc_header_check)

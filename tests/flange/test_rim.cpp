@@ -14,7 +14,7 @@ using namespace lidarloc;
 
 namespace {
 const Eigen::Vector3d kCenter(2.0, 0.03, -0.02);
-const double kRo = 0.07, kRh = 0.0225;
+const double kRimOuterRadius = 0.07, kRimHoleRadius = 0.0225;
 
 std::vector<std::uint32_t> near_points(const PointCloud<double>& c, const Eigen::Vector3d& center, double radius) {
   std::vector<std::uint32_t> out;
@@ -40,7 +40,7 @@ void check_rims_on_circles(const std::vector<RimPoint<Scalar>>& rims, const Eige
     const Eigen::Vector3d p = rp.point.template cast<double>();
     CHECK(std::abs(normal.normalized().dot(p - center)) < 1e-4);  // on the plane
     const double rho = (p - center).norm();
-    const double R = rp.kind == RimKind::outer ? kRo : kRh;
+    const double R = rp.kind == RimKind::outer ? kRimOuterRadius : kRimHoleRadius;
     INFO("ring " << rp.ring << " kind " << int(rp.kind) << " rho " << rho << " width " << rp.width_m);
     CHECK(std::abs(rho - R) <= 0.5 * double(rp.width_m) + slack);
     CHECK(rp.width_m > 0);
@@ -54,7 +54,7 @@ TEMPLATE_TEST_CASE("rim points of a noise-free flange lie on its circles", "[fla
   sim::Scene scene;
   sim::LidarFrame<double> frame;
   for (const Eigen::Vector3d& normal : {Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(-1, 0.7, 0.1)}) {
-    test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRo, kRh, rng, frame, scene);
+    test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRimOuterRadius, kRimHoleRadius, rng, frame, scene);
     const auto subset = near_points(frame.cloud, kCenter, 0.3);
     const Plane<Scalar> plane = Plane<double>::from_point_normal(kCenter, normal).template cast<Scalar>();
     RimExtractor<Scalar> ex;
@@ -90,7 +90,7 @@ TEST_CASE("rim extraction: occluders, truncated subsets, gates and bad input", "
   sim::Scene scene;
   sim::LidarFrame<double> frame;
   const Eigen::Vector3d normal(-1, 0, 0);
-  test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRo, kRh, rng, frame, scene);
+  test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRimOuterRadius, kRimHoleRadius, rng, frame, scene);
   // A thin pole in front of the left half of the face.
   scene.add(sim::Cylinder::vertical(1.6, 0.06, -1.0, 0.01, 2.0), sim::Surface{30.f});
   sim::LidarSimulator lidar(test::dense_model(0.0));
@@ -104,7 +104,7 @@ TEST_CASE("rim extraction: occluders, truncated subsets, gates and bad input", "
   check_rims_on_circles(rims, kCenter, normal, 1e-6);  // no rim at the occluder's shadow
 
   // A subset that cuts the face: ends at the subset border are not rims unless marked interior.
-  test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRo, kRh, rng, frame, scene);
+  test::single_flange_frame(test::dense_model(0.0), kCenter, normal, kRimOuterRadius, kRimHoleRadius, rng, frame, scene);
   const auto cut = near_points(frame.cloud, kCenter, 0.05);
   const std::vector<std::uint8_t> none(cut.size(), 0);
   const RimStats sc = ex.extract(frame.cloud.view(), cut, plane, RimParams{}, none, rims);

@@ -14,7 +14,7 @@ using namespace lidarloc;
 
 namespace {
 
-constexpr PcdFormat kFormats[] = {PcdFormat::ascii, PcdFormat::binary, PcdFormat::binary_compressed};
+constexpr PcdFormat kRoundtripFormats[] = {PcdFormat::ascii, PcdFormat::binary, PcdFormat::binary_compressed};
 
 template <typename T>
 bool same_bits(T a, T b) {
@@ -69,7 +69,7 @@ void require_same(const PointCloud<A>& a, const PointCloud<B>& b) {
 
 TEMPLATE_TEST_CASE("PCD round trip keeps every value bit for bit", "[io][pcd]", float, double) {
   const auto cloud = random_cloud<TestType>(500, 7, true);
-  for (PcdFormat fmt : kFormats) {
+  for (PcdFormat fmt : kRoundtripFormats) {
     INFO("format " << to_string(fmt));
     std::string bytes;
     REQUIRE(write_pcd_to_memory(bytes, cloud.view(), fmt).ok());
@@ -112,7 +112,7 @@ TEST_CASE("organised cloud keeps width, height and NaN points in place", "[io][p
   c.width = 4;
   c.height = 3;
   test::TempDir dir;
-  for (PcdFormat fmt : kFormats) {
+  for (PcdFormat fmt : kRoundtripFormats) {
     INFO("format " << to_string(fmt));
     const std::string path = dir.file(std::string("organised_") + to_string(fmt) + ".pcd");
     REQUIRE(write_pcd(path, c, fmt).ok());
@@ -155,7 +155,7 @@ TEST_CASE("write_pcd organises a view through PcdWriteParams and checks its size
 
 TEST_CASE("empty clouds round-trip in every format", "[io][pcd]") {
   const PointCloudf empty;
-  for (PcdFormat fmt : kFormats) {
+  for (PcdFormat fmt : kRoundtripFormats) {
     INFO("format " << to_string(fmt));
     std::string bytes;
     REQUIRE(write_pcd_to_memory(bytes, empty.view(), fmt).ok());
@@ -238,7 +238,7 @@ TEST_CASE("a reused PcdReader reads frames of changing layout and size correctly
   PointCloudf cloud;
   for (int round = 0; round < 3; ++round) {
     for (std::size_t n : {50u, 10u, 80u}) {
-      for (PcdFormat fmt : kFormats) {
+      for (PcdFormat fmt : kRoundtripFormats) {
         auto c = random_cloud<float>(n, n + round, round == 1);
         if (n == 10) c.has_time = false, c.time.clear();
         std::string bytes;

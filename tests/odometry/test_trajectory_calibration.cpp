@@ -13,9 +13,9 @@ using lidarloc::test::simulate_run;
 
 namespace {
 // OptiOdom-like robot: 64-line motor encoder × 43.7 gear, 84 mm wheels, 0.2 m wheelbase.
-DiffDriveParams<double> nominal() { return DiffDriveParams<double>::symmetric(64 * 43.7, 0.084, 0.2); }
+DiffDriveParams<double> nominal_drive() { return DiffDriveParams<double>::symmetric(64 * 43.7, 0.084, 0.2); }
 DiffDriveParams<double> truth() {
-  DiffDriveParams<double> p = nominal();
+  DiffDriveParams<double> p = nominal_drive();
   p.wheel_diameter_left_m = 0.0843;
   p.wheel_diameter_right_m = 0.0836;
   p.wheelbase_m = 0.2034;
@@ -108,7 +108,7 @@ TEST_CASE("Trajectory calibration recovers wheel diameters and wheelbase from no
     opt.seed = seed;
     const auto sim = simulate_run(truth(), lidarloc::test::mixed_path(), opt);
     const CalibrationRun run = make_run(sim);
-    const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal());
+    const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
     INFO("seed " << seed);
     REQUIRE(r.ok());
     CHECK(r.status == TrajectoryCalibrationStatus::converged);
@@ -125,7 +125,7 @@ TEST_CASE("Trajectory calibration recovers wheel diameters and wheelbase from no
   }
   // Noise-free: exact to the count quantisation.
   const auto exact = make_run(simulate_run(truth(), lidarloc::test::mixed_path()));
-  const TrajectoryCalibrationResult e = calibrate_trajectory(Span<const CalibrationRun>(&exact, 1), nominal());
+  const TrajectoryCalibrationResult e = calibrate_trajectory(Span<const CalibrationRun>(&exact, 1), nominal_drive());
   CHECK(e.params.wheel_diameter_left_m == Approx(0.0843).margin(2e-6));
   CHECK(e.params.wheel_diameter_right_m == Approx(0.0836).margin(2e-6));
   CHECK(e.params.wheelbase_m == Approx(0.2034).margin(1e-5));
@@ -135,7 +135,7 @@ TEST_CASE("Trajectory calibration: a far-off nominal guess still converges (robu
           "[odometry][trajectory_calibration]") {
   const auto sim = simulate_run(truth(), lidarloc::test::mixed_path());
   const CalibrationRun run = make_run(sim);
-  DiffDriveParams<double> bad = nominal();
+  DiffDriveParams<double> bad = nominal_drive();
   bad.wheel_diameter_left_m = 0.07;
   bad.wheel_diameter_right_m = 0.1;
   bad.wheelbase_m = 0.3;  // the path spirals away with this guess
@@ -155,7 +155,7 @@ TEST_CASE("Trajectory calibration separates the tracked body's mount from the wh
   const Pose2d mount(0.03, -0.02, 0.015);  // markers 3 cm ahead, 2 cm right, rotated 0.86°
   const auto sim = with_mount(simulate_run(truth(), lidarloc::test::mixed_path()), mount);
   const CalibrationRun run = make_run(sim);
-  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal());
+  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
   REQUIRE(r.ok());
   CHECK(r.T_base_truth.x == Approx(0.03).margin(2e-4));
   CHECK(r.T_base_truth.y == Approx(-0.02).margin(2e-4));
@@ -167,7 +167,7 @@ TEST_CASE("Trajectory calibration separates the tracked body's mount from the wh
   // Without the mount model, the same data give biased wheel parameters.
   TrajectoryCalibrationParams no_mount;
   no_mount.estimate_truth_mount = false;
-  const TrajectoryCalibrationResult b = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal(), no_mount);
+  const TrajectoryCalibrationResult b = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive(), no_mount);
   REQUIRE(b.ok());
   const double err_b = std::abs(b.params.wheelbase_m - 0.2034), err_r = std::abs(r.params.wheelbase_m - 0.2034);
   CHECK(err_b > 10 * err_r);
@@ -183,8 +183,8 @@ TEST_CASE("Trajectory calibration: Huber loss resists ground-truth outliers", "[
   const CalibrationRun run = make_run(sim);
   TrajectoryCalibrationParams huber;
   huber.huber_m = 0.02;
-  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal(), huber);
-  const TrajectoryCalibrationResult ls = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal());
+  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive(), huber);
+  const TrajectoryCalibrationResult ls = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
   REQUIRE(r.ok());
   const double err_h = std::abs(r.params.wheelbase_m - 0.2034), err_ls = std::abs(ls.params.wheelbase_m - 0.2034);
   CHECK(err_h < 5e-4);
@@ -195,7 +195,7 @@ TEST_CASE("Trajectory calibration flags runs that turn one way only", "[odometry
   // A single constant-curvature arc (like one circular run): one combination of D_L, D_R, B is free.
   const std::vector<MotionSegment> arc = {{0.1, -0.12, 25.0}};
   const CalibrationRun one = make_run(simulate_run(truth(), arc));
-  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&one, 1), nominal());
+  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&one, 1), nominal_drive());
   CHECK(r.status == TrajectoryCalibrationStatus::unobservable);
   CHECK(r.condition_number > 1e6);
   // Adding the mirrored run (CW + CCW, as OptiOdom's circular path) makes it observable.
@@ -203,7 +203,7 @@ TEST_CASE("Trajectory calibration flags runs that turn one way only", "[odometry
   const CalibrationRun runs[] = {one, make_run(simulate_run(truth(), mirrored))};
   TrajectoryCalibrationParams cp;
   cp.estimate_truth_mount = false;
-  const TrajectoryCalibrationResult both = calibrate_trajectory(runs, nominal(), cp);
+  const TrajectoryCalibrationResult both = calibrate_trajectory(runs, nominal_drive(), cp);
   REQUIRE(both.ok());
   CHECK(both.params.wheel_diameter_left_m == Approx(0.0843).margin(5e-6));
   CHECK(both.params.wheel_diameter_right_m == Approx(0.0836).margin(5e-6));
@@ -211,22 +211,22 @@ TEST_CASE("Trajectory calibration flags runs that turn one way only", "[odometry
 }
 
 TEST_CASE("Trajectory calibration rejects invalid input", "[odometry][trajectory_calibration]") {
-  CHECK(calibrate_trajectory({}, nominal()).status == TrajectoryCalibrationStatus::invalid_input);
+  CHECK(calibrate_trajectory({}, nominal_drive()).status == TrajectoryCalibrationStatus::invalid_input);
   CalibrationRun run = make_run(simulate_run(truth(), lidarloc::test::mixed_path()));
-  DiffDriveParams<double> bad = nominal();
+  DiffDriveParams<double> bad = nominal_drive();
   bad.wheelbase_m = 0;
   CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), bad).status == TrajectoryCalibrationStatus::invalid_input);
   TrajectoryCalibrationParams cp;
   cp.max_iterations = 0;
   CHECK(cp.validate().message().find("max_iterations") != std::string::npos);
-  CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal(), cp).status ==
+  CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive(), cp).status ==
         TrajectoryCalibrationStatus::invalid_input);
   run.T_start_base[5].x = std::nan("");
-  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal());
+  const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
   CHECK(r.status == TrajectoryCalibrationStatus::invalid_input);
   CHECK(std::string(r.reason).find("finite") != std::string::npos);
   run.T_start_base.pop_back();
-  CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal()).status ==
+  CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive()).status ==
         TrajectoryCalibrationStatus::invalid_input);
   CHECK(std::string(to_string(TrajectoryCalibrationStatus::unobservable)) == "unobservable");
 }
@@ -237,7 +237,7 @@ TEST_CASE("evaluate_trajectory: zero error with the true parameters", "[odometry
   CHECK(e.samples == run.steps.size());
   CHECK(e.rms_m < 2e-4);  // count quantisation only
   CHECK(e.max_m < 5e-4);
-  const TrajectoryError n = evaluate_trajectory(run, nominal());
+  const TrajectoryError n = evaluate_trajectory(run, nominal_drive());
   CHECK(n.rms_m > 10 * e.rms_m);
   CHECK(n.end_position_m > 0);
   CHECK(evaluate_trajectory(CalibrationRun{}, truth()).samples == 0);
