@@ -8,16 +8,15 @@
 #include <catch2/catch.hpp>
 
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 
 using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
 std::string temp_dir(const char* tag) {
-  char tmpl[] = "/tmp/lidarloc_beacon_XXXXXX";
-  const char* d = mkdtemp(tmpl);
-  REQUIRE(d != nullptr);
-  return std::string(d) + "_" + tag;
+  REQUIRE(lidarloc::test::scratch_dir().ok());
+  return lidarloc::test::scratch_dir().make_subdir(tag);
 }
 int count_lines(const std::string& s, const std::string& needle) {
   int n = 0;

@@ -12,15 +12,14 @@
 #include <nlohmann/json.hpp>
 
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 
 using lidarloc::test::run_tool;
 
 namespace {
 std::string colour_tool_dir() {
-  char tmpl[] = "/tmp/lidarloc_bricks_colour_XXXXXX";
-  const char* d = mkdtemp(tmpl);
-  REQUIRE(d != nullptr);
-  return d;
+  REQUIRE(lidarloc::test::scratch_dir().ok());
+  return lidarloc::test::scratch_dir().make_subdir("bricks_colour");
 }
 std::vector<nlohmann::json> colour_tool_lines(const std::string& s) {
   std::vector<nlohmann::json> out;

@@ -12,25 +12,17 @@
 #include <nlohmann/json.hpp>
 
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 
 using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
 std::string temp_dir(const char* tag) {
-  char tmpl[] = "/tmp/lidarloc_bricks_XXXXXX";
-  const char* d = mkdtemp(tmpl);
-  REQUIRE(d != nullptr);
-  return std::string(d) + "_" + tag;
+  REQUIRE(lidarloc::test::scratch_dir().ok());
+  return lidarloc::test::scratch_dir().make_subdir(tag);
 }
-std::vector<std::string> lines_of(const std::string& s) {
-  std::vector<std::string> out;
-  std::istringstream in(s);
-  std::string l;
-  while (std::getline(in, l))
-    if (!l.empty()) out.push_back(l);
-  return out;
-}
+using lidarloc::test::lines_of;
 }  // namespace
 
 TEST_CASE("simulate_arena writes frames, poses and truth; brick_detect finds the pattern", "[tools][bricks]") {

@@ -12,16 +12,15 @@
 #include <catch2/catch.hpp>
 
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 
 using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
 std::string temp_dir() {
-  char tmpl[] = "/tmp/lidarloc_flange_XXXXXX";
-  const char* d = mkdtemp(tmpl);
-  REQUIRE(d != nullptr);
-  return d;
+  REQUIRE(lidarloc::test::scratch_dir().ok());
+  return lidarloc::test::scratch_dir().make_subdir("flange");
 }
 
 /// The numbers of `"key": [a, b, c]` in a JSON line (empty when absent or null).

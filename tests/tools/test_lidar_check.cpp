@@ -10,6 +10,7 @@
 
 #include "io/test_velodyne_data.hpp"
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
 
 using lidarloc::test::run_tool;
@@ -21,7 +22,7 @@ const std::size_t kPacket = lidarloc::vlp16_packet_size;
 struct TempFile {
   std::string path;
   explicit TempFile(const std::string& name, const std::vector<std::uint8_t>& bytes)
-      : path("/tmp/lidarloc_lidar_check_" + std::to_string(getpid()) + "_" + name) {
+      : path(lidarloc::test::scratch_dir().file("lidar_check_" + name)) {
     std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
   }
   ~TempFile() { std::remove(path.c_str()); }

@@ -14,6 +14,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
 
 namespace {
@@ -22,11 +23,7 @@ struct Run {
   std::string out, err;
 };
 
-std::string temp_path(const std::string& name) {
-  const char* dir = std::getenv("TMPDIR");
-  // The pid keeps concurrent runs of the suite (g++, clang++, sanitizers) apart.
-  return std::string(dir ? dir : "/tmp") + "/lidarloc_odometry_tools_" + std::to_string(::getpid()) + "_" + name;
-}
+std::string temp_path(const std::string& name) { return lidarloc::test::scratch_dir().file("odometry_" + name); }
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path);

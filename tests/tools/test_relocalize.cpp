@@ -15,23 +15,13 @@
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/sim/grid_worlds.hpp"
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc::test;
 
 namespace {
-std::string temp_file(const std::string& name) {
-  return "/tmp/lidarloc_relocalize_" + std::to_string(::getpid()) + "_" + name;
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> v;
-  std::istringstream in(text);
-  std::string l;
-  while (std::getline(in, l))
-    if (!l.empty()) v.push_back(l);
-  return v;
-}
+std::string temp_file(const std::string& name) { return scratch_dir().file("relocalize_" + name); }
 
 double json_number(const std::string& json, const std::string& key) {
   const auto p = json.find("\"" + key + "\": ");

@@ -12,14 +12,13 @@
 #include <unistd.h>
 
 #include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc::test;
 
 namespace {
-std::string temp_file(const std::string& name) {
-  return "/tmp/lidarloc_scan_match_" + std::to_string(::getpid()) + "_" + name;
-}
+std::string temp_file(const std::string& name) { return scratch_dir().file("scan_match_" + name); }
 
 // The first `lines` lines of a file (a log excerpt; the dataset itself is never modified).
 void head_lines(const std::string& from, const std::string& to, int lines) {
