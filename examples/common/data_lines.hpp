@@ -1,8 +1,8 @@
 #pragma once
 // Line-oriented list files of the tools (POSES.txt, IMAGES.txt, ...): one record per line, blank
 // lines and lines starting with '#' skipped. read_data_lines opens the file and hands each record
-// line to `fn(line, line_number)`; fn returns false with `error` set (as "cause") to stop, and
-// the error is reported as "path:line: cause". Without any record: "path: no <what>".
+// line to `fn(line, cause)`; fn returns false with `cause` set to stop, and `error` becomes
+// "path:line: cause". Without any record: "path: no <what>"; unreadable: "path: cannot open".
 #include <fstream>
 #include <string>
 

@@ -420,21 +420,22 @@ class PlicpMatcher {
 
   using Ref = PolarScan<Scalar>;
 
-  // True when every valid point of bin k's range block is farther from a point at range ρ than
-  // √best: |p − q| ≥ |ρ − |q|| (triangle inequality). The margin (1e-5 relative, ≫ the rounding
-  // of float points' norms against their stored ranges) keeps the test exact.
-  static bool skip_block_(const Ref& ref, std::size_t k, double rho, double best) {
-    const double gap = std::max(double(ref.block_range_min(k)) - rho, rho - double(ref.block_range_max(k))) -
-                       1e-5 * (1.0 + rho);
+  // True when every point with a range in [lo, hi] is farther from a point at range ρ than √best:
+  // |p − q| ≥ |ρ − |q|| (triangle inequality). The margin (1e-5 relative, ≫ the rounding of
+  // float points' norms against their stored ranges) keeps the test exact.
+  static bool ranges_beyond_(Scalar lo, Scalar hi, double rho, double best) {
+    const double gap = std::max(double(lo) - rho, rho - double(hi)) - 1e-5 * (1.0 + rho);
     return gap > 0 && gap * gap > best;
   }
-
-  // The same for all blocks meeting bins [a, b]: true when the walk can stop there.
+  // Bin k's range block holds no nearer point: the walk may pass the block.
+  static bool skip_block_(const Ref& ref, std::size_t k, double rho, double best) {
+    return ranges_beyond_(ref.block_range_min(k), ref.block_range_max(k), rho, best);
+  }
+  // No block meeting bins [a, b] holds a nearer point: the walk can stop there.
   static bool range_stop_(const Ref& ref, std::size_t a, std::size_t b, double rho, double best) {
     Scalar lo, hi;
     ref.range_bounds(a, b, lo, hi);
-    const double gap = std::max(double(lo) - rho, rho - double(hi)) - 1e-5 * (1.0 + rho);
-    return gap > 0 && gap * gap > best;
+    return ranges_beyond_(lo, hi, rho, best);
   }
 
   // Censi 2008 §V: the search in the reference's angular order, starting where the previous sensor
