@@ -5,7 +5,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -97,22 +96,7 @@ BENCHMARK(BM_ParseTickLog)->Arg(100000);
 
 // OptiOdom synchronised run: time, x, y, theta, ticks_right, ticks_left.
 bool load_optiodom(const std::string& path, CalibrationRun& out) {
-  std::ifstream in(path);
-  if (!in) return false;
-  std::vector<TickSample> samples;
-  std::vector<TimedPose> truth;
-  std::string line;
-  while (std::getline(in, line)) {
-    double v[6];
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", v, v + 1, v + 2, v + 3, v + 4, v + 5) != 6) continue;
-    TickSample s;
-    s.t_s = v[0];
-    s.left_ticks = std::int64_t(v[5]);
-    s.right_ticks = std::int64_t(v[4]);
-    samples.push_back(s);
-    truth.push_back({v[0], Pose2d(v[1], v[2], v[3])});
-  }
-  Result<CalibrationRun> r = make_calibration_run(samples, truth);
+  Result<CalibrationRun> r = read_synchronised_calibration_run(path);
   if (!r.ok()) return false;
   out = std::move(r).value();
   return true;

@@ -1,13 +1,12 @@
 // Real odometry: OptiOdom's differential-drive robot (encoder ticks per 50 ms + OptiTrack truth,
 // ../shared/data/optiodom-diff). Calibrate on the circular path (one CW and one CCW run), evaluate
 // on the two free-path runs, wheel-only odometry against the motion-capture truth as given.
-#include <cstdio>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
+#include "lidarloc/odometry/synchronised_run.hpp"
 #include "lidarloc/odometry/trajectory_calibration.hpp"
 #include "support/test_data.hpp"
 
@@ -16,21 +15,8 @@ using namespace lidarloc;
 namespace {
 // Synchronised run file: time, x, y, theta, ticks_right, ticks_left (per 50 ms cycle; SOURCE.md).
 CalibrationRun load_optiodom_run(const std::string& path) {
-  std::vector<TickSample> samples;
-  std::vector<TimedPose> truth;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    double v[6];
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", v, v + 1, v + 2, v + 3, v + 4, v + 5) != 6) continue;
-    TickSample s;
-    s.t_s = v[0];
-    s.left_ticks = std::int64_t(v[5]);
-    s.right_ticks = std::int64_t(v[4]);
-    samples.push_back(s);
-    truth.push_back({v[0], Pose2d(v[1], v[2], v[3])});
-  }
-  Result<CalibrationRun> run = make_calibration_run(samples, truth);
+  Result<CalibrationRun> run = read_synchronised_calibration_run(path);
+  INFO(run.error_message());
   REQUIRE(run.ok());
   return std::move(run).value();
 }
