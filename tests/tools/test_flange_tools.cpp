@@ -13,6 +13,7 @@
 
 #include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
+#include "support/text_files.hpp"
 
 using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
@@ -41,10 +42,7 @@ std::vector<double> array_of(const std::string& line, const std::string& key) {
   return out;
 }
 
-void write(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-}
+using lidarloc::test::write_text;
 }  // namespace
 
 TEST_CASE("simulate_flange → flange_locate: contract and accuracy", "[tools][flange]") {
@@ -83,7 +81,7 @@ TEST_CASE("simulate_flange → flange_locate: contract and accuracy", "[tools][f
   }
   CHECK(k == 6);
   CHECK(found >= 4);
-  write(dir + "/out.jsonl", all);
+  write_text(dir + "/out.jsonl", all);
   const int rc = check_contract("flange_locate", dir + "/out.jsonl");
   if (rc == -1) WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");
   else CHECK(rc == 0);
@@ -102,16 +100,16 @@ TEST_CASE("flange_locate reports bad input with the file and the cause", "[tools
   CHECK(run_tool("flange_locate", calib + cloud + circles + " --method magic").exit_code == 2);
   CHECK(run_tool("flange_locate", "--help").exit_code == 0);
 
-  write(dir + "/bad.yaml", "fx: 1\nfy: oops\n");
+  write_text(dir + "/bad.yaml", "fx: 1\nfy: oops\n");
   auto r = run_tool("flange_locate", " --calib " + dir + "/bad.yaml" + cloud + circles, true);
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("bad.yaml:2: 'oops' is not a number") != std::string::npos);
 
-  write(dir + "/bad.json", "[{\"u\": 1, \"v\": 2, \"r\": 3}, {\"u\": 1,");
+  write_text(dir + "/bad.json", "[{\"u\": 1, \"v\": 2, \"r\": 3}, {\"u\": 1,");
   r = run_tool("flange_locate", calib + cloud + " --circles " + dir + "/bad.json", true);
   CHECK(r.exit_code == 1);
   CHECK(r.out.find("bad.json: byte") != std::string::npos);
-  write(dir + "/bad2.json", "[{\"u\": 1, \"v\": 2}]");
+  write_text(dir + "/bad2.json", "[{\"u\": 1, \"v\": 2}]");
   r = run_tool("flange_locate", calib + cloud + " --circles " + dir + "/bad2.json", true);
   CHECK(r.out.find("element 0: \"r\" must be a number") != std::string::npos);
 
@@ -120,7 +118,7 @@ TEST_CASE("flange_locate reports bad input with the file and the cause", "[tools
   CHECK(r.out.find("missing.pcd") != std::string::npos);
 
   // No circles: a not-found line with a reason, exit 0.
-  write(dir + "/none.json", "[]");
+  write_text(dir + "/none.json", "[]");
   r = run_tool("flange_locate", calib + cloud + " --circles " + dir + "/none.json");
   CHECK(r.exit_code == 0);
   CHECK(r.out.find("\"found\": false") != std::string::npos);

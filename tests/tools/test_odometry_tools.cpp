@@ -15,6 +15,7 @@
 #include <catch2/catch.hpp>
 
 #include "support/temp_dir.hpp"
+#include "support/text_files.hpp"
 #include "support/test_data.hpp"
 
 namespace {
@@ -25,22 +26,16 @@ struct Run {
 
 std::string temp_path(const std::string& name) { return lidarloc::test::scratch_dir().file("odometry_" + name); }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+using lidarloc::test::read_text;
+using lidarloc::test::write_text;
 
 Run run_tool(const std::string& cmdline, const std::string& tag) {
   const std::string out = temp_path(tag + ".out"), err = temp_path(tag + ".err");
   const int status = std::system((cmdline + " >" + out + " 2>" + err).c_str());
   Run r;
   r.code = status == -1 ? -1 : WEXITSTATUS(status);
-  r.out = slurp(out);
-  r.err = slurp(err);
+  r.out = read_text(out);
+  r.err = read_text(err);
   return r;
 }
 
@@ -98,8 +93,8 @@ TEST_CASE("odometry_replay: closed-form circle, contract, cumulative vs incremen
     cum += std::to_string(0.05 * i) + "," + std::to_string(300 * i) + "," + std::to_string(500 * i) + "\n";
     inc += std::to_string(0.05 * i) + " " + (i ? "300 500" : "0 0") + "\n";
   }
-  write(temp_path("cum.txt"), cum);
-  write(temp_path("inc.txt"), inc);
+  write_text(temp_path("cum.txt"), cum);
+  write_text(temp_path("inc.txt"), inc);
   const std::string wheels = " --ticks-per-rev 2048 --quadrature 4 --wheel-diameter 0.1524 --wheelbase 0.5";
   const Run a = run_tool(bin + " --ticks " + temp_path("cum.txt") + wheels, "replay_cum");
   REQUIRE(a.code == 0);
@@ -116,7 +111,7 @@ TEST_CASE("odometry_replay: closed-form circle, contract, cumulative vs incremen
   CHECK(rows[200][2] == Approx(R * (1 - std::cos(th))).margin(2e-6));
   CHECK(rows[200][3] == Approx(std::remainder(th, 2 * M_PI)).margin(2e-6));
   if (have_python() && lidarloc::test::file_exists(contract_script())) {
-    write(temp_path("replay.out"), a.out);
+    write_text(temp_path("replay.out"), a.out);
     CHECK(std::system(("python3 " + contract_script() + " odometry_replay " + temp_path("replay.out") + " >/dev/null").c_str()) == 0);
   } else {
     WARN("contract check skipped: python3 or check_contract.py absent");
@@ -136,7 +131,7 @@ TEST_CASE("odometry_replay: gyro column, --no-gyro, and errors with line numbers
     const int n = i <= 20 ? 0 : i - 20;
     text += std::to_string(0.05 * i) + " " + std::to_string(100 * n) + " " + std::to_string(130 * n) + " 0.01\n";
   }
-  write(temp_path("gyro.txt"), text);
+  write_text(temp_path("gyro.txt"), text);
   const Run g = run_tool(bin + " --ticks " + temp_path("gyro.txt") + kWheels + " --verbose", "replay_gyro");
   REQUIRE(g.code == 0);
   const Run w = run_tool(bin + " --ticks " + temp_path("gyro.txt") + kWheels + " --no-gyro", "replay_nogyro");
@@ -148,7 +143,7 @@ TEST_CASE("odometry_replay: gyro column, --no-gyro, and errors with line numbers
   CHECK(wr[40][3] > 0.2);             // wheel heading: the slip turns it
   CHECK(g.err.find("slip samples") != std::string::npos);
 
-  write(temp_path("bad.txt"), "t l r\n0 0 0\n0.05 10 12\n0.10 abc 13\n");
+  write_text(temp_path("bad.txt"), "t l r\n0 0 0\n0.05 10 12\n0.10 abc 13\n");
   const Run bad = run_tool(bin + " --ticks " + temp_path("bad.txt") + kWheels, "replay_bad");
   CHECK(bad.code == 1);
   CHECK(bad.out.empty());
@@ -186,7 +181,7 @@ TEST_CASE("odometry_calibrate on OptiOdom's circular runs: contract and improvem
   };
   CHECK(value("rms_after") < 0.6 * value("rms_before"));
   if (have_python() && lidarloc::test::file_exists(contract_script())) {
-    write(temp_path("calibrate.out"), r.out);
+    write_text(temp_path("calibrate.out"), r.out);
     CHECK(std::system(("python3 " + contract_script() + " odometry_calibrate " + temp_path("calibrate.out") + " >/dev/null").c_str()) == 0);
   } else {
     WARN("contract check skipped: python3 or check_contract.py absent");
@@ -201,7 +196,7 @@ TEST_CASE("odometry_calibrate on OptiOdom's circular runs: contract and improvem
   // Mismatched lists and malformed truth.
   const Run mismatch = run_tool(bin + " --ticks " + temp_path("c1.ticks") + " --truth a,b" + kWheels, "calibrate_mm");
   CHECK(mismatch.code == 2);
-  write(temp_path("bad.truth"), "0 0 0 0\n0.05 0 0\n");
+  write_text(temp_path("bad.truth"), "0 0 0 0\n0.05 0 0\n");
   const Run bad = run_tool(bin + " --ticks " + temp_path("c1.ticks") + " --truth " + temp_path("bad.truth") + kWheels +
                                " --increments",
                            "calibrate_bad");

@@ -16,18 +16,13 @@
 #include "lidarloc/sim/grid_worlds.hpp"
 #include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
+#include "support/text_files.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc::test;
 
 namespace {
 std::string temp_file(const std::string& name) { return scratch_dir().file("relocalize_" + name); }
-
-double json_number(const std::string& json, const std::string& key) {
-  const auto p = json.find("\"" + key + "\": ");
-  if (p == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + p + key.size() + 4, nullptr);
-}
 
 std::vector<double> json_triple(const std::string& json, const std::string& key) {
   const auto p = json.find("\"" + key + "\": [");
@@ -36,8 +31,6 @@ std::vector<double> json_triple(const std::string& json, const std::string& key)
   if (std::sscanf(json.c_str() + p + key.size() + 4, "[%lf, %lf, %lf]", &a, &b, &c) != 3) return {};
   return {a, b, c};
 }
-
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
 
 std::string small_map() {
   const std::string yaml = temp_file("office.yaml");
@@ -56,11 +49,9 @@ TEST_CASE("simulate_kidnap -> relocalize: contract, order, accuracy against the 
   const ToolRun sim = run_tool("simulate_kidnap", "--map '" + map + "' --seed 3 --count 6 > '" + req + "'");
   REQUIRE(sim.exit_code == 0);
   const ToolRun again = run_tool("simulate_kidnap", "--map '" + map + "' --seed 3 --count 6");
-  std::ifstream rf(req);
-  std::stringstream rs;
-  rs << rf.rdbuf();
-  CHECK(again.out == rs.str());  // same seed, same requests
-  const std::vector<std::string> requests = lines_of(rs.str());
+  const std::string request_text = read_text(req);
+  CHECK(again.out == request_text);  // same seed, same requests
+  const std::vector<std::string> requests = lines_of(request_text);
   REQUIRE(requests.size() == 6);
   CHECK(contains(requests[0], "\"truth\": ["));
   CHECK(contains(requests[0], "\"previous_scans\": ["));
@@ -69,10 +60,7 @@ TEST_CASE("simulate_kidnap -> relocalize: contract, order, accuracy against the 
   const int rc = check_contract("relocalize", out);
   if (rc == -1) WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");
   else CHECK(rc == 0);
-  std::ifstream of(out);
-  std::stringstream os;
-  os << of.rdbuf();
-  const std::vector<std::string> results = lines_of(os.str());
+  const std::vector<std::string> results = lines_of(read_text(out));
   REQUIRE(results.size() == 6);
   int ok = 0;
   for (std::size_t i = 0; i < 6; ++i) {
@@ -112,10 +100,7 @@ TEST_CASE("relocalize: a malformed line gives found=false with an error, and pro
   REQUIRE(r.exit_code == 0);
   const int rc = check_contract("relocalize", out);
   if (rc != -1) CHECK(rc == 0);
-  std::ifstream of(out);
-  std::stringstream os;
-  os << of.rdbuf();
-  const std::vector<std::string> res = lines_of(os.str());
+  const std::vector<std::string> res = lines_of(read_text(out));
   REQUIRE(res.size() == 8);
   CHECK(contains(res[0], "\"found\": true"));
   for (int i : {1, 2, 3, 4, 5}) {
@@ -152,10 +137,7 @@ TEST_CASE("relocalize on real lgfloor Hokuyo scans (bare LaserScan lines, --trac
   REQUIRE(r.exit_code == 0);
   const int rc = check_contract("relocalize", out);
   if (rc != -1) CHECK(rc == 0);
-  std::ifstream of(out);
-  std::stringstream os;
-  os << of.rdbuf();
-  const std::vector<std::string> res = lines_of(os.str());
+  const std::vector<std::string> res = lines_of(read_text(out));
   REQUIRE(res.size() == 10);
   int found = 0;
   double aligned = 0;

@@ -13,6 +13,7 @@
 
 #include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
+#include "support/text_files.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc::test;
@@ -28,11 +29,6 @@ void head_lines(const std::string& from, const std::string& to, int lines) {
   for (int k = 0; k < lines && std::getline(in, line); ++k) out << line << '\n';
 }
 
-double json_number(const std::string& json, const std::string& key) {
-  const auto p = json.find("\"" + key + "\":");
-  if (p == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + p + key.size() + 3, nullptr);
-}
 }  // namespace
 
 TEST_CASE("scan_match on a 2-minute Intel excerpt: contract and relation error bound", "[tools][scan_match][data]") {
