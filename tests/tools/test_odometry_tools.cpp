@@ -14,6 +14,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "lidarloc/odometry/synchronised_run.hpp"
 #include "support/temp_dir.hpp"
 #include "support/text_files.hpp"
 #include "support/test_data.hpp"
@@ -60,22 +61,21 @@ std::vector<std::vector<double>> numbers(const std::string& text) {
 // Converts an OptiOdom synchronised run (t,x,y,th,ticks_right,ticks_left) into a tick log
 // (t,left,right per-sample counts) and a truth log (t x y yaw) in temporary files.
 bool convert_optiodom(const std::string& src, const std::string& ticks, const std::string& truth) {
-  std::ifstream in(src);
-  if (!in) return false;
+  const lidarloc::Result<lidarloc::SynchronisedRun> run = lidarloc::parse_synchronised_run(read_text(src), src);
+  if (!run.ok()) return false;
   std::ofstream t(ticks), g(truth);
   t << "# t,left_ticks,right_ticks (per 50 ms cycle)\n";
   g << "t x y yaw\n";
-  std::string line;
   char buf[256];
-  while (std::getline(in, line)) {
-    double v[6];
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", v, v + 1, v + 2, v + 3, v + 4, v + 5) != 6) continue;
-    std::snprintf(buf, sizeof buf, "%.6f,%lld,%lld\n", v[0], (long long)v[5], (long long)v[4]);
+  for (std::size_t i = 0; i < run->samples.size(); ++i) {
+    const lidarloc::TickSample& s = run->samples[i];
+    const lidarloc::Pose2d& p = run->truth[i].pose;
+    std::snprintf(buf, sizeof buf, "%.6f,%lld,%lld\n", s.t_s, (long long)s.left_ticks, (long long)s.right_ticks);
     t << buf;
-    std::snprintf(buf, sizeof buf, "%.6f %.9f %.9f %.9f\n", v[0], v[1], v[2], v[3]);
+    std::snprintf(buf, sizeof buf, "%.6f %.9f %.9f %.9f\n", s.t_s, p.x, p.y, p.yaw);
     g << buf;
   }
-  return true;
+  return bool(t) && bool(g);
 }
 
 const char* kWheels = " --ticks-per-rev 2796.8 --wheel-diameter 0.084 --wheelbase 0.2";
