@@ -26,17 +26,20 @@ LzfDecodeResult lzf_decompress(const std::uint8_t* in, std::size_t in_size, std:
   std::size_t op = 0;
   while (ip < in_size) {
     const std::size_t chunk = ip;
+    // Every error names the chunk (its control byte's offset) where decoding stopped.
+    const auto fail = [&r, chunk](const char* cause) {
+      r.error = cause;
+      r.error_offset = chunk;
+    };
     const unsigned ctrl = in[ip++];
     if (ctrl < 32) {
       const std::size_t len = ctrl + 1;
       if (len > in_size - ip) {
-        r.error = "literal run extends past the end of the compressed data";
-        r.error_offset = chunk;
+        fail("literal run extends past the end of the compressed data");
         break;
       }
       if (len > out_capacity - op) {
-        r.error = "decompressed data exceed the declared uncompressed size";
-        r.error_offset = chunk;
+        fail("decompressed data exceed the declared uncompressed size");
         break;
       }
       std::memcpy(out + op, in + ip, len);
@@ -47,27 +50,23 @@ LzfDecodeResult lzf_decompress(const std::uint8_t* in, std::size_t in_size, std:
     std::size_t len = ctrl >> 5;
     if (len == 7) {
       if (ip >= in_size) {
-        r.error = "back reference truncated (missing length byte)";
-        r.error_offset = chunk;
+        fail("back reference truncated (missing length byte)");
         break;
       }
       len += in[ip++];
     }
     if (ip >= in_size) {
-      r.error = "back reference truncated (missing distance byte)";
-      r.error_offset = chunk;
+      fail("back reference truncated (missing distance byte)");
       break;
     }
     const std::size_t distance = ((std::size_t(ctrl) & 31) << 8 | in[ip++]) + 1;
     len += 2;
     if (distance > op) {
-      r.error = "back reference points before the start of the output";
-      r.error_offset = chunk;
+      fail("back reference points before the start of the output");
       break;
     }
     if (len > out_capacity - op) {
-      r.error = "decompressed data exceed the declared uncompressed size";
-      r.error_offset = chunk;
+      fail("decompressed data exceed the declared uncompressed size");
       break;
     }
     const std::uint8_t* ref = out + op - distance;
