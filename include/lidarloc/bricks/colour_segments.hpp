@@ -173,6 +173,24 @@ class BrickColourStage {
     pieces_.clear();
     clusterer_.clear();
     if (points.empty() || lab_.size() < view.size()) return pieces_;
+    // No point coloured (the segment is outside the image, ~2/3 of the candidates with the arena
+    // camera): Algorithm 6 finds no cluster, and the one piece below has no colour. Said at once
+    // (a coloured point's L*a*b* is finite, the others are NaN: colour_points).
+    bool any_colour = false;
+    for (const std::uint32_t i : points)
+      if (!std::isnan(lab_[i].x())) {
+        any_colour = true;
+        break;
+      }
+    if (!any_colour) {
+      Piece p;
+      p.count = std::uint32_t(points.size());
+      p.a = view.point<Scalar>(points[0]);
+      p.b = view.point<Scalar>(points[points.size() - 1]);
+      p.length_m = double(std::hypot(p.b.x() - p.a.x(), p.b.y() - p.a.y()));
+      pieces_.push_back(p);
+      return pieces_;
+    }
     const ColourClusterResult res = clusterer_.cluster_ring(view, points, lab(), params.cluster);
     if (res.ok() && clusterer_.clusters().size() > 1) {
       for (const auto& c : clusterer_.clusters()) {

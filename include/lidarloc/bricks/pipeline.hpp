@@ -487,16 +487,18 @@ class BrickPipeline {
     const auto& heights = ground_.heights();
     const auto& segs = lines_.segments();
     seg_h_.resize(segs.size());
+    seg_colour_.resize(segs.size());
     colour_idx_.clear();
     for (std::uint32_t k = 0; k < segs.size(); ++k) {
       const Segment& s = segs[k];
+      const IndexSpan pts = lines_.points(s);
       double hsum = 0.0;
-      for (const std::uint32_t i : lines_.points(s)) hsum += double(heights[i]);
+      for (const std::uint32_t i : pts) hsum += double(heights[i]);
       const double h = hsum / double(s.count);
       seg_h_[k] = h;
-      if (!colour_candidate(s, h)) continue;
-      const IndexSpan pts = lines_.points(s);
-      colour_idx_.insert(colour_idx_.end(), pts.begin(), pts.end());
+      // Kept for classify_coloured (the test is per segment, once).
+      seg_colour_[k] = colour_candidate(s, h) ? 1 : 0;
+      if (seg_colour_[k]) colour_idx_.insert(colour_idx_.end(), pts.begin(), pts.end());
     }
   }
   bool colour_candidate(const Segment& s, double h) const {
@@ -552,7 +554,7 @@ class BrickPipeline {
   /// colour; the pipeline's segment tests as in classify().
   void classify_coloured(const PointView& view, const Rigid3d& T, std::uint32_t k, double h, BrickFrameResult& r) {
     const Segment& s = lines_.segments()[k];
-    if (!colour_candidate(s, h)) return;  // no piece can get a class (segment_heights())
+    if (!seg_colour_[k]) return;  // no piece can get a class (segment_heights())
     const BrickColourParams& cp = params_.colour;
     const auto& pieces = colour_.pieces(view, lines_.points(s), cp);
     if (pieces.size() > 1) ++r.colour_split_segments;
@@ -884,6 +886,7 @@ class BrickPipeline {
   std::vector<std::uint64_t> tall_;
   std::vector<std::uint32_t> ring_pos_;
   std::vector<double> seg_h_;             ///< mean height of each line segment
+  std::vector<std::uint8_t> seg_colour_;  ///< per line segment: colour_candidate() (segment_heights)
   std::vector<std::uint32_t> colour_idx_;  ///< points of the segments the colour can change
   /// A brick segment of a recent frame (the pile detector's evidence).
   struct HistorySegment {
