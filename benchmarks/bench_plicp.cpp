@@ -3,9 +3,11 @@
 // whole Intel Research Lab log through ScanOdometry (when the dataset is present).
 //
 //   build/bin/bench_plicp --benchmark_format=json
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -66,10 +68,10 @@ const Pairs& pairs(int n) {
   return cache.back().second;
 }
 
-void BM_Plicp(benchmark::State& state, IcpMetric metric, bool jump) {
+void BM_Plicp(benchmark::State& state, IcpMetric metric, bool jump, bool dense = false) {
   const int n = int(state.range(0));
   const Pairs& P = pairs(n);
-  PlicpParams params;
+  PlicpParams params = dense ? PlicpParams::dense_scan() : PlicpParams();
   params.metric = metric;
   params.use_jump_tables = jump;
   if (metric == IcpMetric::point_to_point) params.max_iterations = 100;
@@ -133,6 +135,103 @@ void BM_PlicpCoarseStride(benchmark::State& state) {
   state.counters["coarse_iterations"] = coarse / pairs_n;
   state.counters["error_mm"] = 1e3 * err / pairs_n;
   state.counters["ok_fraction"] = ok / pairs_n;
+}
+
+// Round 5, dense scans: the option sets of PlicpParams (docs/algorithms/scan2d.md, "Dense
+// scans") on five sets of 16 pairs — the benchmark's 360- and 1081-beam pairs (1 cm), 1081 beams
+// with 0.5 cm and 2 cm range noise, and 1081 beams with partial overlap (each scan of a pair
+// misses a different random quarter of its beams). Accuracy vs the simulated truth, computed
+// once outside the timed loop: mean / max translation (mm) and rotation (deg) error over the 15
+// pairs other than pair 12 (the sensor 0.1–0.5 m from walls with a 0.1 m motion: the defaults
+// end 53–158 mm off there, every fitted-line option fails it with correction_exceeded), which is
+// reported alone (pair12_mm, pair12_ok), and the ok fraction over all 16.
+struct DenseSet {
+  std::vector<PolarScan<double>> ref, sens;
+  std::vector<Pose2d> truth;
+};
+const DenseSet& dense_set(int which) {
+  static std::vector<std::pair<int, DenseSet>> cache;
+  for (auto& c : cache)
+    if (c.first == which) return c.second;
+  const int n = which == 0 ? 360 : 1081;
+  ScanSimulator2DParams sp = beams(n);
+  sp.range_noise_sigma_m = which == 2 ? 0.005 : which == 3 ? 0.02 : 0.01;
+  const bool partial = which == 4;
+  DenseSet d;
+  Rng rng(42), cut(7);  // the same places and motions as pairs(n)
+  Scene2D room = Scene2D::room(10.0, 7.0);
+  room.add_box(6.5, 1.0, 7.2, 1.5);
+  for (int k = 0; k < 16; ++k) {
+    const Pose2d a(rng.uniform(2.0, 7.5), rng.uniform(1.5, 5.0), rng.uniform(-3.1, 3.1));
+    const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    LaserScan r = simulate_scan(room, a, sp, &rng), q = simulate_scan(room, a * mo, sp, &rng);
+    if (partial)
+      for (LaserScan* sc : {&r, &q}) {
+        const int len = n / 4, b = int(cut.uniform(0.0, double(n - len)));
+        for (int i = b; i < b + len; ++i) sc->ranges[std::size_t(i)] = std::numeric_limits<float>::infinity();
+      }
+    d.ref.emplace_back();
+    d.ref.back().assign(r);
+    d.sens.emplace_back();
+    d.sens.back().assign(q);
+    d.truth.push_back(mo);
+  }
+  cache.emplace_back(which, std::move(d));
+  return cache.back().second;
+}
+
+PlicpParams dense_config(int c) {
+  PlicpParams p;
+  switch (c) {
+    case 0: break;                                  // defaults (Censi's PLICP, Table 4.1)
+    case 1: p.sensor_stride = 3; break;             // (a) alone
+    case 2: p.normal_points = 5; break;             // (b) alone
+    case 3: p.min_relative_error_decrease = 1e-3; break;  // (c) alone
+    case 4: p.min_point_spacing_deg = 0.75; p.normal_points = 5; break;  // (a) + (b)
+    case 5: p.min_point_spacing_deg = 0.75; p.normal_points = 9; break;
+    case 6: p.min_point_spacing_deg = 0.75; p.normal_points = 5; p.min_relative_error_decrease = 1e-3; break;
+    case 7: p = PlicpParams::dense_scan(); break;   // (a) + (b) + (c): 0.75°, k = 9, 1e-3
+    default: break;
+  }
+  return p;
+}
+
+void BM_PlicpDense(benchmark::State& state) {
+  const DenseSet& D = dense_set(int(state.range(0)));
+  PlicpMatcher<double> m(dense_config(int(state.range(1))));
+  double t_sum = 0, t_max = 0, r_sum = 0, r_max = 0, iters = 0, coarse = 0, ok = 0, p12 = 0, p12_ok = 0;
+  for (std::size_t k = 0; k < D.ref.size(); ++k) {
+    const auto r = m.match(D.ref[k], D.sens[k], Pose2d());
+    const double te = 1e3 * std::hypot(r.T_ref_sens.x - D.truth[k].x, r.T_ref_sens.y - D.truth[k].y);
+    const double re = rad_to_deg(std::abs(angle_diff(r.T_ref_sens.yaw, D.truth[k].yaw)));
+    iters += r.iterations;
+    coarse += r.coarse_iterations;
+    ok += r.ok();
+    if (k == 12) {
+      p12 = te;
+      p12_ok = r.ok();
+      continue;
+    }
+    t_sum += te;
+    t_max = std::max(t_max, te);
+    r_sum += re;
+    r_max = std::max(r_max, re);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.match(D.ref[k], D.sens[k], Pose2d()).T_ref_sens);
+    k = (k + 1) % D.ref.size();
+  }
+  const double n = double(D.ref.size());
+  state.counters["t_mean_mm"] = t_sum / (n - 1);
+  state.counters["t_max_mm"] = t_max;
+  state.counters["r_mean_deg"] = r_sum / (n - 1);
+  state.counters["r_max_deg"] = r_max;
+  state.counters["iterations"] = iters / n;
+  state.counters["coarse_iterations"] = coarse / n;
+  state.counters["ok_fraction"] = ok / n;
+  state.counters["pair12_mm"] = p12;
+  state.counters["pair12_ok"] = p12_ok;
 }
 
 void BM_PlicpPairFromLaserScans(benchmark::State& state) {
@@ -248,6 +347,11 @@ void BM_IntelLog(benchmark::State& state, bool mapping) {
 }  // namespace
 
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line, IcpMetric::point_to_line, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Plicp, dense_preset, IcpMetric::point_to_line, true, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlicpDense)
+    ->ArgNames({"set", "config"})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5, 6, 7}})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line_bruteforce, IcpMetric::point_to_line, false)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_point, IcpMetric::point_to_point, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlicpCoarseStride)

@@ -93,6 +93,32 @@ struct PlicpParams {
   bool compute_covariance = true;
   double range_sigma_m = 0.01;             ///< range noise σ for the covariance (Censi 2007)
 
+  // Dense scans (docs/algorithms/scan2d.md, "Dense scans"; all off by default, which is Censi's
+  // PLICP). They change the problem, not only its cost: see dense_scan() for the measured set.
+  /// Density rule for the sensor scan: a point is used only when its bearing is at least this far
+  /// [deg] from the last one used (after sensor_stride; an invalid bin does not count, so gaps
+  /// are filled by the next valid point). The reference keeps its full resolution. 0: every point.
+  double min_point_spacing_deg = 0.0;
+  /// Correspondence line: 2 = Censi's segment j1–j2 (the nearer neighbour). An odd k ≥ 3: the
+  /// total-least-squares line through j1 and its (k − 1) / 2 nearest valid bins on each side
+  /// (a side stops at a depth jump, see normal_max_step_factor); residual and trimming distance
+  /// are to that line. Fewer than 3 points gathered: Censi's segment.
+  int normal_points = 2;
+  /// Depth-jump guard of the k-point fit: a side stops at a step between consecutive reference
+  /// points longer than this × (the step from j1 to its nearer neighbour) + 2 cm.
+  double normal_max_step_factor = 3.0;
+  /// Alternative stop (0: off): also converged when the trimmed mean residual (mean_error_m of
+  /// the kept correspondences at the current estimate) decreased by less than this fraction of
+  /// its previous value over one iteration (it is flat once PLICP only wanders between
+  /// neighbouring correspondence sets).
+  double min_relative_error_decrease = 0.0;
+
+  /// The measured option set for dense (≥ 720-beam), noisy scans, chosen by accuracy against
+  /// ground truth on simulated pairs (docs/algorithms/scan2d.md, "Dense scans"; figures there and
+  /// in docs/benchmarks.md). Table 4.1's six values are unchanged; see dense_scan()'s body for
+  /// what it changes.
+  static PlicpParams dense_scan();
+
   Status validate() const {
     auto bad = [](const char* what) { return Status(ErrorCode::invalid_argument, what); };
     if (max_iterations < 1) return bad("PlicpParams.max_iterations must be >= 1");
@@ -116,9 +142,37 @@ struct PlicpParams {
     if (!(coarse_min_conditioning >= 0 && coarse_min_conditioning <= 1))
       return bad("PlicpParams.coarse_min_conditioning must be in [0, 1]");
     if (!(range_sigma_m > 0)) return bad("PlicpParams.range_sigma_m must be > 0");
+    if (!(min_point_spacing_deg >= 0 && min_point_spacing_deg <= 90))
+      return bad("PlicpParams.min_point_spacing_deg must be in [0, 90]");
+    if (!(normal_points == 2 || (normal_points >= 3 && normal_points <= 31 && normal_points % 2 == 1)))
+      return bad("PlicpParams.normal_points must be 2 or odd in [3, 31]");
+    if (!(normal_max_step_factor > 0 && std::isfinite(normal_max_step_factor)))
+      return bad("PlicpParams.normal_max_step_factor must be > 0 and finite");
+    if (!(min_relative_error_decrease >= 0 && min_relative_error_decrease < 1))
+      return bad("PlicpParams.min_relative_error_decrease must be in [0, 1)");
     return {};
   }
 };
+
+/// What the preset changes (docs/algorithms/scan2d.md, "Dense scans": measured on 5 × 16
+/// simulated pairs against the truth). Table 4.1's six values, the matcher (Censi's PLICP with
+/// its search, doubles and trimming) and the coarse-to-fine phase stay. Three changes of the
+/// problem: (a) the sensor scan is thinned to one query point per 0.75° (≈ 360 of a 1081-beam
+/// 270° scan, every second bin of a 360-beam 180° scan); the reference keeps every bin; (b) the
+/// correspondence line is fitted over j1 ± 4 reference bins instead of the two-point segment,
+/// whose normal is mostly noise when the points are ≈ 1 cm apart with 1 cm range noise; (c) the
+/// iteration also stops when the trimmed mean residual stops decreasing (relative decrease
+/// < 1e-3), which ends the wandering between neighbouring correspondence sets. At 1081 beams:
+/// ≈ 0.26 ms instead of ≈ 1.1 ms per pair, translation error vs truth 1.33 → 1.38 mm (mean),
+/// 4.3 → 2.8 mm (max) at 1 cm noise, better at 2 cm and with partial overlap, worse at 0.5 cm
+/// (0.55 → 0.71 mm mean). Meant for dense (≥ 720-beam) scans; 180-beam scans lose accuracy.
+inline PlicpParams PlicpParams::dense_scan() {
+  PlicpParams p;
+  p.min_point_spacing_deg = 0.75;
+  p.normal_points = 9;
+  p.min_relative_error_decrease = 1e-3;
+  return p;
+}
 
 enum class PlicpStatus {
   converged,                ///< the step fell below ε, or the correspondences repeated
@@ -258,6 +312,7 @@ class PlicpMatcher {
     Pose2d x_old = x;
     Pose2d x_new = x_old;
     int it = 0;
+    double prev_err = 0;  // trimmed mean residual of the previous iteration (min_relative_error_decrease)
     auto failed = [&](PlicpStatus s, const char* why) {
       ph.iterations = it + 1;
       ph.fail = s;
@@ -286,8 +341,12 @@ class PlicpMatcher {
       for (int a = 0; a < it; ++a) repeated = repeated || hashes_[std::size_t(a)] == h;
       hashes_[std::size_t(it)] = h;
       x_old = x_new;
+      // The documented alternative stop (off by default): the trimmed cost no longer decreases.
+      const bool flat = params_.min_relative_error_decrease > 0 && it > 0 &&
+                        prev_err - mean_error_ < params_.min_relative_error_decrease * prev_err;
+      prev_err = mean_error_;
       if ((dxy < params_.epsilon_xy_m && dth < params_.epsilon_theta_rad) ||
-          (repeated && params_.metric == IcpMetric::point_to_line)) {
+          (repeated && params_.metric == IcpMetric::point_to_line) || flat) {
         ph.converged = true;
         ++it;
         break;
@@ -344,12 +403,21 @@ class PlicpMatcher {
     bool usable = false;
   };
 
+  struct LineFit {  // normal_points > 2: one reference bin's fitted line (line_fit_)
+    double nx = 0, ny = 0, nq = 0;
+    std::uint32_t stamp = 0;  // == fit_stamp_: computed in this match
+    int count = 0;
+    bool ok = false;
+  };
+
   struct Corr {
     int j1 = -1, j2 = -1;
     double dist2 = 0;   // squared distance to j1
     double dist = 0;    // trimmed metric: distance to segment (p2l) or to j1 (p2p)
     double nx = 0, ny = 0;  // p2l: unit normal of the segment j1–j2 (set by trim_, used by solve_)
+    double nq = 0;          // normal_points > 2: the line's offset n·q (solve_)
     bool valid = false;
+    bool fitted = false;    // normal_points > 2: the line is j1's k-point fit (else the segment)
   };
 
   PlicpResult<Scalar>& fail_(PlicpResult<Scalar>& r, PlicpStatus s, const char* why) const {
@@ -366,8 +434,27 @@ class PlicpMatcher {
   void prepare_(const PolarScan<Scalar>& ref, const PolarScan<Scalar>& sens) {
     sens_idx_.clear();
     const std::size_t stride = std::size_t(params_.sensor_stride);
-    for (std::size_t k = 0; k < sens.size(); k += stride)
-      if (sens.valid(k)) sens_idx_.push_back(k);
+    // Density rule (min_point_spacing_deg): bearings relative to bin 0 (bins are uniform); the
+    // tolerance of 1e-3 bin keeps a spacing of exactly m bins from dropping to m + 1 by rounding.
+    const double spacing = deg_to_rad(params_.min_point_spacing_deg);
+    const double inc = double(sens.angle_increment());
+    double last = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < sens.size(); k += stride) {
+      if (!sens.valid(k)) continue;
+      if (spacing > 0) {
+        const double b = double(k) * inc;
+        if (b < last + spacing - 1e-3 * inc) continue;
+        last = b;
+      }
+      sens_idx_.push_back(k);
+    }
+    if (params_.normal_points > 2) {
+      fits_.resize(ref.size());
+      if (++fit_stamp_ == 0) {  // (after 2³² matches) stamps from before would look current
+        for (LineFit& f : fits_) f.stamp = 0;
+        fit_stamp_ = 1;
+      }
+    }
     all_idx_ = sens_idx_;  // (no allocation once its capacity suffices)
     active_step_ = 1;
     const std::size_t m = sens_idx_.size();
@@ -416,6 +503,75 @@ class PlicpMatcher {
       if (double(d.norm()) > params_.max_segment_length_m) return false;
     }
     return true;
+  }
+
+  // normal_points > 2: the reference bins of j1's line fit — j1, then up to (k − 1) / 2 valid
+  // neighbours on each side; a side stops at a step longer than normal_max_step_factor × the step
+  // from j1 to its nearer neighbour + 2 cm (a depth jump: the points beyond lie on another
+  // surface). Returns the count (≤ 31).
+  int fit_bins_(const PolarScan<Scalar>& ref, int j1, long* out) const {
+    int cnt = 0;
+    out[cnt++] = j1;
+    const auto q = [&](long j) { return ref.point(std::size_t(j)).template cast<double>(); };
+    const long up0 = ref.next_valid_up(std::size_t(j1)), dn0 = ref.next_valid_down(std::size_t(j1));
+    double d0 = std::numeric_limits<double>::infinity();
+    if (up0 >= 0) d0 = (q(up0) - q(j1)).norm();
+    if (dn0 >= 0) d0 = std::min(d0, (q(dn0) - q(j1)).norm());
+    if (!std::isfinite(d0)) return cnt;
+    const double max_step = params_.normal_max_step_factor * d0 + 0.02;
+    const int half = (params_.normal_points - 1) / 2;
+    for (int side = 0; side < 2; ++side) {
+      long prev = j1;
+      for (int i = 0; i < half; ++i) {
+        const long nxt = side == 0 ? ref.next_valid_up(std::size_t(prev)) : ref.next_valid_down(std::size_t(prev));
+        if (nxt < 0) break;
+        bool seen = false;  // a small circular scan: the two sides meet
+        for (int a = 0; a < cnt; ++a) seen = seen || out[a] == nxt;
+        if (seen || (q(nxt) - q(prev)).norm() > max_step) break;
+        out[cnt++] = nxt;
+        prev = nxt;
+      }
+    }
+    return cnt;
+  }
+
+  // j1's total-least-squares line (normal = the eigenvector of the smallest eigenvalue of the
+  // points' scatter matrix, through their centroid), computed once per reference bin and match.
+  const LineFit& line_fit_(const PolarScan<Scalar>& ref, int j1) {
+    LineFit& f = fits_[std::size_t(j1)];
+    if (f.stamp == fit_stamp_) return f;
+    f.stamp = fit_stamp_;
+    f.ok = false;
+    long bins[32];
+    const int cnt = fit_bins_(ref, j1, bins);
+    if (cnt < 3) return f;
+    double cx = 0, cy = 0;
+    for (int a = 0; a < cnt; ++a) {
+      cx += double(ref.point(std::size_t(bins[a])).x());
+      cy += double(ref.point(std::size_t(bins[a])).y());
+    }
+    cx /= cnt;
+    cy /= cnt;
+    double sxx = 0, sxy = 0, syy = 0;
+    for (int a = 0; a < cnt; ++a) {
+      const double dx = double(ref.point(std::size_t(bins[a])).x()) - cx, dy = double(ref.point(std::size_t(bins[a])).y()) - cy;
+      sxx += dx * dx;
+      sxy += dx * dy;
+      syy += dy * dy;
+    }
+    const double lmin = 0.5 * (sxx + syy) - std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+    // Two candidate eigenvectors of [sxx sxy; sxy syy] for λmin; the longer is the stable one.
+    const double ax = sxy, ay = lmin - sxx, bx = lmin - syy, by = sxy;
+    const double na = ax * ax + ay * ay, nb = bx * bx + by * by;
+    const double vx = na >= nb ? ax : bx, vy = na >= nb ? ay : by, nv = std::max(na, nb);
+    if (!(nv > 0)) return f;  // isotropic scatter (coincident points): no line
+    const double inv = 1.0 / std::sqrt(nv);
+    f.nx = vx * inv;
+    f.ny = vy * inv;
+    f.nq = f.nx * cx + f.ny * cy;
+    f.count = cnt;
+    f.ok = true;
+    return f;
   }
 
   using Ref = PolarScan<Scalar>;
@@ -638,6 +794,19 @@ class PlicpMatcher {
     for (std::size_t k = 0; k < corr_.size(); ++k) {
       Corr& c = corr_[k];
       if (!c.valid) continue;
+      c.fitted = false;
+      if (params_.metric == IcpMetric::point_to_line && params_.normal_points > 2) {
+        const LineFit& f = line_fit_(ref, c.j1);
+        if (f.ok) {
+          c.fitted = true;
+          c.nx = f.nx;
+          c.ny = f.ny;
+          c.nq = f.nq;
+          c.dist = std::abs(f.nx * pw_[k].x() + f.ny * pw_[k].y() - f.nq);
+          sort_buf_[m++] = c.dist;
+          continue;
+        }
+      }
       if (params_.metric == IcpMetric::point_to_line) {
         // Distance to the segment through its unit normal, which solve_ reuses: one square root
         // per correspondence instead of three (the endpoint case needs a second one).
@@ -657,6 +826,7 @@ class PlicpMatcher {
           c.nx = c.ny = 0;  // a degenerate segment contributes a zero row (as normalized() gave)
           c.dist = ap.norm();
         }
+        if (params_.normal_points > 2) c.nq = c.nx * a.x() + c.ny * a.y();
       } else {
         c.dist = std::sqrt(c.dist2);
       }
@@ -759,8 +929,9 @@ class PlicpMatcher {
       if (params_.metric == IcpMetric::point_to_line) {
         const Eigen::Vector2d nn(c.nx, c.ny);  // unit normal of j1–j2 (Censi 2008 eq. 3: C_k = n nᵀ), from trim_
         // Residual nᵀ(R p + t − q1) = aᵀx − nᵀq1 with x = (t_x, t_y, cos θ, sin θ).
+        // (normal_points > 2: the line's offset n·q, q on the fitted line; k = 2 as before.)
         solver_.add_row(Vec4(nn.x(), nn.y(), nn.x() * p.x() + nn.y() * p.y(), nn.y() * p.x() - nn.x() * p.y()),
-                        nn.dot(q1), w);
+                        params_.normal_points > 2 ? c.nq : nn.dot(q1), w);
       } else {
         solver_.add_row(Vec4(1, 0, p.x(), -p.y()), q1.x(), w);
         solver_.add_row(Vec4(0, 1, p.y(), p.x()), q1.y(), w);
@@ -799,11 +970,16 @@ class PlicpMatcher {
     auto rot_d = [&](const Eigen::Vector2d& v) { return Eigen::Vector2d(-s * v.x() - c * v.y(), c * v.x() - s * v.y()); };
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Matrix3d G = Eigen::Matrix3d::Zero();  // Σ_z g_z g_zᵀ
-    for (std::size_t k = 0; k < corr_.size(); ++k) {
-      const Corr& cr = corr_[k];
-      if (cr.valid) {
-        cov_cols_[std::size_t(cr.j1)].setZero();
-        cov_cols_[std::size_t(cr.j2)].setZero();
+    const bool fitted_lines = params_.metric == IcpMetric::point_to_line && params_.normal_points > 2;
+    if (fitted_lines) {
+      for (std::size_t j = 0; j < ref.size(); ++j) cov_cols_[j].setZero();
+    } else {
+      for (std::size_t k = 0; k < corr_.size(); ++k) {
+        const Corr& cr = corr_[k];
+        if (cr.valid) {
+          cov_cols_[std::size_t(cr.j1)].setZero();
+          cov_cols_[std::size_t(cr.j2)].setZero();
+        }
       }
     }
     for (std::size_t k = 0; k < corr_.size(); ++k) {
@@ -816,7 +992,24 @@ class PlicpMatcher {
       const Eigen::Vector2d q1 = ref.point(std::size_t(cr.j1)).template cast<double>();
       const Eigen::Vector2d v1 = q1 / q1.norm();
       const Eigen::Vector2d Rp = rot(p), Rdp = rot_d(p);
-      if (params_.metric == IcpMetric::point_to_line) {
+      if (cr.fitted) {
+        // k-point line n·x = nq: the same H and sensor-range terms with d = n·(Rp + t) − nq. A
+        // reference range ρ_j of the fit moves the centroid by v_j / count (∂d/∂ρ_j = −n·v_j /
+        // count); the normal's own derivative (O(1 / (count · span)) smaller) is neglected.
+        const Eigen::Vector2d nn(cr.nx, cr.ny);
+        const double d = nn.dot(Rp + t) - cr.nq;
+        const V3 grad(nn.x(), nn.y(), nn.dot(Rdp));
+        H += 2.0 * w * grad * grad.transpose();
+        H(2, 2) += 2.0 * w * d * nn.dot(-Rp);
+        const V3 gi = 2.0 * w * (nn.dot(rot(vi)) * grad + d * V3(0, 0, nn.dot(rot_d(vi))));
+        G += gi * gi.transpose();
+        long bins[32];
+        const int cnt = fit_bins_(ref, cr.j1, bins);
+        for (int a = 0; a < cnt; ++a) {
+          const Eigen::Vector2d qj = ref.point(std::size_t(bins[a])).template cast<double>();
+          cov_cols_[std::size_t(bins[a])] += 2.0 * w * (-nn.dot(qj / qj.norm()) / double(cnt)) * grad;
+        }
+      } else if (params_.metric == IcpMetric::point_to_line) {
         const Eigen::Vector2d q2 = ref.point(std::size_t(cr.j2)).template cast<double>();
         const Eigen::Vector2d v2 = q2 / q2.norm();
         const Eigen::Vector2d u = q2 - q1;
@@ -847,7 +1040,10 @@ class PlicpMatcher {
         cov_cols_[std::size_t(cr.j1)] += 2.0 * w * (Je.transpose() * (-v1));
       }
     }
-    for (std::size_t k = 0; k < corr_.size(); ++k) {
+    if (fitted_lines) {
+      for (std::size_t j = 0; j < ref.size(); ++j) G += cov_cols_[j] * cov_cols_[j].transpose();
+    }
+    for (std::size_t k = 0; k < corr_.size() && !fitted_lines; ++k) {
       const Corr& cr = corr_[k];
       if (!cr.valid) continue;
       // Each reference column once: zero it after use.
@@ -890,6 +1086,8 @@ class PlicpMatcher {
   double hint_lo_ = 0, hint_hi_ = 0;  // last trimming quantiles (select_two_)
   bool have_quantile_hint_ = false;
   std::vector<Eigen::Vector3d> cov_cols_;
+  std::vector<LineFit> fits_;  // normal_points > 2: per reference bin
+  std::uint32_t fit_stamp_ = 0;
   std::vector<std::uint64_t> hashes_;
   detail::ConstrainedSolver4 solver_;
   double total_error_ = 0, mean_error_ = 0;
