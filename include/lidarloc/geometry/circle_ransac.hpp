@@ -21,6 +21,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
+#include "lidarloc/geometry/detail/ransac_fit.hpp"
 #include "lidarloc/geometry/circle.hpp"
 
 namespace lidarloc {
@@ -129,15 +130,9 @@ void circle_ransac_run(const Problem& problem, const CircleRansacParams& params,
                        CircleRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers,
                        CircleRansacResult<Scalar>& out) {
   const auto r = run_ransac(problem, params.ransac, rng, ws.local_inliers);
-  out.status = r.status;
-  out.reason = r.reason;
-  out.iterations = r.iterations;
-  out.refitted = r.refitted;
-  out.inlier_count = r.inlier_count;
-  out.rms = r.rms;
+  geometry_detail::take_ransac_outcome(r, nullptr, ws.local_inliers, ws.ids, out, inliers);
   out.circle = r.model;
   out.circle.center += ws.reference;
-  for (const std::uint32_t k : ws.local_inliers) inliers.push_back(ws.ids[k]);
 }
 
 template <typename Scalar>
@@ -153,22 +148,7 @@ CircleRansacResult<Scalar> circle_ransac_impl(Span<const Eigen::Matrix<Scalar, 2
     out.reason = bad;
     return out;
   }
-  ws.points.clear();
-  ws.ids.clear();
-  ws.points.reserve(n);
-  ws.ids.reserve(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = idx ? std::size_t(idx[k]) : k;
-    LIDARLOC_ASSERT(i < points.size(), "point index out of range");
-    const auto& p = points[i];
-    if (!p.allFinite()) {
-      ++out.n_skipped;
-      continue;
-    }
-    if (ws.points.empty()) ws.reference = p;
-    ws.points.push_back(p - ws.reference);
-    ws.ids.push_back(std::uint32_t(i));
-  }
+  out.n_skipped = geometry_detail::gather_finite_relative(points, idx, n, ws.points, ws.ids, ws.reference);
   out.candidates = ws.points.size();
   if (ws.points.empty()) {
     out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";

@@ -18,6 +18,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
+#include "lidarloc/geometry/detail/ransac_fit.hpp"
 #include "lidarloc/geometry/line.hpp"
 
 namespace lidarloc {
@@ -81,22 +82,9 @@ LineRansacResult<Scalar> fit_line_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>>
     return out;
   }
   const std::size_t n = subset ? subset->size() : points.size();
-  ws.points.clear();
-  ws.ids.clear();
-  ws.points.reserve(n);
-  ws.ids.reserve(n);
   Vec2 ref = Vec2::Zero();
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = subset ? std::size_t((*subset)[k]) : k;
-    LIDARLOC_ASSERT(i < points.size(), "point index out of range");
-    if (!points[i].allFinite()) {
-      ++out.n_skipped;
-      continue;
-    }
-    if (ws.points.empty()) ref = points[i];
-    ws.points.push_back(points[i] - ref);  // small numbers in the residual loop
-    ws.ids.push_back(std::uint32_t(i));
-  }
+  out.n_skipped = geometry_detail::gather_finite_relative(points, subset ? subset->data() : nullptr, n, ws.points,
+                                                          ws.ids, ref);
   out.candidates = ws.points.size();
   if (ws.points.empty()) {
     out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
@@ -107,17 +95,10 @@ LineRansacResult<Scalar> fit_line_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>>
   problem.count = ws.points.size();
   Rng rng(params.seed);
   const auto r = run_ransac(problem, params, rng, ws.local_inliers);
-  out.status = r.status;
-  out.reason = r.status == RansacStatus::no_valid_sample ? "all points coincide" : r.reason;
-  out.iterations = r.iterations;
-  out.refitted = r.refitted;
-  out.inlier_count = r.inlier_count;
-  out.rms = r.rms;
+  geometry_detail::take_ransac_outcome(r, "all points coincide", ws.local_inliers, ws.ids, out, inliers);
   // n·(p − ref) + c = 0  ⇒  n·p + (c − n·ref) = 0.
   out.line.normal = r.model.normal;
   out.line.offset = r.model.offset - r.model.normal.dot(ref);
-  inliers.reserve(ws.local_inliers.size());
-  for (const std::uint32_t k : ws.local_inliers) inliers.push_back(ws.ids[k]);
   return out;
 }
 

@@ -24,6 +24,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
+#include "lidarloc/geometry/detail/ransac_fit.hpp"
 #include "lidarloc/geometry/detail/point_loop.hpp"
 #include "lidarloc/geometry/pca.hpp"
 #include "lidarloc/geometry/plane.hpp"
@@ -142,18 +143,12 @@ PlaneRansacResult<Scalar> plane_ransac_impl(const PointView& view, const std::ui
   problem.min_sample_sine = Scalar(params.min_sample_sine);
   problem.eigen_method = params.eigen_method;
   const auto r = run_ransac(problem, params.ransac, rng, ws.local_inliers);
-  out.status = r.status;
-  out.reason = r.status == RansacStatus::no_valid_sample ? "the points are collinear or coincident" : r.reason;
-  out.iterations = r.iterations;
+  geometry_detail::take_ransac_outcome(r, "the points are collinear or coincident", ws.local_inliers, ws.ids, out,
+                                       inliers);
   out.degenerate_samples = r.degenerate_samples;
-  out.refitted = r.refitted;
-  out.inlier_count = r.inlier_count;
-  out.rms = r.rms;
   // Local plane n·q + d_l = 0 with q = p − ref  ⇒  n·p + (d_l − n·ref) = 0.
   out.plane.normal = r.model.normal;
   out.plane.offset = r.model.offset - r.model.normal.dot(ws.reference);
-  inliers.reserve(ws.local_inliers.size());
-  for (const std::uint32_t k : ws.local_inliers) inliers.push_back(ws.ids[k]);
   return out;
 }
 }  // namespace detail
