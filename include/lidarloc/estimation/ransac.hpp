@@ -122,6 +122,25 @@ struct RansacResult {
   double inlier_ratio() const { return candidates ? double(inlier_count) / double(candidates) : 0.0; }
 };
 
+/// What a model-specific fit built on run_ransac reports besides its model (the line, circle and
+/// plane fits of lidarloc/geometry derive their results from it). `candidates` counts the finite
+/// input points, `n_skipped` the non-finite ones the fit ignored.
+template <typename Scalar>
+struct RansacFitReport {
+  RansacStatus status = RansacStatus::empty_input;
+  const char* reason = "no points";
+  std::size_t inlier_count = 0;
+  std::size_t candidates = 0;     ///< finite points considered
+  std::size_t n_skipped = 0;      ///< non-finite points ignored
+  std::uint32_t iterations = 0;   ///< samples drawn (degenerate ones included)
+  std::uint32_t degenerate_samples = 0;
+  bool refitted = false;          ///< the model is the least-squares refit on the inliers
+  Scalar rms = 0;                 ///< RMS inlier residual (the model's distance, metres)
+
+  bool ok() const { return status == RansacStatus::ok; }
+  double inlier_ratio() const { return candidates ? double(inlier_count) / double(candidates) : 0.0; }
+};
+
 namespace detail {
 
 template <typename P, typename = void>

@@ -102,18 +102,8 @@ struct CircleRansacParams {
 };
 
 template <typename Scalar>
-struct CircleRansacResult {
-  RansacStatus status = RansacStatus::empty_input;
-  const char* reason = "no points";
+struct CircleRansacResult : RansacFitReport<Scalar> {
   Circle2<Scalar> circle;
-  std::size_t inlier_count = 0;
-  std::size_t candidates = 0;   ///< finite points considered
-  std::size_t n_skipped = 0;    ///< non-finite points ignored
-  std::uint32_t iterations = 0;
-  bool refitted = false;
-  Scalar rms = 0;               ///< RMS inlier residual, metres
-
-  bool ok() const { return status == RansacStatus::ok; }
 };
 
 template <typename Scalar>

@@ -46,18 +46,8 @@ struct Line2RansacProblem {
 };
 
 template <typename Scalar>
-struct LineRansacResult {
-  RansacStatus status = RansacStatus::empty_input;
-  const char* reason = "no points";
+struct LineRansacResult : RansacFitReport<Scalar> {
   Line2<Scalar> line;
-  std::size_t inlier_count = 0;
-  std::size_t candidates = 0;   ///< finite points considered
-  std::size_t n_skipped = 0;    ///< non-finite points ignored
-  std::uint32_t iterations = 0;
-  bool refitted = false;
-  Scalar rms = 0;               ///< RMS inlier distance, metres
-
-  bool ok() const { return status == RansacStatus::ok; }
 };
 
 template <typename Scalar>

@@ -52,20 +52,8 @@ struct PlaneRansacParams {
 };
 
 template <typename Scalar>
-struct PlaneRansacResult {
-  RansacStatus status = RansacStatus::empty_input;
-  const char* reason = "no points";
-  Plane<Scalar> plane;            ///< in the view's frame; sign arbitrary (see oriented_toward)
-  std::size_t inlier_count = 0;
-  std::size_t candidates = 0;     ///< finite points considered
-  std::size_t n_skipped = 0;      ///< non-finite points ignored
-  std::uint32_t iterations = 0;
-  std::uint32_t degenerate_samples = 0;
-  bool refitted = false;
-  Scalar rms = 0;                 ///< RMS inlier distance to `plane`, metres
-
-  bool ok() const { return status == RansacStatus::ok; }
-  double inlier_ratio() const { return candidates ? double(inlier_count) / double(candidates) : 0.0; }
+struct PlaneRansacResult : RansacFitReport<Scalar> {
+  Plane<Scalar> plane;  ///< in the view's frame; sign arbitrary (see oriented_toward)
 };
 
 /// The RANSAC problem over a contiguous array of points (usable directly with run_ransac).
@@ -145,7 +133,6 @@ PlaneRansacResult<Scalar> plane_ransac_impl(const PointView& view, const std::ui
   const auto r = run_ransac(problem, params.ransac, rng, ws.local_inliers);
   geometry_detail::take_ransac_outcome(r, "the points are collinear or coincident", ws.local_inliers, ws.ids, out,
                                        inliers);
-  out.degenerate_samples = r.degenerate_samples;
   // Local plane n·q + d_l = 0 with q = p − ref  ⇒  n·p + (d_l − n·ref) = 0.
   out.plane.normal = r.model.normal;
   out.plane.offset = r.model.offset - r.model.normal.dot(ws.reference);

@@ -40,8 +40,8 @@ std::size_t gather_finite_relative(Span<const Vec> points, const std::uint32_t* 
   return skipped;
 }
 
-/// Copies run_ransac's outcome `r` into the fit result `out` (status, reason, iterations,
-/// refitted, inlier count, RMS — the model is the caller's: it lives in the gathered frame) and
+/// Copies run_ransac's outcome `r` into the fit result `out` (a RansacFitReport: status, reason,
+/// iterations, degenerate samples, refitted, inlier count, RMS — the model is the caller's: it lives in the gathered frame) and
 /// maps the `local` inliers to caller indices through `ids`. `degenerate_reason`, when given,
 /// replaces the generic reason of RansacStatus::no_valid_sample with what it means for the model.
 template <typename Outcome, typename Fit>
@@ -50,6 +50,7 @@ void take_ransac_outcome(const Outcome& r, const char* degenerate_reason, const 
   out.status = r.status;
   out.reason = degenerate_reason && r.status == RansacStatus::no_valid_sample ? degenerate_reason : r.reason;
   out.iterations = r.iterations;
+  out.degenerate_samples = r.degenerate_samples;
   out.refitted = r.refitted;
   out.inlier_count = r.inlier_count;
   out.rms = r.rms;
