@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -191,6 +193,8 @@ PlicpParams dense_config(int c) {
     case 5: p.min_point_spacing_deg = 0.75; p.normal_points = 9; break;
     case 6: p.min_point_spacing_deg = 0.75; p.normal_points = 5; p.min_relative_error_decrease = 1e-3; break;
     case 7: p = PlicpParams::dense_scan(); break;   // (a) + (b) + (c): 0.75°, k = 9, 1e-3
+    case 8: p.min_point_spacing_deg = 0.75; break;  // (a) as a bearing rule
+    case 9: p.normal_points = 9; break;             // (b) alone, k = 9
     default: break;
   }
   return p;
@@ -232,6 +236,99 @@ void BM_PlicpDense(benchmark::State& state) {
   state.counters["ok_fraction"] = ok / n;
   state.counters["pair12_mm"] = p12;
   state.counters["pair12_ok"] = p12_ok;
+}
+
+// Real 512-beam Hokuyo scans (socspioneer-lgfloor/scans.jsonl, 0.35° spacing; no ground truth):
+// scan i against scan i + 3 (0.3 s apart) for every 20th i, guess = identity, with the defaults
+// (config 0), the dense preset (config 7) or the other option sets of dense_config. Truth-free accuracy: the forward-backward
+// consistency of each pair (T(i→i+3) · T(i+3→i) should be the identity; fb_*), and the
+// difference to the defaults' answer (to_default_*); medians over the pairs where all converged.
+struct RealPairs {
+  std::vector<PolarScan<double>> a, b;
+};
+const RealPairs* lgfloor_pairs() {
+  static bool loaded = false;
+  static RealPairs rp;
+  if (loaded) return rp.a.empty() ? nullptr : &rp;
+  loaded = true;
+  std::ifstream in(data_dir() + "/socspioneer-lgfloor/scans.jsonl");
+  std::vector<LaserScan> scans;
+  auto number = [](const std::string& line, const char* key) {
+    const std::size_t p = line.find(std::string("\"") + key + "\": ");
+    return p == std::string::npos ? std::nan("") : std::strtod(line.c_str() + p + std::strlen(key) + 4, nullptr);
+  };
+  for (std::string line; std::getline(in, line);) {
+    LaserScan sc;
+    sc.angle_min = float(number(line, "angle_min"));
+    sc.angle_max = float(number(line, "angle_max"));
+    sc.angle_increment = float(number(line, "angle_increment"));
+    sc.range_min = float(number(line, "range_min"));
+    sc.range_max = float(number(line, "range_max"));
+    std::size_t p = line.find("\"ranges\": [");
+    if (p == std::string::npos) continue;
+    p = line.find('[', p) + 1;
+    const std::size_t e = line.find(']', p);
+    while (p < e) {
+      const char* c = line.c_str() + p;
+      while (*c == ' ') ++c;
+      sc.ranges.push_back(std::strncmp(c, "null", 4) == 0 ? std::numeric_limits<float>::quiet_NaN() : float(std::strtod(c, nullptr)));
+      const std::size_t comma = line.find(',', p);
+      p = comma == std::string::npos || comma > e ? e : comma + 1;
+    }
+    scans.push_back(std::move(sc));
+  }
+  for (std::size_t i = 0; i + 3 < scans.size(); i += 20) {
+    rp.a.emplace_back();
+    rp.b.emplace_back();
+    if (!rp.a.back().assign(scans[i]).ok() || !rp.b.back().assign(scans[i + 3]).ok()) {
+      rp.a.pop_back();
+      rp.b.pop_back();
+    }
+  }
+  return rp.a.empty() ? nullptr : &rp;
+}
+
+void BM_PlicpRealHokuyo(benchmark::State& state) {
+  const RealPairs* R = lgfloor_pairs();
+  if (!R) {
+    state.SkipWithError("socspioneer-lgfloor/scans.jsonl absent");
+    return;
+  }
+  PlicpMatcher<double> m(dense_config(int(state.range(0))));
+  PlicpMatcher<double> m0;
+  std::vector<double> fb_t, fb_r, d_t, d_r;
+  double iters = 0, ok = 0;
+  for (std::size_t k = 0; k < R->a.size(); ++k) {
+    const auto f = m.match(R->a[k], R->b[k], Pose2d()), g = m.match(R->b[k], R->a[k], Pose2d());
+    const auto f0 = m0.match(R->a[k], R->b[k], Pose2d());
+    iters += f.iterations;
+    ok += f.ok();
+    if (!f.ok() || !g.ok() || !f0.ok()) continue;
+    const Pose2d loop = f.T_ref_sens * g.T_ref_sens;
+    fb_t.push_back(1e3 * std::hypot(loop.x, loop.y));
+    fb_r.push_back(rad_to_deg(std::abs(loop.yaw)));
+    d_t.push_back(1e3 * std::hypot(f.T_ref_sens.x - f0.T_ref_sens.x, f.T_ref_sens.y - f0.T_ref_sens.y));
+    d_r.push_back(rad_to_deg(std::abs(angle_diff(f.T_ref_sens.yaw, f0.T_ref_sens.yaw))));
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.match(R->a[k], R->b[k], Pose2d()).T_ref_sens);
+    k = (k + 1) % R->a.size();
+  }
+  const double n = double(R->a.size());
+  state.counters["pairs"] = n;
+  state.counters["ok_fraction"] = ok / n;
+  state.counters["iterations"] = iters / n;
+  // Medians (a few pairs with a bad identity guess dominate a mean).
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["fb_mm"] = median(fb_t);
+  state.counters["fb_deg"] = median(fb_r);
+  state.counters["to_default_mm"] = median(d_t);
+  state.counters["to_default_deg"] = median(d_r);
 }
 
 void BM_PlicpPairFromLaserScans(benchmark::State& state) {
@@ -348,6 +445,7 @@ void BM_IntelLog(benchmark::State& state, bool mapping) {
 
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line, IcpMetric::point_to_line, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, dense_preset, IcpMetric::point_to_line, true, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlicpRealHokuyo)->ArgName("config")->DenseRange(0, 9)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlicpDense)
     ->ArgNames({"set", "config"})
     ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5, 6, 7}})

@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
                   {"--coarse-min-points", "N", "coarse-to-fine only when the coarse set keeps >= N points (120)"},
                   {"--coarse-min-conditioning", "F", "use the coarse answer only above this translation conditioning"},
                   {"--max-segment-length", "M", "drop correspondences on longer segments (0 = off)"},
+                  {"--dense", "", "PLICP dense-scan preset (PlicpParams::dense_scan(); other PLICP flags apply on top)"},
+                  {"--min-point-spacing-deg", "DEG", "query sensor points at least DEG apart in bearing (0 = all)"},
+                  {"--normal-points", "K", "correspondence line fitted over K reference points (2 = Censi's segment; odd K >= 3)"},
+                  {"--min-relative-error-decrease", "F", "also stop when the trimmed residual decreases by less than F (0 = off)"},
                   {"--point-to-point", "", "classic ICP metric instead of point-to-line"},
                   {"--keyframe-distance", "M", "new keyframe after this translation (default 0.10)"},
                   {"--keyframe-angle-deg", "DEG", "new keyframe after this rotation (default 10)"},
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
   // mapping off, --local-map-keyframes 1 gives laser_scan_matcher's keyframe-to-scan scheme.
   p.local_map_keyframes = 5;
   p.map_radius_m = 5.0;
+  if (args.has("--dense")) p.plicp = PlicpParams::dense_scan();
   p.plicp.max_iterations = int(args.get_int("--max-iterations", p.plicp.max_iterations));
   p.plicp.max_correspondence_dist_m = args.get_double("--max-correspondence-dist", p.plicp.max_correspondence_dist_m);
   p.plicp.max_angular_correction_deg = args.get_double("--max-angular-correction-deg", p.plicp.max_angular_correction_deg);
@@ -74,6 +79,9 @@ int main(int argc, char** argv) {
   p.plicp.coarse_min_points = int(args.get_int("--coarse-min-points", p.plicp.coarse_min_points));
   p.plicp.coarse_min_conditioning = args.get_double("--coarse-min-conditioning", p.plicp.coarse_min_conditioning);
   p.plicp.max_segment_length_m = args.get_double("--max-segment-length", p.plicp.max_segment_length_m);
+  p.plicp.min_point_spacing_deg = args.get_double("--min-point-spacing-deg", p.plicp.min_point_spacing_deg);
+  p.plicp.normal_points = int(args.get_int("--normal-points", p.plicp.normal_points));
+  p.plicp.min_relative_error_decrease = args.get_double("--min-relative-error-decrease", p.plicp.min_relative_error_decrease);
   if (args.has("--point-to-point")) p.plicp.metric = IcpMetric::point_to_point;
   p.plicp.compute_covariance = false;
   p.keyframe_distance_m = args.get_double("--keyframe-distance", p.keyframe_distance_m);

@@ -77,6 +77,10 @@ TEST_CASE("scan_match and slam_eval report bad input", "[tools][scan_match]") {
   CHECK(run_tool("scan_match", "--log /nonexistent.clf").exit_code == 1);
   CHECK(run_tool("scan_match", "--log x.clf --max-iterations 0").exit_code == 2);
   CHECK(run_tool("scan_match", "--log x.clf --bogus").exit_code == 2);
+  // The dense-scan options are validated like the others (PlicpParams names the field).
+  CHECK(run_tool("scan_match", "--log x.clf --dense --normal-points 4").exit_code == 2);
+  CHECK(run_tool("scan_match", "--log x.clf --min-point-spacing-deg -1").exit_code == 2);
+  CHECK(run_tool("scan_match", "--log x.clf --min-relative-error-decrease 1").exit_code == 2);
   // A log with only malformed lines: warnings with line numbers, no scans, exit 1.
   const std::string bad = temp_file("bad.clf");
   std::ofstream(bad) << "FLASER 3 1 2\nODOM x\n";
@@ -94,4 +98,5 @@ TEST_CASE("scan_match --help prints usage", "[tools][scan_match]") {
   const ToolRun r = run_tool("scan_match", "--help");
   CHECK(r.exit_code == 0);
   CHECK(r.out.find("--max-iterations") != std::string::npos);
+  CHECK(r.out.find("--dense") != std::string::npos);
 }

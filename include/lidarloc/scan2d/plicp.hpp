@@ -109,8 +109,8 @@ struct PlicpParams {
   double normal_max_step_factor = 3.0;
   /// Alternative stop (0: off): also converged when the trimmed mean residual (mean_error_m of
   /// the kept correspondences at the current estimate) decreased by less than this fraction of
-  /// its previous value over one iteration (it is flat once PLICP only wanders between
-  /// neighbouring correspondence sets).
+  /// its previous value in each of two consecutive iterations (it is flat once PLICP only wanders
+  /// between neighbouring correspondence sets).
   double min_relative_error_decrease = 0.0;
 
   /// The measured option set for dense (≥ 720-beam), noisy scans, chosen by accuracy against
@@ -313,6 +313,7 @@ class PlicpMatcher {
     Pose2d x_new = x_old;
     int it = 0;
     double prev_err = 0;  // trimmed mean residual of the previous iteration (min_relative_error_decrease)
+    int flat_run = 0;     // consecutive iterations without a relative decrease ≥ the threshold
     auto failed = [&](PlicpStatus s, const char* why) {
       ph.iterations = it + 1;
       ph.fail = s;
@@ -342,8 +343,12 @@ class PlicpMatcher {
       hashes_[std::size_t(it)] = h;
       x_old = x_new;
       // The documented alternative stop (off by default): the trimmed cost no longer decreases.
-      const bool flat = params_.min_relative_error_decrease > 0 && it > 0 &&
-                        prev_err - mean_error_ < params_.min_relative_error_decrease * prev_err;
+      const bool no_gain = it > 0 && prev_err - mean_error_ < params_.min_relative_error_decrease * prev_err;
+      flat_run = no_gain ? flat_run + 1 : 0;
+      // Two iterations in a row: after one, the set of kept correspondences can still change
+      // while the pose moves (on the real 512-beam Hokuyo pairs of bench_plicp, stopping after one
+      // doubled the forward-backward inconsistency; docs/algorithms/scan2d.md, "Dense scans").
+      const bool flat = params_.min_relative_error_decrease > 0 && flat_run >= 2;
       prev_err = mean_error_;
       if ((dxy < params_.epsilon_xy_m && dth < params_.epsilon_theta_rad) ||
           (repeated && params_.metric == IcpMetric::point_to_line) || flat) {
