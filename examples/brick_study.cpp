@@ -3,7 +3,7 @@
 // simulator's per-point labels.
 //
 //   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
-//               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M]
+//               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M] [--no-footprint]
 //               [--colour [--camera-yaw-deg D] [--no-partial] [--partial-colours RGBO] [--no-reject-mismatch]
 //                [--reject-not-paint]] [--dump FILE] [--misses RGBO]
 //
@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
                   {"--slope-deg", "D", "ridge ramp slope (deg, default 8)"},
                   {"--no-pattern-gate", "", "piles not gated by the pattern estimate"},
                   {"--pattern-gate", "M", "gate distance to the predicted pile centre (m, default 0.5)"},
+                  {"--no-footprint", "", "pile centres as the detector's (no footprint_center)"},
                   {"--pile-history", "N", "pile detector on the segments of the last N frames (default 3; 1: this frame only)"},
                   {"--fixed-z", "", "the thesis's ground filter (z < -0.4 m in the sensor frame)"},
                   {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"},
@@ -148,6 +149,7 @@ int main(int argc, char** argv) {
                                                              ap.half_width_y_m);
     if (args.has("--pattern-gate")) pp.pattern_gate_m = std::max(0.0, args.get_double("--pattern-gate", 0.5));
     if (args.has("--no-pattern-gate")) pp.pattern_gate_m = 0.0;
+    if (args.has("--no-footprint")) pp.footprint_center = false;
     if (args.has("--pile-history")) pp.pile_history_frames = std::uint32_t(std::max(1LL, std::min(1000LL, args.get_int("--pile-history", 3))));
     if (args.has("--fixed-z")) pp.ground.method = GroundMethod::fixed_z;
     if (args.has("--thesis-lines")) {

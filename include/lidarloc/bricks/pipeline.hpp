@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -109,6 +110,16 @@ struct BrickPipelineParams {
   /// within 0.1 m (RANSAC: mm) in ≥ 97 % of the arena frames, and the piles' half-widths are
   /// 0.1–0.75 m (docs/algorithms/bricks.md; 1 m before, the pile radius). 0 disables.
   double pattern_gate_m = 0.5;
+  /// Beyond the thesis — a pile's centre from its known footprint (footprint_center()): the
+  /// detector's centre is the mean of the segments' midpoints, biased toward the faces in view when
+  /// a pile is seen from one end (the 0.50–0.51 m off reports of docs/benchmarks.md). The pile's
+  /// length L along its axis is known from its brick class and count (the pattern model): when
+  /// the members span no more than L, the centre along the axis is the middle of their extent.
+  /// false: the detector's centre.
+  bool footprint_center = true;
+  /// footprint_center() acts only when the members' directions agree (|Σ doubled-angle vectors| /
+  /// Σ |d|², in [0, 1]; 1: all parallel): else the axis is unknown and the detector's centre stays.
+  double footprint_min_coherence = 0.5;
   /// Beyond the per-frame detector — evidence across frames: the pile detector runs on the
   /// brick segments classified in the last pile_history_frames frames (map frame), not on this
   /// frame's alone; the thesis runs it on the symbolic map, which accumulates (§3.1, §3.3). A face
@@ -160,6 +171,8 @@ struct BrickPipelineParams {
       return "BrickPipelineParams: clear_cell_m >= 0 and clear_max_height_m > clear_min_height_m required";
     if (!(max_brick_range_m > 0.0)) return "BrickPipelineParams::max_brick_range_m must be > 0";
     if (!(pattern_gate_m >= 0.0)) return "BrickPipelineParams::pattern_gate_m must be >= 0";
+    if (!(footprint_min_coherence >= 0.0 && footprint_min_coherence <= 1.0))
+      return "BrickPipelineParams::footprint_min_coherence must be in [0, 1]";
     if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams::max_bulge_m must be >= 0";
     if (pattern_every_n_frames < 1) return "BrickPipelineParams::pattern_every_n_frames must be >= 1";
     if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams::pile_history_frames must be in [1, 1000]";
@@ -191,7 +204,8 @@ struct BrickSegment {
 /// A pile accepted by the EM pile detector in this frame.
 struct BrickPile {
   BrickClass colour = BrickClass::red;
-  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< map frame
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< map frame (footprint_center() applied)
+  Eigen::Vector2d detector_center = Eigen::Vector2d::Zero();  ///< the pile detector's (EM + mean shift)
   std::uint32_t members = 0;                         ///< segments within the pile radius
 };
 
@@ -279,6 +293,18 @@ class BrickPipeline {
     model_ = BrickPatternModel::mbzirc2020();
     for (std::size_t c = 0; c < kBrickColourCount; ++c)
       components_[c] = PatternComponent{std::uint32_t(c), model_.pile_offsets_m[c]};
+    // Each pile's length along its axis: from its first brick's near end to its last brick's far end.
+    for (std::size_t c = 0; c < kBrickColourCount; ++c) {
+      double lo = 0.0, hi = 0.0;
+      bool any = false;
+      for (const PatternBrick& b : model_.bricks) {
+        if (b.pile != c) continue;
+        lo = any ? std::min(lo, b.along_m - 0.5 * b.length_m) : b.along_m - 0.5 * b.length_m;
+        hi = any ? std::max(hi, b.along_m + 0.5 * b.length_m) : b.along_m + 0.5 * b.length_m;
+        any = true;
+      }
+      pile_length_m_[c] = hi - lo;
+    }
     em_est_ = ransac_est_ = BrickPatternEstimate{};
     frame_ = 0;
     history_.clear();
@@ -622,6 +648,8 @@ class BrickPipeline {
       if (!is_brick_colour(s.cls)) continue;
       HistorySegment h;
       h.mid = s.mid;
+      h.a = s.a.template head<2>();
+      h.b = s.b.template head<2>();
       h.height_m = s.height_m;
       h.cls = s.cls;
       h.layer = s.layer;
@@ -663,18 +691,20 @@ class BrickPipeline {
         r.pile_reason[c] = "rule (e): another colour dominates";
         continue;
       }
+      const Eigen::Vector2d center = params_.footprint_center ? footprint_center(c, pr.center) : pr.center;
       if (params_.pattern_gate_m > 0.0 && current_.valid() &&
-          (pr.center - model_.pile_center(current_.T_map_pattern, BrickClass(c))).norm() > params_.pattern_gate_m) {
+          (center - model_.pile_center(current_.T_map_pattern, BrickClass(c))).norm() > params_.pattern_gate_m) {
         ++r.piles_rejected_pattern;
         r.pile_reason[c] = "pattern gate";
         continue;
       }
       BrickPile p;
       p.colour = BrickClass(c);
-      p.center = pr.center;
+      p.center = center;
+      p.detector_center = pr.center;
       p.members = std::uint32_t(pr.members);
       piles_.push_back(p);
-      map_.insert(std::uint8_t(c), pr.center, 0.0, params_.pile_confidence, r.frame);
+      map_.insert(std::uint8_t(c), center, 0.0, params_.pile_confidence, r.frame);
       for (const std::uint32_t m : pile_detector_.members()) {
         const HistorySegment& h = history_[pile_src_[m]];
         if (h.frame != r.frame) continue;  // RANSAC: this frame's view only
@@ -688,6 +718,46 @@ class BrickPipeline {
       }
     }
     r.piles = piles_.size();
+  }
+
+  /// The centre of pile c from its known footprint and its member segments (the detector's
+  /// members, history entries). A pile is a row of bricks of length L = pile_length_m_[c] along
+  /// its axis; its long faces give segments along the axis, so the axis is the members' mean
+  /// direction (doubled-angle vectors (dx² − dy², 2 dx dy) summed: undirected, weighted by the
+  /// squared length, so the 0.2 m end faces weigh little). Along the axis the centre is the middle
+  /// of the members' extent (their endpoints projected on the axis), not the mean of their
+  /// midpoints: a pile seen from one end gives many short pieces near that end (end faces and
+  /// partial faces, several per ring and layer) and few long ones, and the mean sits at the seen
+  /// end — the 0.50–0.51 m off reports. Members spanning more than L (clutter within the pile
+  /// radius), or directions that disagree (footprint_min_coherence): the detector's centre.
+  /// Across the axis the detector's centre stays (its bias there is below the brick depth, 0.2 m).
+  ///
+  /// Also measured on seeds 1–10 and dropped: with a partial extent, L/2 behind the end nearer the
+  /// sensor (when the sensor was beyond that end) — 2 false red piles (0.79 m off, frame 0 of
+  /// seeds 4 and 8: the two red bricks seen were not those at the end nearer the sensor).
+  Eigen::Vector2d footprint_center(std::size_t c, const Eigen::Vector2d& center) const {
+    double sx = 0.0, sy = 0.0, wsum = 0.0;
+    for (const std::uint32_t m : pile_detector_.members()) {
+      const HistorySegment& h = history_[pile_src_[m]];
+      const Eigen::Vector2d d = h.b - h.a;
+      sx += d.x() * d.x() - d.y() * d.y();
+      sy += 2.0 * d.x() * d.y();
+      wsum += d.squaredNorm();
+    }
+    if (!(wsum > 0.0) || std::hypot(sx, sy) < params_.footprint_min_coherence * wsum) return center;
+    const double axis = 0.5 * std::atan2(sy, sx);
+    const Eigen::Vector2d u(std::cos(axis), std::sin(axis));
+    double s_min = std::numeric_limits<double>::infinity(), s_max = -s_min;
+    for (const std::uint32_t m : pile_detector_.members()) {
+      const HistorySegment& h = history_[pile_src_[m]];
+      for (const Eigen::Vector2d& q : {h.a, h.b}) {
+        const double s = (q - center).dot(u);
+        s_min = std::min(s_min, s);
+        s_max = std::max(s_max, s);
+      }
+    }
+    if (!(s_max - s_min <= pile_length_m_[c])) return center;
+    return center + 0.5 * (s_min + s_max) * u;
   }
 
   /// Rule (e) over the same evidence as the detector (the history).
@@ -878,6 +948,7 @@ class BrickPipeline {
   PatternRansac ransac_;
   BrickPatternModel model_;
   std::array<PatternComponent, kBrickColourCount> components_{};
+  std::array<double, kBrickColourCount> pile_length_m_{};  ///< each pile's length along its axis (model_)
   BrickPatternEstimate em_est_, ransac_est_, current_;
   std::uint32_t frame_ = 0;
   std::vector<std::uint32_t> keep_, pile_src_, em_type_;
@@ -891,6 +962,7 @@ class BrickPipeline {
   /// A brick segment of a recent frame (the pile detector's evidence).
   struct HistorySegment {
     Eigen::Vector2d mid = Eigen::Vector2d::Zero();
+    Eigen::Vector2d a = Eigen::Vector2d::Zero(), b = Eigen::Vector2d::Zero();  ///< xy endpoints
     double height_m = 0.0;
     BrickClass cls = BrickClass::none;
     int layer = 0;
