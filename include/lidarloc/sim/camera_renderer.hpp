@@ -154,181 +154,36 @@ class CameraRenderer {
   }
 
  private:
-  /// Planes, rectangles, cylinders and boxes with what does not depend on the ray direction computed
-  /// once per image (primitives.hpp's intersect() normalises the axes and, for the camera's
-  /// single origin, recomputes the origin terms per ray). The tests below are primitives.hpp's
-  /// with those values hoisted: the same operations on the same operands, so every hit — and
-  /// the image — is bit-identical (docs/algorithms/bricks.md, "Camera renderer speed").
-  struct PreparedPlane {
-    Eigen::Vector3d n;
-    double offset;  ///< offset_m / |normal|
-  };
-  struct PreparedRectangle {
-    Eigen::Vector3d center, u, v, n;
-    double half_u, half_v;
-    double n_dot_co;  ///< n · (center − o)
-  };
-  struct PreparedCylinder {
-    Eigen::Vector3d a, w_perp;
-    double wa, qc, r2, radius, height, band_from, band_to;
-    bool capped, has_band;
-  };
-
+  /// Planes, rectangles, cylinders and boxes prepared once per image (primitives.hpp's prepared
+  /// forms: unit axes, and the terms of the camera's single origin); the per-ray tests are
+  /// primitives.hpp's, which its intersect() also runs, so every hit — and the image — is the
+  /// same as with intersect() (docs/algorithms/bricks.md, "Camera renderer speed").
   void prepare(const Scene& scene, const Eigen::Vector3d& o) {
     box_ol_.resize(scene.boxes().size());
-    for (std::size_t i = 0; i < scene.boxes().size(); ++i) {
-      const Box& q = scene.boxes()[i];
-      box_ol_[i] = q.rotation.transpose() * (o - q.center);
-    }
+    for (std::size_t i = 0; i < scene.boxes().size(); ++i) box_ol_[i] = box_local_origin(scene.boxes()[i], o);
     planes_.resize(scene.planes().size());
+    for (std::size_t i = 0; i < scene.planes().size(); ++i) planes_[i] = prepared(scene.planes()[i]);
     rect_prep_.resize(scene.rectangles().size());
-    cyl_prep_.resize(scene.cylinders().size());
-    for (std::size_t i = 0; i < scene.planes().size(); ++i) {
-      const Plane& q = scene.planes()[i];
-      const double len = q.normal.norm();
-      planes_[i].n = q.normal / len;
-      planes_[i].offset = q.offset_m / len;
-    }
+    rect_co_.resize(scene.rectangles().size());
     for (std::size_t i = 0; i < scene.rectangles().size(); ++i) {
-      const Rectangle& q = scene.rectangles()[i];
-      PreparedRectangle& r = rect_prep_[i];
-      r.center = q.center;
-      r.u = q.axis_u.normalized();
-      r.v = q.axis_v.normalized();
-      r.n = r.u.cross(r.v).normalized();
-      r.half_u = q.half_u_m;
-      r.half_v = q.half_v_m;
-      r.n_dot_co = r.n.dot(q.center - o);
+      rect_prep_[i] = prepared(scene.rectangles()[i]);
+      rect_co_[i] = origin_term(rect_prep_[i], o);
     }
+    cyl_prep_.resize(scene.cylinders().size());
+    cyl_co_.resize(scene.cylinders().size());
     for (std::size_t i = 0; i < scene.cylinders().size(); ++i) {
-      const Cylinder& q = scene.cylinders()[i];
-      PreparedCylinder& c = cyl_prep_[i];
-      c.a = q.axis.normalized();
-      const Eigen::Vector3d w = o - q.base_center;
-      c.wa = w.dot(c.a);
-      c.w_perp = w - c.wa * c.a;
-      c.r2 = q.radius_m * q.radius_m;
-      c.qc = c.w_perp.squaredNorm() - c.r2;
-      c.radius = q.radius_m;
-      c.height = q.height_m;
-      c.capped = q.capped;
-      c.has_band = q.has_band;
-      c.band_from = q.band_from_m;
-      c.band_to = q.band_to_m;
+      cyl_prep_[i] = prepared(scene.cylinders()[i]);
+      cyl_co_[i] = origin_term(cyl_prep_[i], o);
     }
   }
 
   ShapeHit intersect_prepared(const Scene& s, PrimitiveId id, const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
     const Scene::Entry& e = s.entry(id);
     switch (e.kind) {
-      case PrimitiveKind::plane: {
-        // intersect(const Plane&, ...)
-        const PreparedPlane& p = planes_[e.index];
-        ShapeHit h;
-        const double denom = p.n.dot(d);
-        if (std::abs(denom) < 1e-15) return h;
-        const double t = (p.offset - p.n.dot(o)) / denom;
-        if (t > kRayMinT) {
-          h.t = t;
-          h.normal = p.n;
-        }
-        return h;
-      }
-      case PrimitiveKind::rectangle: {
-        // intersect(const Rectangle&, ...)
-        const PreparedRectangle& r = rect_prep_[e.index];
-        ShapeHit h;
-        const double denom = r.n.dot(d);
-        if (std::abs(denom) < 1e-15) return h;
-        const double t = r.n_dot_co / denom;
-        if (!(t > kRayMinT)) return h;
-        const Eigen::Vector3d q = o + t * d - r.center;
-        if (std::abs(q.dot(r.u)) > r.half_u || std::abs(q.dot(r.v)) > r.half_v) return h;
-        h.t = t;
-        h.normal = r.n;
-        return h;
-      }
-      case PrimitiveKind::cylinder: {
-        // intersect(const Cylinder&, ...)
-        const PreparedCylinder& c = cyl_prep_[e.index];
-        ShapeHit h;
-        const double da = d.dot(c.a);
-        const Eigen::Vector3d d_perp = d - da * c.a;
-        const double qa = d_perp.squaredNorm(), qb = c.w_perp.dot(d_perp), qc = c.qc;
-        auto consider = [&](double t, const Eigen::Vector3d& normal, bool band) {
-          if (t > kRayMinT && t < h.t) {
-            h.t = t;
-            h.normal = normal;
-            h.on_band = band;
-          }
-        };
-        if (qa > 1e-15) {
-          const double disc = qb * qb - qa * qc;
-          if (disc >= 0.0) {
-            const double root = std::sqrt(disc);
-            for (const double t : {(-qb - root) / qa, (-qb + root) / qa}) {
-              const double z = c.wa + t * da;
-              if (z < 0.0 || z > c.height) continue;
-              const Eigen::Vector3d radial = c.w_perp + t * d_perp;
-              const bool band = c.has_band && z >= c.band_from && z <= c.band_to;
-              consider(t, radial / c.radius, band);
-            }
-          }
-        }
-        if (c.capped && std::abs(da) > 1e-15) {
-          for (const double z_cap : {0.0, c.height}) {
-            const double t = (z_cap - c.wa) / da;
-            if ((c.w_perp + t * d_perp).squaredNorm() <= c.r2) consider(t, c.a, false);
-          }
-        }
-        return h;
-      }
-      case PrimitiveKind::box: {
-        // intersect(const Box&, ...): slab method in the box frame.
-        const Box& b = s.boxes()[e.index];
-        ShapeHit h;
-        const Eigen::Vector3d& ol = box_ol_[e.index];
-        const Eigen::Vector3d dl = b.rotation.transpose() * d;
-        double t_near = -std::numeric_limits<double>::infinity();
-        double t_far = std::numeric_limits<double>::infinity();
-        int axis_near = -1, axis_far = -1;
-        for (int i = 0; i < 3; ++i) {
-          const double ext = b.half_extents_m[i];
-          if (std::abs(dl[i]) < 1e-15) {
-            if (std::abs(ol[i]) > ext) return h;
-            continue;
-          }
-          double t1 = (-ext - ol[i]) / dl[i], t2 = (ext - ol[i]) / dl[i];
-          if (t1 > t2) std::swap(t1, t2);
-          if (t1 > t_near) {
-            t_near = t1;
-            axis_near = i;
-          }
-          if (t2 < t_far) {
-            t_far = t2;
-            axis_far = i;
-          }
-        }
-        if (t_near > t_far) return h;
-        const bool use_near = t_near > kRayMinT;
-        const double t = use_near ? t_near : t_far;
-        const int axis = use_near ? axis_near : axis_far;
-        if (!(t > kRayMinT) || axis < 0) return h;
-        h.t = t;
-        h.normal = b.rotation.col(axis);
-        return h;
-      }
-      default: return intersect_entry(s, id, o, d);
-    }
-  }
-
-  static ShapeHit intersect_entry(const Scene& s, PrimitiveId id, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
-    const Scene::Entry& e = s.entry(id);
-    switch (e.kind) {
-      case PrimitiveKind::plane: return intersect(s.planes()[e.index], o, d);
-      case PrimitiveKind::rectangle: return intersect(s.rectangles()[e.index], o, d);
-      case PrimitiveKind::box: return intersect(s.boxes()[e.index], o, d);
-      case PrimitiveKind::cylinder: return intersect(s.cylinders()[e.index], o, d);
+      case PrimitiveKind::plane: return intersect(planes_[e.index], o, d);
+      case PrimitiveKind::rectangle: return intersect(rect_prep_[e.index], rect_co_[e.index], o, d);
+      case PrimitiveKind::cylinder: return intersect(cyl_prep_[e.index], cyl_co_[e.index], d);
+      case PrimitiveKind::box: return intersect_local(s.boxes()[e.index], box_ol_[e.index], d);
       case PrimitiveKind::disc: return intersect(s.discs()[e.index], o, d);
       case PrimitiveKind::triangle: return intersect(s.triangles()[e.index], o, d);
     }
@@ -489,7 +344,9 @@ class CameraRenderer {
   std::vector<Eigen::Vector3d> rays_;
   std::vector<PreparedPlane> planes_;
   std::vector<PreparedRectangle> rect_prep_;
+  std::vector<double> rect_co_;  ///< origin_term() of each rectangle for the camera centre
   std::vector<PreparedCylinder> cyl_prep_;
+  std::vector<CylinderOrigin> cyl_co_;
   std::vector<Eigen::Vector3d> box_ol_;  ///< the camera centre in each box's frame
   std::uint32_t ray_w_ = 0, ray_h_ = 0;
   double ray_fx_ = 0, ray_fy_ = 0, ray_cx_ = 0, ray_cy_ = 0;

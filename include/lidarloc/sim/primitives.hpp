@@ -144,8 +144,13 @@ struct Triangle {
 
 // ------------------------------------------------------------------------------------------------
 // Closed-form ray intersections, any ray origin. The ray is o + t·d with d of unit length; hits
-// count for t > t_min. These are the reference forms (Scene's cast_ray uses them); the LiDAR
-// simulator uses its own per-frame precomputed sensor-frame forms and is tested against these.
+// count for t > t_min. These are the reference forms (Scene's cast_ray uses them). For many rays,
+// the prepared forms below hold a shape's ray-independent terms (unit axes and normals) and, for
+// rays from one origin, the terms of the origin alone: CameraRenderer prepares them once per
+// image. intersect(shape, o, d) is the prepared test on the freshly prepared shape — one
+// implementation, the same operations on the same operands, so both give the same bits. The
+// LiDAR simulator re-expresses the shapes in its sensor frame instead (origin 0, a distance
+// bound, the part hit: sim/detail/prepared_primitive.hpp) and is tested against these.
 
 /// A ray–shape hit: distance along the ray (infinity when none), unit surface normal at the hit
 /// (either orientation) and whether the hit lies on a cylinder's band.
@@ -158,39 +163,73 @@ struct ShapeHit {
 
 constexpr double kRayMinT = 1e-9;  ///< m; hits at or before this distance are ignored
 
-inline ShapeHit intersect(const Plane& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
-  ShapeHit h;
+/// A plane with a unit normal: {p : n·p = offset}.
+struct PreparedPlane {
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  double offset = 0.0;  ///< offset_m / |normal|
+};
+inline PreparedPlane prepared(const Plane& s) {
   const double len = s.normal.norm();
-  const Eigen::Vector3d n = s.normal / len;
-  const double denom = n.dot(d);
+  return {s.normal / len, s.offset_m / len};
+}
+inline ShapeHit intersect(const PreparedPlane& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  ShapeHit h;
+  const double denom = p.n.dot(d);
   if (std::abs(denom) < 1e-15) return h;
-  const double t = (s.offset_m / len - n.dot(o)) / denom;
+  const double t = (p.offset - p.n.dot(o)) / denom;
   if (t > kRayMinT) {
     h.t = t;
-    h.normal = n;
+    h.normal = p.n;
   }
   return h;
 }
-
-inline ShapeHit intersect(const Rectangle& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
-  ShapeHit h;
-  const Eigen::Vector3d u = s.axis_u.normalized(), v = s.axis_v.normalized();
-  const Eigen::Vector3d n = u.cross(v).normalized();
-  const double denom = n.dot(d);
-  if (std::abs(denom) < 1e-15) return h;
-  const double t = n.dot(s.center - o) / denom;
-  if (!(t > kRayMinT)) return h;
-  const Eigen::Vector3d q = o + t * d - s.center;
-  if (std::abs(q.dot(u)) > s.half_u_m || std::abs(q.dot(v)) > s.half_v_m) return h;
-  h.t = t;
-  h.normal = n;
-  return h;
+inline ShapeHit intersect(const Plane& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  return intersect(prepared(s), o, d);
 }
 
-inline ShapeHit intersect(const Box& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+/// A rectangle with unit axes u, v and unit normal n = u × v.
+struct PreparedRectangle {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero(), u = Eigen::Vector3d::UnitY(), v = Eigen::Vector3d::UnitZ(),
+                  n = Eigen::Vector3d::UnitX();
+  double half_u = 0.5, half_v = 0.5;
+};
+inline PreparedRectangle prepared(const Rectangle& s) {
+  PreparedRectangle r;
+  r.center = s.center;
+  r.u = s.axis_u.normalized();
+  r.v = s.axis_v.normalized();
+  r.n = r.u.cross(r.v).normalized();
+  r.half_u = s.half_u_m;
+  r.half_v = s.half_v_m;
+  return r;
+}
+/// The origin's term of a rectangle test: n·(centre − o).
+inline double origin_term(const PreparedRectangle& r, const Eigen::Vector3d& o) { return r.n.dot(r.center - o); }
+inline ShapeHit intersect(const PreparedRectangle& r, double n_dot_co, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  ShapeHit h;
+  const double denom = r.n.dot(d);
+  if (std::abs(denom) < 1e-15) return h;
+  const double t = n_dot_co / denom;
+  if (!(t > kRayMinT)) return h;
+  const Eigen::Vector3d q = o + t * d - r.center;
+  if (std::abs(q.dot(r.u)) > r.half_u || std::abs(q.dot(r.v)) > r.half_v) return h;
+  h.t = t;
+  h.normal = r.n;
+  return h;
+}
+inline ShapeHit intersect(const Rectangle& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const PreparedRectangle r = prepared(s);
+  return intersect(r, origin_term(r, o), o, d);
+}
+
+/// The origin of a ray in a box's frame: Rᵀ(o − centre).
+inline Eigen::Vector3d box_local_origin(const Box& s, const Eigen::Vector3d& o) {
+  return s.rotation.transpose() * (o - s.center);
+}
+/// The box test with the ray origin ol in the box's frame (box_local_origin); d in the parent frame.
+inline ShapeHit intersect_local(const Box& s, const Eigen::Vector3d& ol, const Eigen::Vector3d& d) {
   ShapeHit h;
   // Slab method in the box frame.
-  const Eigen::Vector3d ol = s.rotation.transpose() * (o - s.center);
   const Eigen::Vector3d dl = s.rotation.transpose() * d;
   double t_near = -std::numeric_limits<double>::infinity();
   double t_far = std::numeric_limits<double>::infinity();
@@ -216,16 +255,48 @@ inline ShapeHit intersect(const Box& s, const Eigen::Vector3d& o, const Eigen::V
   h.normal = s.rotation.col(axis);
   return h;
 }
+inline ShapeHit intersect(const Box& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  return intersect_local(s, box_local_origin(s, o), d);
+}
 
-inline ShapeHit intersect(const Cylinder& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+/// A cylinder with a unit axis a.
+struct PreparedCylinder {
+  Eigen::Vector3d a = Eigen::Vector3d::UnitZ(), base = Eigen::Vector3d::Zero();
+  double r2 = 0.0, radius = 0.25, height = 1.0, band_from = 0.0, band_to = 0.0;
+  bool capped = true, has_band = false;
+};
+inline PreparedCylinder prepared(const Cylinder& s) {
+  PreparedCylinder c;
+  c.a = s.axis.normalized();
+  c.base = s.base_center;
+  c.r2 = s.radius_m * s.radius_m;
+  c.radius = s.radius_m;
+  c.height = s.height_m;
+  c.capped = s.capped;
+  c.has_band = s.has_band;
+  c.band_from = s.band_from_m;
+  c.band_to = s.band_to_m;
+  return c;
+}
+/// The origin's terms of a cylinder test: w = o − base, wa = w·a, w⊥ = w − wa·a, |w⊥|² − r².
+struct CylinderOrigin {
+  Eigen::Vector3d w_perp = Eigen::Vector3d::Zero();
+  double wa = 0.0, qc = 0.0;
+};
+inline CylinderOrigin origin_term(const PreparedCylinder& c, const Eigen::Vector3d& o) {
+  CylinderOrigin k;
+  const Eigen::Vector3d w = o - c.base;
+  k.wa = w.dot(c.a);
+  k.w_perp = w - k.wa * c.a;
+  k.qc = k.w_perp.squaredNorm() - c.r2;
+  return k;
+}
+inline ShapeHit intersect(const PreparedCylinder& c, const CylinderOrigin& k, const Eigen::Vector3d& d) {
   ShapeHit h;
-  const Eigen::Vector3d a = s.axis.normalized();
-  const Eigen::Vector3d w = o - s.base_center;
-  const double wa = w.dot(a), da = d.dot(a);
-  const Eigen::Vector3d w_perp = w - wa * a, d_perp = d - da * a;
-  const double r2 = s.radius_m * s.radius_m;
+  const double da = d.dot(c.a);
+  const Eigen::Vector3d d_perp = d - da * c.a;
   // Lateral surface: |w⊥ + t·d⊥|² = r².
-  const double qa = d_perp.squaredNorm(), qb = w_perp.dot(d_perp), qc = w_perp.squaredNorm() - r2;
+  const double qa = d_perp.squaredNorm(), qb = k.w_perp.dot(d_perp), qc = k.qc;
   auto consider = [&](double t, const Eigen::Vector3d& normal, bool band) {
     if (t > kRayMinT && t < h.t) {
       h.t = t;
@@ -238,21 +309,25 @@ inline ShapeHit intersect(const Cylinder& s, const Eigen::Vector3d& o, const Eig
     if (disc >= 0.0) {
       const double root = std::sqrt(disc);
       for (const double t : {(-qb - root) / qa, (-qb + root) / qa}) {
-        const double z = wa + t * da;
-        if (z < 0.0 || z > s.height_m) continue;
-        const Eigen::Vector3d radial = w_perp + t * d_perp;
-        const bool band = s.has_band && z >= s.band_from_m && z <= s.band_to_m;
-        consider(t, radial / s.radius_m, band);
+        const double z = k.wa + t * da;
+        if (z < 0.0 || z > c.height) continue;
+        const Eigen::Vector3d radial = k.w_perp + t * d_perp;
+        const bool band = c.has_band && z >= c.band_from && z <= c.band_to;
+        consider(t, radial / c.radius, band);
       }
     }
   }
-  if (s.capped && std::abs(da) > 1e-15) {
-    for (const double z_cap : {0.0, s.height_m}) {
-      const double t = (z_cap - wa) / da;
-      if ((w_perp + t * d_perp).squaredNorm() <= r2) consider(t, a, false);
+  if (c.capped && std::abs(da) > 1e-15) {
+    for (const double z_cap : {0.0, c.height}) {
+      const double t = (z_cap - k.wa) / da;
+      if ((k.w_perp + t * d_perp).squaredNorm() <= c.r2) consider(t, c.a, false);
     }
   }
   return h;
+}
+inline ShapeHit intersect(const Cylinder& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const PreparedCylinder c = prepared(s);
+  return intersect(c, origin_term(c, o), d);
 }
 
 inline ShapeHit intersect(const Disc& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
