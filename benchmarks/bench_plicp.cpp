@@ -195,6 +195,8 @@ PlicpParams dense_config(int c) {
     case 7: p = PlicpParams::dense_scan(); break;   // (a) + (b) + (c): 0.75°, k = 9, 1e-3
     case 8: p.min_point_spacing_deg = 0.75; break;  // (a) as a bearing rule
     case 9: p.normal_points = 9; break;             // (b) alone, k = 9
+    case 10: p.min_point_spacing_deg = 0.75; p.normal_points = 9; p.min_relative_error_decrease = 1e-2; break;
+    case 11: p.min_point_spacing_deg = 1.0; p.normal_points = 11; p.min_relative_error_decrease = 1e-3; break;
     default: break;
   }
   return p;
@@ -445,10 +447,10 @@ void BM_IntelLog(benchmark::State& state, bool mapping) {
 
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line, IcpMetric::point_to_line, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, dense_preset, IcpMetric::point_to_line, true, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_PlicpRealHokuyo)->ArgName("config")->DenseRange(0, 9)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlicpRealHokuyo)->ArgName("config")->DenseRange(0, 11)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlicpDense)
     ->ArgNames({"set", "config"})
-    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5, 6, 7}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11}})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_line_bruteforce, IcpMetric::point_to_line, false)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Plicp, point_to_point, IcpMetric::point_to_point, true)->Arg(180)->Arg(360)->Arg(1081)->Unit(benchmark::kMicrosecond);

@@ -411,6 +411,7 @@ class PlicpMatcher {
   struct LineFit {  // normal_points > 2: one reference bin's fitted line (line_fit_)
     double nx = 0, ny = 0, nq = 0;
     std::uint32_t stamp = 0;  // == fit_stamp_: computed in this match
+    long lo = 0;              // the fit's points: count valid bins up from lo
     int count = 0;
     bool ok = false;
   };
@@ -510,31 +511,38 @@ class PlicpMatcher {
     return true;
   }
 
-  // normal_points > 2: the reference bins of j1's line fit — j1, then up to (k − 1) / 2 valid
+  // normal_points > 2: the reference bins of j1's line fit — j1 and up to (k − 1) / 2 valid
   // neighbours on each side; a side stops at a step longer than normal_max_step_factor × the step
   // from j1 to its nearer neighbour + 2 cm (a depth jump: the points beyond lie on another
-  // surface). Returns the count (≤ 31).
-  int fit_bins_(const PolarScan<Scalar>& ref, int j1, long* out) const {
-    int cnt = 0;
-    out[cnt++] = j1;
-    const auto q = [&](long j) { return ref.point(std::size_t(j)).template cast<double>(); };
+  // surface). The set is consecutive valid bins: `lo` (the lowest reached) and the count give it
+  // back by walking next_valid_up (the covariance does). Squared distances: one square root.
+  int fit_bins_(const PolarScan<Scalar>& ref, int j1, long& lo) const {
+    using V2 = Eigen::Vector2d;
+    const auto q = [&](long j) -> V2 { return ref.point(std::size_t(j)).template cast<double>(); };
+    lo = j1;
     const long up0 = ref.next_valid_up(std::size_t(j1)), dn0 = ref.next_valid_down(std::size_t(j1));
-    double d0 = std::numeric_limits<double>::infinity();
-    if (up0 >= 0) d0 = (q(up0) - q(j1)).norm();
-    if (dn0 >= 0) d0 = std::min(d0, (q(dn0) - q(j1)).norm());
-    if (!std::isfinite(d0)) return cnt;
-    const double max_step = params_.normal_max_step_factor * d0 + 0.02;
+    double d0sq = std::numeric_limits<double>::infinity();
+    const V2 q1 = q(j1);
+    if (up0 >= 0) d0sq = (q(up0) - q1).squaredNorm();
+    if (dn0 >= 0) d0sq = std::min(d0sq, (q(dn0) - q1).squaredNorm());
+    if (!std::isfinite(d0sq)) return 1;
+    const double max_step = params_.normal_max_step_factor * std::sqrt(d0sq) + 0.02;
+    const double max_step2 = max_step * max_step;
     const int half = (params_.normal_points - 1) / 2;
+    int cnt = 1;
     for (int side = 0; side < 2; ++side) {
       long prev = j1;
+      V2 qp = q1;
       for (int i = 0; i < half; ++i) {
         const long nxt = side == 0 ? ref.next_valid_up(std::size_t(prev)) : ref.next_valid_down(std::size_t(prev));
-        if (nxt < 0) break;
-        bool seen = false;  // a small circular scan: the two sides meet
-        for (int a = 0; a < cnt; ++a) seen = seen || out[a] == nxt;
-        if (seen || (q(nxt) - q(prev)).norm() > max_step) break;
-        out[cnt++] = nxt;
+        if (nxt < 0 || nxt == j1) break;
+        if (cnt >= int(ref.valid_count())) break;  // a small circular scan: the two sides meet
+        const V2 qn = q(nxt);
+        if ((qn - qp).squaredNorm() > max_step2) break;
+        ++cnt;
         prev = nxt;
+        qp = qn;
+        if (side == 1) lo = nxt;
       }
     }
     return cnt;
@@ -547,23 +555,27 @@ class PlicpMatcher {
     if (f.stamp == fit_stamp_) return f;
     f.stamp = fit_stamp_;
     f.ok = false;
-    long bins[32];
-    const int cnt = fit_bins_(ref, j1, bins);
+    long lo = j1;
+    const int cnt = fit_bins_(ref, j1, lo);
     if (cnt < 3) return f;
-    double cx = 0, cy = 0;
+    // Sums about j1 (not the origin): the scatter matrix then loses no digits to the ranges.
+    const double ox = double(ref.point(std::size_t(j1)).x()), oy = double(ref.point(std::size_t(j1)).y());
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+    long j = lo;
     for (int a = 0; a < cnt; ++a) {
-      cx += double(ref.point(std::size_t(bins[a])).x());
-      cy += double(ref.point(std::size_t(bins[a])).y());
-    }
-    cx /= cnt;
-    cy /= cnt;
-    double sxx = 0, sxy = 0, syy = 0;
-    for (int a = 0; a < cnt; ++a) {
-      const double dx = double(ref.point(std::size_t(bins[a])).x()) - cx, dy = double(ref.point(std::size_t(bins[a])).y()) - cy;
+      const double dx = double(ref.point(std::size_t(j)).x()) - ox, dy = double(ref.point(std::size_t(j)).y()) - oy;
+      sx += dx;
+      sy += dy;
       sxx += dx * dx;
       sxy += dx * dy;
       syy += dy * dy;
+      j = ref.next_valid_up(std::size_t(j));
     }
+    const double inv_n = 1.0 / cnt;
+    const double mx = sx * inv_n, my = sy * inv_n;
+    sxx -= sx * mx;
+    sxy -= sx * my;
+    syy -= sy * my;
     const double lmin = 0.5 * (sxx + syy) - std::sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
     // Two candidate eigenvectors of [sxx sxy; sxy syy] for λmin; the longer is the stable one.
     const double ax = sxy, ay = lmin - sxx, bx = lmin - syy, by = sxy;
@@ -573,7 +585,8 @@ class PlicpMatcher {
     const double inv = 1.0 / std::sqrt(nv);
     f.nx = vx * inv;
     f.ny = vy * inv;
-    f.nq = f.nx * cx + f.ny * cy;
+    f.nq = f.nx * (ox + mx) + f.ny * (oy + my);
+    f.lo = lo;
     f.count = cnt;
     f.ok = true;
     return f;
@@ -1008,11 +1021,12 @@ class PlicpMatcher {
         H(2, 2) += 2.0 * w * d * nn.dot(-Rp);
         const V3 gi = 2.0 * w * (nn.dot(rot(vi)) * grad + d * V3(0, 0, nn.dot(rot_d(vi))));
         G += gi * gi.transpose();
-        long bins[32];
-        const int cnt = fit_bins_(ref, cr.j1, bins);
-        for (int a = 0; a < cnt; ++a) {
-          const Eigen::Vector2d qj = ref.point(std::size_t(bins[a])).template cast<double>();
-          cov_cols_[std::size_t(bins[a])] += 2.0 * w * (-nn.dot(qj / qj.norm()) / double(cnt)) * grad;
+        const LineFit& f = fits_[std::size_t(cr.j1)];  // (computed by trim_ in this match)
+        long j = f.lo;
+        for (int a = 0; a < f.count; ++a) {
+          const Eigen::Vector2d qj = ref.point(std::size_t(j)).template cast<double>();
+          cov_cols_[std::size_t(j)] += 2.0 * w * (-nn.dot(qj / qj.norm()) / double(f.count)) * grad;
+          j = ref.next_valid_up(std::size_t(j));
         }
       } else if (params_.metric == IcpMetric::point_to_line) {
         const Eigen::Vector2d q2 = ref.point(std::size_t(cr.j2)).template cast<double>();
