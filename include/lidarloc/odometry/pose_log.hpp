@@ -31,11 +31,7 @@ inline Result<std::vector<TimedPose>> parse_pose_log(std::string_view text, std:
     if (f.count != 4)
       return Status(ErrorCode::parse_error,
                     where(source, n) + "expected 4 fields (t x y yaw), found " + std::to_string(f.count));
-    static const char* const kNames[4] = {"time", "x", "y", "yaw"};
-    for (std::size_t k = 0; k < 4; ++k)
-      if (!parse_double(f.field[k], v[k]))
-        return Status(ErrorCode::parse_error, where(source, n) + kNames[k] + " '" + std::string(f.field[k]) +
-                                                  "' is not a finite number");
+    if (Status bad = parse_stamped_pose_fields(f, source, n, v); !bad.ok()) return bad;
     if (!poses.empty() && v[0] < poses.back().t_s)
       return Status(ErrorCode::parse_error, where(source, n) + "time goes backwards");
     poses.push_back({v[0], Pose2d(v[1], v[2], v[3])});

@@ -54,11 +54,7 @@ inline Result<SynchronisedRun> parse_synchronised_run(std::string_view text, std
     if (f.count != 6)
       return Status(ErrorCode::parse_error, where(source, n) + "expected 6 fields (t x y yaw ticks ticks), found " +
                                                 std::to_string(f.count));
-    static const char* const kNames[4] = {"time", "x", "y", "yaw"};
-    for (int k = 0; k < 4; ++k)
-      if (!parse_double(f.field[k], v[k]))
-        return Status(ErrorCode::parse_error, where(source, n) + kNames[k] + " '" + std::string(f.field[k]) +
-                                                  "' is not a finite number");
+    if (Status bad = parse_stamped_pose_fields(f, source, n, v); !bad.ok()) return bad;
     std::int64_t counts[2] = {0, 0};
     for (int k = 0; k < 2; ++k)
       if (!parse_count(f.field[4 + k], counts[k]))

@@ -118,4 +118,15 @@ inline std::string where(std::string_view source, std::size_t line) {
   return std::string(source) + ":" + std::to_string(line) + ": ";
 }
 
+/// Fields 0–3 of a data line as a stamped pose `t x y yaw` (finite numbers) into v[0..3]; the
+/// error names the line and the field (pose logs and synchronised runs share this layout).
+inline Status parse_stamped_pose_fields(const LineFields& f, std::string_view source, std::size_t line, double v[4]) {
+  static const char* const kNames[4] = {"time", "x", "y", "yaw"};
+  for (std::size_t k = 0; k < 4; ++k)
+    if (!parse_double(f.field[k], v[k]))
+      return Status(ErrorCode::parse_error, where(source, line) + kNames[k] + " '" + std::string(f.field[k]) +
+                                                "' is not a finite number");
+  return Status::success();
+}
+
 }  // namespace lidarloc::odometry_detail
