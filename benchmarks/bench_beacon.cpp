@@ -49,31 +49,37 @@ void BM_BeaconPipeline_VLP16(benchmark::State& state) { pipeline(state, vlp16_fr
 void BM_BeaconPipeline_CloseRange(benchmark::State& state) { pipeline(state, close_frames()); }
 void BM_BeaconPipeline_128Beam(benchmark::State& state) { pipeline(state, frames_128()); }
 
-/// Stage times from the detector's own clock hook, averaged over frames (us).
-void BM_BeaconStages_VLP16(benchmark::State& state) {
+/// Stage times from the detector's own clock hook: the median per frame of each stage (us; a
+/// median, not a mean, so a preempted frame on a shared machine does not count). `repeat` runs
+/// every frame that many times in a row and counts only the repeats: against the cycled figure
+/// (repeat = 1) that separates what a fresh frame costs in cache and branch-predictor misses
+/// from the work itself (docs/algorithms/beacon.md, speed round 6).
+void stages(benchmark::State& state, int repeat) {
   BeaconDetectorParams p;
   p.clock = &now_s;
   BeaconDetector det(p);
   const auto& frames = vlp16_frames();
-  BeaconStageTimes sum;
-  std::size_t k = 0;
+  for (const auto& f : frames) benchmark::DoNotOptimize(det.detect(f.cloud.view()));  // warm-up
+  constexpr int kStages = 7;
+  std::vector<double> us[kStages];
+  for (auto& u : us) u.reserve(1 << 16);
+  std::size_t it = 0;
   for (auto _ : state) {
-    const BeaconDetection d = det.detect(frames[k++ % frames.size()].cloud.view());
-    sum.filter_s += d.times.filter_s;
-    sum.voxel_s += d.times.voxel_s;
-    sum.cluster_s += d.times.cluster_s;
-    sum.planes_s += d.times.planes_s;
-    sum.pairs_s += d.times.pairs_s;
-    sum.pose_s += d.times.pose_s;
+    const std::size_t k = (it / std::size_t(repeat)) % frames.size();
+    const bool counted = repeat == 1 || it % std::size_t(repeat) != 0;
+    ++it;
+    const BeaconDetection d = det.detect(frames[k].cloud.view());
+    benchmark::DoNotOptimize(d.pose);
+    if (!counted || us[0].size() == us[0].capacity()) continue;
+    const BeaconStageTimes& t = d.times;
+    const double v[kStages] = {t.filter_s, t.voxel_s, t.cluster_s, t.planes_s, t.pairs_s, t.pose_s, t.total_s};
+    for (int s = 0; s < kStages; ++s) us[s].push_back(v[s] * 1e6);
   }
-  const double n = double(state.iterations()) * 1e-6;
-  state.counters["filter_us"] = sum.filter_s / n;
-  state.counters["voxel_us"] = sum.voxel_s / n;
-  state.counters["cluster_us"] = sum.cluster_s / n;
-  state.counters["planes_us"] = sum.planes_s / n;
-  state.counters["pairs_us"] = sum.pairs_s / n;
-  state.counters["pose_us"] = sum.pose_s / n;
+  const char* names[kStages] = {"filter_us", "voxel_us", "cluster_us", "planes_us", "pairs_us", "pose_us", "total_us"};
+  for (int s = 0; s < kStages; ++s) state.counters[names[s]] = percentile(us[s], 0.5);
 }
+void BM_BeaconStages_VLP16(benchmark::State& state) { stages(state, 1); }
+void BM_BeaconStages_VLP16_Repeated(benchmark::State& state) { stages(state, 8); }
 
 /// The intensity filter alone over a full frame: the part every frame pays.
 void BM_BeaconIntensityFilter_VLP16(benchmark::State& state) {
@@ -111,6 +117,7 @@ BENCHMARK(BM_BeaconPipeline_VLP16)->MinTime(1.0);
 BENCHMARK(BM_BeaconPipeline_CloseRange)->MinTime(1.0);
 BENCHMARK(BM_BeaconPipeline_128Beam)->MinTime(1.0);
 BENCHMARK(BM_BeaconStages_VLP16)->MinTime(0.5);
+BENCHMARK(BM_BeaconStages_VLP16_Repeated)->MinTime(0.5);
 BENCHMARK(BM_BeaconIntensityFilter_VLP16)->MinTime(0.5);
 BENCHMARK(BM_BeaconTwoThreads_VLP16)->UseRealTime()->Iterations(3);
 BENCHMARK_MAIN();
