@@ -162,10 +162,12 @@ struct PlicpParams {
 /// correspondence line is fitted over j1 ± 4 reference bins instead of the two-point segment,
 /// whose normal is mostly noise when the points are ≈ 1 cm apart with 1 cm range noise; (c) the
 /// iteration also stops when the trimmed mean residual stops decreasing (relative decrease
-/// < 1e-3), which ends the wandering between neighbouring correspondence sets. At 1081 beams:
-/// ≈ 0.26 ms instead of ≈ 1.1 ms per pair, translation error vs truth 1.33 → 1.38 mm (mean),
-/// 4.3 → 2.8 mm (max) at 1 cm noise, better at 2 cm and with partial overlap, worse at 0.5 cm
-/// (0.55 → 0.71 mm mean). Meant for dense (≥ 720-beam) scans; 180-beam scans lose accuracy.
+/// < 1e-3 in two consecutive iterations), which ends the wandering between neighbouring
+/// correspondence sets. Simulated 1081-beam pairs: CPU ≈ 0.25 × the defaults' (≈ 0.28 ms instead
+/// of ≈ 1.1 ms), translation error vs truth 1.33 → 1.35 mm mean, 4.3 → 2.7 mm max at 1 cm noise,
+/// better at 2 cm and with partial overlap, worse at 0.5 cm (0.55 → 0.70 mm mean). For dense
+/// (≥ 720-beam) scans; not validated on real dense logs (real 512-beam Hokuyo pairs: less
+/// repeatable than the defaults), and harmful on 180-beam logs (Intel, ACES).
 inline PlicpParams PlicpParams::dense_scan() {
   PlicpParams p;
   p.min_point_spacing_deg = 0.75;
