@@ -493,7 +493,7 @@ class GroundFilter {
     {
       cand_h_.clear();
       for (const Vec3& q : cand_) cand_h_.push_back(prior.normal.dot(q + ref) + prior.offset);
-      std::sort(cand_h_.begin(), cand_h_.end());
+      sort_heights();
       std::size_t j = 0, best_i = 0, best_j = 0;
       for (std::size_t i = 0; i < cand_h_.size(); ++i) {
         if (j < i) j = i;
@@ -595,7 +595,34 @@ class GroundFilter {
   GroundFilterParams params_{};
   BinTable bins_;
   std::vector<SubBin> subs_;  ///< cell · (sub_sectors · sub_bins) + sub-bin
-  std::vector<Scalar> heights_, rho_, cand_rho_, cand_h_;
+  /// cand_h_ in ascending order. Up to 64 candidates (2 × 32 sub-bins, the defaults): by rank,
+  /// branch-free — element i goes to slot #{j < i: h_j ≤ h_i} + #{j > i: h_j < h_i}, a
+  /// permutation for finite heights — where std::sort's compares mispredict on heights in noise
+  /// order (perf: ≈ 6 % of the colour frame's cycles in std::sort). The same sorted values
+  /// (equal heights are equal floats; ±0 sum alike), so every cell is bit-identical. More
+  /// candidates, or a non-finite height: std::sort.
+  void sort_heights() {
+    const std::size_t n = cand_h_.size();
+    const Scalar* h = cand_h_.data();
+    bool finite = n <= 64;
+    for (std::size_t i = 0; i < n && finite; ++i) finite = std::isfinite(h[i]);
+    if (!finite) {
+      std::sort(cand_h_.begin(), cand_h_.end());
+      return;
+    }
+    cand_sorted_.resize(n);
+    Scalar* out = cand_sorted_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Scalar hi = h[i];
+      std::size_t r = 0;
+      for (std::size_t j = 0; j < i; ++j) r += std::size_t(h[j] <= hi);
+      for (std::size_t j = i + 1; j < n; ++j) r += std::size_t(h[j] < hi);
+      out[r] = hi;
+    }
+    cand_h_.swap(cand_sorted_);
+  }
+
+  std::vector<Scalar> heights_, rho_, cand_rho_, cand_h_, cand_sorted_;
   std::vector<std::uint16_t> sub_of_;
   std::vector<std::uint8_t> ground_;
   std::vector<std::uint32_t> cell_of_, counts_, inliers_;
