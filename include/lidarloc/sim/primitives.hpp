@@ -227,6 +227,11 @@ inline Eigen::Vector3d box_local_origin(const Box& s, const Eigen::Vector3d& o) 
   return s.rotation.transpose() * (o - s.center);
 }
 /// The box test with the ray origin ol in the box's frame (box_local_origin); d in the parent frame.
+/// Forced inline: GCC -O2 kept it out of line in intersect(Box), ≈ ×1.05 on Scene's brute-force
+/// cast_ray (BM_Sim_Vlp16_Room_BruteForce, paired); forcing every prepared test inline was ×1.35.
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline))
+#endif
 inline ShapeHit intersect_local(const Box& s, const Eigen::Vector3d& ol, const Eigen::Vector3d& d) {
   ShapeHit h;
   // Slab method in the box frame.
