@@ -33,6 +33,7 @@
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/bricks/classify.hpp"
 #include "lidarloc/bricks/colour_segments.hpp"
+#include "lidarloc/bricks/detail/pile_footprint.hpp"
 #include "lidarloc/bricks/ground_filter.hpp"
 #include "lidarloc/bricks/pattern_ransac.hpp"
 #include "lidarloc/bricks/symbolic_map.hpp"
@@ -736,28 +737,13 @@ class BrickPipeline {
   /// sensor (when the sensor was beyond that end) — 2 false red piles (0.79 m off, frame 0 of
   /// seeds 4 and 8: the two red bricks seen were not those at the end nearer the sensor).
   Eigen::Vector2d footprint_center(std::size_t c, const Eigen::Vector2d& center) const {
-    double sx = 0.0, sy = 0.0, wsum = 0.0;
-    for (const std::uint32_t m : pile_detector_.members()) {
-      const HistorySegment& h = history_[pile_src_[m]];
-      const Eigen::Vector2d d = h.b - h.a;
-      sx += d.x() * d.x() - d.y() * d.y();
-      sy += 2.0 * d.x() * d.y();
-      wsum += d.squaredNorm();
-    }
-    if (!(wsum > 0.0) || std::hypot(sx, sy) < params_.footprint_min_coherence * wsum) return center;
-    const double axis = 0.5 * std::atan2(sy, sx);
-    const Eigen::Vector2d u(std::cos(axis), std::sin(axis));
-    double s_min = std::numeric_limits<double>::infinity(), s_max = -s_min;
-    for (const std::uint32_t m : pile_detector_.members()) {
-      const HistorySegment& h = history_[pile_src_[m]];
-      for (const Eigen::Vector2d& q : {h.a, h.b}) {
-        const double s = (q - center).dot(u);
-        s_min = std::min(s_min, s);
-        s_max = std::max(s_max, s);
-      }
-    }
-    if (!(s_max - s_min <= pile_length_m_[c])) return center;
-    return center + 0.5 * (s_min + s_max) * u;
+    const Span<const std::uint32_t> members = pile_detector_.members();
+    const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
+      const HistorySegment& h = history_[pile_src_[members[k]]];
+      a = h.a;
+      b = h.b;
+    };
+    return detail::pile_footprint_center(members.size(), endpoints, center, pile_length_m_[c], params_.footprint_min_coherence);
   }
 
   /// Rule (e) over the same evidence as the detector (the history).
