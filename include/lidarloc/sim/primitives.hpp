@@ -227,8 +227,9 @@ inline Eigen::Vector3d box_local_origin(const Box& s, const Eigen::Vector3d& o) 
   return s.rotation.transpose() * (o - s.center);
 }
 /// The box test with the ray origin ol in the box's frame (box_local_origin); d in the parent frame.
-/// Forced inline: GCC -O2 kept it out of line in intersect(Box), ≈ ×1.05 on Scene's brute-force
-/// cast_ray (BM_Sim_Vlp16_Room_BruteForce, paired); forcing every prepared test inline was ×1.35.
+/// Forced inline (with the prepared cylinder test): GCC -O2 kept both out of line in intersect(Box)
+/// and intersect(Cylinder), ×1.05 on Scene's brute-force cast_ray (BM_Sim_Vlp16_Room_BruteForce,
+/// paired); with both inline it is unchanged. Forcing every prepared test inline was ×1.35.
 #if defined(__GNUC__) || defined(__clang__)
 __attribute__((always_inline))
 #endif
@@ -296,6 +297,10 @@ inline CylinderOrigin origin_term(const PreparedCylinder& c, const Eigen::Vector
   k.qc = k.w_perp.squaredNorm() - c.r2;
   return k;
 }
+/// Forced inline like intersect_local: GCC -O2 kept it out of line in intersect(Cylinder).
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline))
+#endif
 inline ShapeHit intersect(const PreparedCylinder& c, const CylinderOrigin& k, const Eigen::Vector3d& d) {
   ShapeHit h;
   const double da = d.dot(c.a);
