@@ -173,8 +173,8 @@ class BrickColourStage {
     pieces_.clear();
     clusterer_.clear();
     if (points.empty() || lab_.size() < view.size()) return pieces_;
-    // No point coloured (the segment is outside the image, ~2/3 of the candidates with the arena
-    // camera): Algorithm 6 finds no cluster, and the one piece below has no colour. Said at once
+    // No point coloured (the segment is outside the camera's image: the arena camera sees 100° of
+    // the LiDAR's 360°): Algorithm 6 finds no cluster, and the one piece below has no colour. Said at once
     // (a coloured point's L*a*b* is finite, the others are NaN: colour_points).
     bool any_colour = false;
     for (const std::uint32_t i : points)
