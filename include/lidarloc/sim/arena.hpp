@@ -97,8 +97,17 @@ class MbzircArena {
     Rng rng(p.seed);
     model_ = BrickPatternModel::mbzirc2020();
     // Pattern (left of the ridge) and wall (right of it), random poses on flat ground.
-    T_map_pattern_ = Pose2d(rng.uniform(-21.0, -15.0), rng.uniform(-8.0, 8.0), rng.uniform(-pi_v<double>, pi_v<double>));
-    T_map_wall_ = Pose2d(rng.uniform(15.0, 21.0), rng.uniform(-8.0, 8.0), rng.uniform(-pi_v<double>, pi_v<double>));
+    // Random draws go into named locals, in a fixed order: the order in which a call's arguments are
+    // evaluated is unspecified, so draws inside one call would make the scene depend on the compiler.
+    // (The order kept is the one g++ used, so every seed keeps its scene.)
+    {
+      const double yaw = rng.uniform(-pi_v<double>, pi_v<double>), y = rng.uniform(-8.0, 8.0), x = rng.uniform(-21.0, -15.0);
+      T_map_pattern_ = Pose2d(x, y, yaw);
+    }
+    {
+      const double yaw = rng.uniform(-pi_v<double>, pi_v<double>), y = rng.uniform(-8.0, 8.0), x = rng.uniform(15.0, 21.0);
+      T_map_wall_ = Pose2d(x, y, yaw);
+    }
     build_terrain();
     for (std::size_t i = 0; i < model_.bricks.size(); ++i) {
       const PatternBrick& b = model_.bricks[i];
@@ -141,7 +150,8 @@ class MbzircArena {
         if (far_from_objects(w.x, w.y, 1.5)) break;
       }
       w.heading = rng.uniform(-pi_v<double>, pi_v<double>);
-      w.turn_seed = (std::uint64_t(rng.next_u32()) << 32) | rng.next_u32();
+      const std::uint64_t high = rng.next_u32(), low = rng.next_u32();  // named: see the constructor
+      w.turn_seed = (high << 32) | low;
       w.x0 = w.x;
       w.y0 = w.y;
       w.heading0 = w.heading;

@@ -117,7 +117,11 @@ inline bool clear_of_sight(const Eigen::Vector2d& p, double r, const Eigen::Vect
 inline bool free_spot(Rng& rng, const Eigen::Vector2d& sensor, double radius, double half_width, double x_max,
                       double y_half, Eigen::Vector2d& out) {
   for (int attempt = 0; attempt < 60; ++attempt) {
-    const Eigen::Vector2d p(rng.uniform(0.6, x_max - 0.6), rng.uniform(-y_half + 0.6, y_half - 0.6));
+    // Random draws go into named locals, in a fixed order: the order in which a call's arguments are
+    // evaluated is unspecified, so draws inside one call would make the scene depend on the compiler.
+    // (The order kept is the one g++ used, so every seed keeps its scene.)
+    const double py = rng.uniform(-y_half + 0.6, y_half - 0.6), px = rng.uniform(0.6, x_max - 0.6);
+    const Eigen::Vector2d p(px, py);
     if (clear_of_sight(p, radius, sensor, half_width)) {
       out = p;
       return true;
@@ -223,10 +227,14 @@ inline BeaconSceneTruth make_beacon_scene(const BeaconSceneParams& params, Rng& 
     t.distractors |= distractor_clutter;
     const int n = 3 + int(rng.uniform_index(6));
     for (int i = 0; i < n; ++i) {
-      const V3 size(rng.uniform(0.3, 1.2), rng.uniform(0.3, 1.2), rng.uniform(0.4, 1.8));
-      if (detail::free_spot(rng, sensor, 0.5 * size.head<2>().norm(), half_width, x_max, y_half, spot))
-        add_box_on_ground(scene, spot.x(), spot.y(), size, rng.uniform(-pi_v<double>, pi_v<double>),
-                          Surface::diffuse(float(rng.uniform(5.0, 90.0))));
+      // Draws in named locals, in a fixed order (see detail::free_spot).
+      const double sz = rng.uniform(0.4, 1.8), sy = rng.uniform(0.3, 1.2), sx = rng.uniform(0.3, 1.2);
+      const V3 size(sx, sy, sz);
+      if (detail::free_spot(rng, sensor, 0.5 * size.head<2>().norm(), half_width, x_max, y_half, spot)) {
+        const float intensity = float(rng.uniform(5.0, 90.0));
+        const double box_yaw = rng.uniform(-pi_v<double>, pi_v<double>);
+        add_box_on_ground(scene, spot.x(), spot.y(), size, box_yaw, Surface::diffuse(intensity));
+      }
     }
   }
   if (chance()) {
@@ -241,17 +249,19 @@ inline BeaconSceneTruth make_beacon_scene(const BeaconSceneParams& params, Rng& 
     t.distractors |= distractor_bright_diffuse;
     const int n = 1 + int(rng.uniform_index(2));
     for (int i = 0; i < n; ++i)
-      if (detail::free_spot(rng, sensor, 0.6, half_width, x_max, y_half, spot))
-        scene.add(Rectangle::vertical(V3(spot.x(), spot.y(), rng.uniform(0.6, 1.4)), facing_sensor(spot),
-                                      rng.uniform(0.4, 1.2), rng.uniform(0.4, 1.0)),
-                  Surface::diffuse(float(rng.uniform(120.0, 250.0))));  // saturates at 100
+      if (detail::free_spot(rng, sensor, 0.6, half_width, x_max, y_half, spot)) {
+        const float intensity = float(rng.uniform(120.0, 250.0));  // saturates at 100
+        const double h = rng.uniform(0.4, 1.0), w = rng.uniform(0.4, 1.2), z = rng.uniform(0.6, 1.4);
+        scene.add(Rectangle::vertical(V3(spot.x(), spot.y(), z), facing_sensor(spot), w, h), Surface::diffuse(intensity));
+      }
   }
   if (chance()) {
     t.distractors |= distractor_sign;
-    if (detail::free_spot(rng, sensor, 0.4, half_width, x_max, y_half, spot))
-      scene.add(Rectangle::vertical(V3(spot.x(), spot.y(), rng.uniform(0.8, 1.6)), facing_sensor(spot),
-                                    rng.uniform(0.25, 0.6), rng.uniform(0.3, 0.6)),
-                Surface::retro(float(rng.uniform(150.0, 250.0))));
+    if (detail::free_spot(rng, sensor, 0.4, half_width, x_max, y_half, spot)) {
+      const float intensity = float(rng.uniform(150.0, 250.0));
+      const double h = rng.uniform(0.3, 0.6), w = rng.uniform(0.25, 0.6), z = rng.uniform(0.8, 1.6);
+      scene.add(Rectangle::vertical(V3(spot.x(), spot.y(), z), facing_sensor(spot), w, h), Surface::retro(intensity));
+    }
   }
   if (chance()) {
     t.distractors |= distractor_wrong_pair;

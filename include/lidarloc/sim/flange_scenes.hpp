@@ -160,7 +160,11 @@ inline FlangeSceneTruth make_flange_scene(const FlangeSceneParams& p, Rng& rng, 
   const double ro = p.geometry.outer_radius_m(), rh = p.geometry.hole_radius_m();
   Eigen::Vector3d h, up, n_cam, pair;
   for (int attempt = 0; attempt < 100 && !t.ok; ++attempt) {
-    const double yaw = rng.uniform(p.min_yaw_rad, p.max_yaw_rad) * (rng.uniform01() < 0.5 ? -1.0 : 1.0);
+    // Random draws go into named locals, in a fixed order: the order in which a call's arguments are
+    // evaluated is unspecified, so draws inside one call would make the scene depend on the compiler.
+    // (The order kept is the one g++ used, so every seed keeps its scene.)
+    const double yaw_magnitude = rng.uniform(p.min_yaw_rad, p.max_yaw_rad);
+    const double yaw = yaw_magnitude * (rng.uniform01() < 0.5 ? -1.0 : 1.0);
     const double pitch = rng.uniform(-p.max_pitch_rad, p.max_pitch_rad);
     // Rotation of the rig in the camera frame: yaw about the vertical (camera y), then pitch.
     const Eigen::Matrix3d rot =
@@ -247,8 +251,10 @@ inline FlangeSceneTruth make_flange_scene(const FlangeSceneParams& p, Rng& rng, 
   if (std::isfinite(p.ground_z_m)) add_ground(scene, p.ground_z_m, Surface{20.f});
   for (int k = 0; k < p.clutter_boxes; ++k) {
     const double x = rng.uniform(pair_l.x() + 0.8, pair_l.x() + 2.5), y = rng.uniform(-2.5, 2.5);
-    add_box_on_ground(scene, x, y, Eigen::Vector3d(rng.uniform(0.2, 0.8), rng.uniform(0.2, 0.8), rng.uniform(0.3, 1.5)),
-                      rng.uniform(-3.1, 3.1), Surface{float(rng.uniform(10, 80))},
+    const float intensity = float(rng.uniform(10, 80));  // named draws, fixed order (see above)
+    const double yaw = rng.uniform(-3.1, 3.1);
+    const double sz = rng.uniform(0.3, 1.5), sy = rng.uniform(0.2, 0.8), sx = rng.uniform(0.2, 0.8);
+    add_box_on_ground(scene, x, y, Eigen::Vector3d(sx, sy, sz), yaw, Surface{intensity},
                       std::isfinite(p.ground_z_m) ? p.ground_z_m : -1.0);
   }
   return t;
@@ -294,18 +300,22 @@ inline void simulate_edge_pixels(const FlangeTruth& f, const FlangeSceneParams& 
     const double a = 2.0 * pi_v<double> * (i + rng.uniform01()) / p.edge_points;
     Eigen::Vector2d px;
     if (!p.camera.project(f.center_cam + p.geometry.outer_radius_m() * (std::cos(a) * e1 + std::sin(a) * e2), px)) continue;
-    out.push_back(px + Eigen::Vector2d(rng.normal(0.0, p.edge_sigma_px), rng.normal(0.0, p.edge_sigma_px)));
+    const double ny = rng.normal(0.0, p.edge_sigma_px), nx = rng.normal(0.0, p.edge_sigma_px);  // fixed order
+    out.push_back(px + Eigen::Vector2d(nx, ny));
   }
 }
 
 /// T_cam_lidar with a random calibration error: rotation about a random axis by N(0, σ_rot),
 /// translation N(0, σ_t) per axis.
 inline Rigid3d perturb_extrinsics(const Rigid3d& T, double sigma_rot_rad, double sigma_t_m, Rng& rng) {
-  Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal());
+  // Named draws in a fixed order (argument order is unspecified; this is g++'s, seeds keep their data).
+  const double az = rng.normal(), ay = rng.normal(), ax = rng.normal();
+  Eigen::Vector3d axis(ax, ay, az);
   if (!(axis.norm() > 0)) axis = Eigen::Vector3d::UnitZ();
   Rigid3d out = T;
   out.linear() = Eigen::AngleAxisd(rng.normal(0.0, sigma_rot_rad), axis.normalized()).toRotationMatrix() * T.linear();
-  out.translation() += Eigen::Vector3d(rng.normal(0.0, sigma_t_m), rng.normal(0.0, sigma_t_m), rng.normal(0.0, sigma_t_m));
+  const double tz = rng.normal(0.0, sigma_t_m), ty = rng.normal(0.0, sigma_t_m), tx = rng.normal(0.0, sigma_t_m);
+  out.translation() += Eigen::Vector3d(tx, ty, tz);
   return out;
 }
 

@@ -136,9 +136,10 @@ class GridScanSimulator {
       const int ix = int(rng.uniform_index(std::uint32_t(g.width())));
       const int iy = int(rng.uniform_index(std::uint32_t(g.height())));
       if (!g.is_free(ix, iy)) continue;
-      const Eigen::Vector2d p = g.cell_center(ix, iy) +
-                                g.T_map_grid().rotation() * Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)) *
-                                    g.resolution();
+      // Named draws in a fixed order: the order of a call's arguments is unspecified, so draws
+      // inside one call would make the pose depend on the compiler (this is g++'s order).
+      const double jy = rng.uniform(-0.5, 0.5), jx = rng.uniform(-0.5, 0.5);
+      const Eigen::Vector2d p = g.cell_center(ix, iy) + g.T_map_grid().rotation() * Eigen::Vector2d(jx, jy) * g.resolution();
       if (!is_clear(p, clearance_m)) continue;
       out = Pose2d(p.x(), p.y(), rng.uniform(-pi_v<double>, pi_v<double>));
       return true;

@@ -107,8 +107,11 @@ inline OccupancyGrid make_office_map(const OfficeMapParams& p = {}) {
           if (std::abs((side == 0 ? ry1 : ry0) - (side == 0 ? fy + fh : fy)) < 1.2) continue;
           fill_rect(g, fx, fy, fx + fw, fy + fh, CellState::occupied);
         }
-        if (rng.uniform01() < p.pillar_probability)
-          disc(g, rng.uniform(x + 1.0, std::max(x + 1.1, x1 - 1.0)), 0.5 * (ry0 + ry1), rng.uniform(0.15, 0.35));
+        if (rng.uniform01() < p.pillar_probability) {
+          // Named draws in a fixed order (argument order is unspecified; this is g++'s).
+          const double radius = rng.uniform(0.15, 0.35), cx = rng.uniform(x + 1.0, std::max(x + 1.1, x1 - 1.0));
+          disc(g, cx, 0.5 * (ry0 + ry1), radius);
+        }
         x = x1;
       }
     }

@@ -107,8 +107,10 @@ class KidnapScenario {
       for (std::size_t i = 0; i < params_.history_count; ++i) {
         const double back = double(params_.history_count - 1 - i) * params_.history_step_m;
         const Eigen::Vector2d p = t.history_end.translation() - back * dir;
-        t.history.emplace_back(p.x() + rng.normal(0, params_.history_noise_m), p.y() + rng.normal(0, params_.history_noise_m),
-                               t.history_end.yaw + rng.normal(0, params_.history_noise_rad));
+        // Named draws in a fixed order (argument order is unspecified; this is g++'s).
+        const double nyaw = rng.normal(0, params_.history_noise_rad), ny = rng.normal(0, params_.history_noise_m),
+                     nx = rng.normal(0, params_.history_noise_m);
+        t.history.emplace_back(p.x() + nx, p.y() + ny, t.history_end.yaw + nyaw);
       }
       PoseHistory<double> h;
       for (const Pose2d& p : t.history) h.add(p);
