@@ -163,11 +163,14 @@ void BM_EmPattern(benchmark::State& state) {
   for (std::size_t i = 0; i < n; ++i) {
     if (i < 16) {  // four clusters per pile along it
       const std::size_t c = i % 4;
-      xy.push_back(T * Eigen::Vector2d(model.pile_offsets_m[c] + rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.2)));
+      // Named draws in a fixed order (argument order is unspecified; this is g++'s).
+      const double across = rng.uniform(-0.2, 0.2), along = rng.uniform(-0.5, 0.5);
+      xy.push_back(T * Eigen::Vector2d(model.pile_offsets_m[c] + along, across));
       type.push_back(std::uint32_t(c));
       w.push_back(rng.uniform(0.5, 3.0));
     } else {
-      xy.emplace_back(rng.uniform(-30, 30), rng.uniform(-20, 20));
+      const double y = rng.uniform(-20, 20), x = rng.uniform(-30, 30);
+      xy.emplace_back(x, y);
       type.push_back(rng.uniform_index(4));
       w.push_back(rng.uniform(0.1, 0.5));
     }

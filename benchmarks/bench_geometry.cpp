@@ -31,7 +31,9 @@ const std::vector<Eigen::Matrix<Scalar, 3, 3>>& covariance_pool() {
       Eigen::Matrix3d g;
       for (int k = 0; k < 9; ++k) g(k / 3, k % 3) = rng.normal();
       const Eigen::Matrix3d q = Eigen::HouseholderQR<Eigen::Matrix3d>(g).householderQ();
-      const Eigen::Vector3d l(rng.uniform(0.01, 0.04), rng.uniform(0.001, 0.004), rng.uniform(1e-6, 1e-5));
+      // Named draws in a fixed order (argument order is unspecified; this is g++'s).
+      const double l3 = rng.uniform(1e-6, 1e-5), l2 = rng.uniform(0.001, 0.004), l1 = rng.uniform(0.01, 0.04);
+      const Eigen::Vector3d l(l1, l2, l3);
       const Eigen::Matrix3d a = q * l.asDiagonal() * q.transpose();
       v.push_back((0.5 * (a + a.transpose())).cast<Scalar>());
     }
@@ -147,7 +149,10 @@ std::vector<Eigen::Vector2f> flange_rim(std::size_t n, std::size_t outliers) {
     const double a = rng.uniform(0, 2 * 3.141592653589793);
     pts.emplace_back(float(0.07 * std::cos(a) + rng.normal(0, 0.002)), float(0.07 * std::sin(a) + rng.normal(0, 0.002)));
   }
-  for (std::size_t i = 0; i < outliers; ++i) pts.emplace_back(float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-0.2, 0.2)));
+  for (std::size_t i = 0; i < outliers; ++i) {
+    const double y = rng.uniform(-0.2, 0.2), x = rng.uniform(-0.2, 0.2);  // fixed order (g++'s)
+    pts.emplace_back(float(x), float(y));
+  }
   return pts;
 }
 
@@ -187,8 +192,10 @@ void BM_KMeans2_Flange(benchmark::State& state) {
   Rng rng(6);
   std::vector<Eigen::Vector2f> pts;
   for (int i = 0; i < 6; ++i) {
-    pts.emplace_back(float(420 + rng.normal(0, 4)), float(300 + rng.normal(0, 4)));
-    pts.emplace_back(float(880 + rng.normal(0, 4)), float(310 + rng.normal(0, 4)));
+    for (const Eigen::Vector2d& centre : {Eigen::Vector2d(420, 300), Eigen::Vector2d(880, 310)}) {
+      const double ny = rng.normal(0, 4), nx = rng.normal(0, 4);  // named draws in a fixed order (g++'s)
+      pts.emplace_back(float(centre.x() + nx), float(centre.y() + ny));
+    }
   }
   KMeans2<float> km;
   const KMeansParams params;  // k = 2, 10 restarts, 200 iterations (paper 003)

@@ -28,6 +28,15 @@
 using namespace lidarloc;
 
 namespace {
+// A pose with x in [x0, x1), y in [y0, y1), yaw in [−yaw_max, yaw_max): drawn yaw, y, x — the
+// order g++ evaluated the former one-expression form in, so every pair keeps its data.
+Pose2d random_pose(Rng& rng, double x0, double x1, double y0, double y1, double yaw_max) {
+  const double yaw = rng.uniform(-yaw_max, yaw_max), y = rng.uniform(y0, y1), x = rng.uniform(x0, x1);
+  return Pose2d(x, y, yaw);
+}
+}  // namespace
+
+namespace {
 
 std::string data_dir() {
   if (const char* env = std::getenv("LIDARLOC_DATA_DIR")) return env;
@@ -60,8 +69,10 @@ const Pairs& pairs(int n) {
   Scene2D room = Scene2D::room(10.0, 7.0);
   room.add_box(6.5, 1.0, 7.2, 1.5);
   for (int k = 0; k < 16; ++k) {
-    const Pose2d a(rng.uniform(2.0, 7.5), rng.uniform(1.5, 5.0), rng.uniform(-3.1, 3.1));
-    const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    // Named draws in a fixed order (a call's argument order is unspecified: g++ and clang++ would
+    // build other data from one seed). The order is the one g++ used, so the figures stand.
+    const Pose2d a = random_pose(rng, 2.0, 7.5, 1.5, 5.0, 3.1);
+    const Pose2d mo = random_pose(rng, -0.15, 0.15, -0.1, 0.1, 0.1);
     p.ref.push_back(simulate_scan(room, a, beams(n), &rng));
     p.sens.push_back(simulate_scan(room, a * mo, beams(n), &rng));
     p.truth.push_back(mo);
@@ -164,8 +175,10 @@ const DenseSet& dense_set(int which) {
   Scene2D room = Scene2D::room(10.0, 7.0);
   room.add_box(6.5, 1.0, 7.2, 1.5);
   for (int k = 0; k < 16; ++k) {
-    const Pose2d a(rng.uniform(2.0, 7.5), rng.uniform(1.5, 5.0), rng.uniform(-3.1, 3.1));
-    const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    // Named draws in a fixed order (a call's argument order is unspecified: g++ and clang++ would
+    // build other data from one seed). The order is the one g++ used, so the figures stand.
+    const Pose2d a = random_pose(rng, 2.0, 7.5, 1.5, 5.0, 3.1);
+    const Pose2d mo = random_pose(rng, -0.15, 0.15, -0.1, 0.1, 0.1);
     LaserScan r = simulate_scan(room, a, sp, &rng), q = simulate_scan(room, a * mo, sp, &rng);
     if (partial)
       for (LaserScan* sc : {&r, &q}) {

@@ -101,8 +101,10 @@ inline PointCloudf make_beacon_cloud(int beacons, double stripe_scale, std::size
       for (double u = s / 2; u <= s / 2 + w; u += leaf_m)
         for (double v = -h / 2; v <= h / 2; v += leaf_m) {
           const double uu = side * u + rng.normal(0, 0.002);
-          c.push_back(float(cx + uu * ux + rng.normal(0, 0.003)), float(cy + uu * uy + rng.normal(0, 0.003)),
-                      float(cz + v + rng.normal(0, 0.002)), float(150 + 105 * rng.uniform01()));
+          // Named draws in a fixed order (argument order is unspecified; this is g++'s).
+          const double intensity = 150 + 105 * rng.uniform01(), nz = rng.normal(0, 0.002), ny = rng.normal(0, 0.003),
+                       nx = rng.normal(0, 0.003);
+          c.push_back(float(cx + uu * ux + nx), float(cy + uu * uy + ny), float(cz + v + nz), float(intensity));
         }
     }
   }
@@ -111,9 +113,10 @@ inline PointCloudf make_beacon_cloud(int beacons, double stripe_scale, std::size
     const double x = rng.uniform(-15, 15), y = rng.uniform(-15, 15), z = rng.uniform(-1, 2);
     const double base_i = 101 + 154 * rng.uniform01();
     const std::size_t blob = std::min<std::size_t>(1 + rng.uniform_index(12), clutter_points - added);
-    for (std::size_t j = 0; j < blob; ++j)
-      c.push_back(float(x + rng.normal(0, 0.03)), float(y + rng.normal(0, 0.03)), float(z + rng.normal(0, 0.03)),
-                  float(std::min(255.0, base_i + rng.normal(0, 5))));
+    for (std::size_t j = 0; j < blob; ++j) {
+      const double ni = rng.normal(0, 5), nz = rng.normal(0, 0.03), ny = rng.normal(0, 0.03), nx = rng.normal(0, 0.03);
+      c.push_back(float(x + nx), float(y + ny), float(z + nz), float(std::min(255.0, base_i + ni)));
+    }
     added += blob;
   }
   // Scan order, roughly: sort by azimuth as a LiDAR frame would deliver the points.
