@@ -8,22 +8,9 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"
+#include "plicp_test_beams.hpp"
 
 using namespace lidarloc;
-
-namespace {
-
-ScanSimulator2DParams coarse_test_beams(int n, double sigma) {
-  ScanSimulator2DParams p;
-  p.beam_count = n;
-  const double fov = n == 1081 ? deg_to_rad(270.0) : pi_v<double>;
-  p.angle_min_rad = -fov / 2;
-  p.angle_increment_rad = fov / (n - 1);
-  p.range_noise_sigma_m = sigma;
-  return p;
-}
-
-}  // namespace
 
 TEMPLATE_TEST_CASE("PLICP coarse to fine: same accuracy, fewer full-resolution iterations", "[scan2d][plicp][coarse]",
                    float, double) {
@@ -41,8 +28,8 @@ TEMPLATE_TEST_CASE("PLICP coarse to fine: same accuracy, fewer full-resolution i
     for (int k = 0; k < pairs; ++k) {
       const Pose2d a(rng.uniform(2.0, 7.5), rng.uniform(1.5, 5.0), rng.uniform(-3.1, 3.1));
       const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
-      const LaserScan ref = simulate_scan(room, a, coarse_test_beams(n, 0.01), &rng);
-      const LaserScan sens = simulate_scan(room, a * mo, coarse_test_beams(n, 0.01), &rng);
+      const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(n, 0.01), &rng);
+      const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(n, 0.01), &rng);
       const auto r0 = m_off.match(ref, sens, Pose2<TestType>());
       const auto r1 = m_on.match(ref, sens, Pose2<TestType>());
       INFO("beams " << n << " pair " << k << " " << to_string(r0.status) << " / " << to_string(r1.status));
@@ -77,8 +64,8 @@ TEMPLATE_TEST_CASE("PLICP coarse to fine: same accuracy, fewer full-resolution i
 TEST_CASE("PLICP coarse to fine stays out of small scans and obeys its parameters", "[scan2d][plicp][coarse]") {
   const Scene2D room = Scene2D::room();
   const Pose2d a(3.0, 2.5, 0.2), mo(0.1, -0.05, 0.05);
-  const LaserScan ref180 = simulate_scan(room, a, coarse_test_beams(180, 0.0));
-  const LaserScan sens180 = simulate_scan(room, a * mo, coarse_test_beams(180, 0.0));
+  const LaserScan ref180 = simulate_scan(room, a, test::plicp_test_beams(180, 0.0));
+  const LaserScan sens180 = simulate_scan(room, a * mo, test::plicp_test_beams(180, 0.0));
   PlicpMatcher<double> m;
   // 180 beams: 180 / coarse_min_points (120) < 2, so no coarse phase and Censi's PLICP exactly.
   const auto r = m.match(ref180, sens180, Pose2d());

@@ -13,21 +13,12 @@
 #include "lidarloc/geometry/symmetric_eigen.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"
+#include "plicp_test_beams.hpp"
 #include "support/allocation_counter.hpp"
 
 using namespace lidarloc;
 
 namespace {
-
-ScanSimulator2DParams dense_test_beams(int n, double sigma = 0.0) {
-  ScanSimulator2DParams p;
-  p.beam_count = n;
-  const double fov = n == 1081 ? deg_to_rad(270.0) : pi_v<double>;
-  p.angle_min_rad = -fov / 2;
-  p.angle_increment_rad = fov / (n - 1);
-  p.range_noise_sigma_m = sigma;
-  return p;
-}
 
 double dense_trans_err(const Pose2d& est, const Pose2d& truth) { return std::hypot(est.x - truth.x, est.y - truth.y); }
 double dense_rot_err(const Pose2d& est, const Pose2d& truth) { return std::abs(angle_diff(est.yaw, truth.yaw)); }
@@ -42,9 +33,9 @@ TEMPLATE_TEST_CASE("PLICP dense preset recovers known rigid transforms in a simu
   const std::vector<Pose2d> motions = {{0.2, 0.05, 0.05}, {-0.1, 0.15, -0.2}, {0.3, -0.2, 0.35}, {0.0, 0.0, 0.0}};
   PlicpMatcher<TestType> m(PlicpParams::dense_scan());
   for (int n : {180, 360, 1081}) {
-    const LaserScan ref = simulate_scan(room, ref_pose, dense_test_beams(n));
+    const LaserScan ref = simulate_scan(room, ref_pose, test::plicp_test_beams(n));
     for (const Pose2d& mo : motions) {
-      const LaserScan sens = simulate_scan(room, ref_pose * mo, dense_test_beams(n));
+      const LaserScan sens = simulate_scan(room, ref_pose * mo, test::plicp_test_beams(n));
       const auto r = m.match(ref, sens, Pose2<TestType>());
       INFO("beams " << n << " motion " << mo.x << " " << mo.y << " " << mo.yaw << " status " << to_string(r.status)
                     << " it " << r.iterations);
@@ -68,8 +59,8 @@ TEST_CASE("PLICP dense preset: noise bounds and covariance at 1081 beams", "[sca
   Eigen::Matrix3d mean_cov = Eigen::Matrix3d::Zero();
   for (int s = 0; s < runs; ++s) {
     Rng rng(2000 + std::uint64_t(s));
-    const LaserScan ref = simulate_scan(room, a, dense_test_beams(1081, 0.01), &rng);
-    const LaserScan sens = simulate_scan(room, a * mo, dense_test_beams(1081, 0.01), &rng);
+    const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081, 0.01), &rng);
+    const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081, 0.01), &rng);
     const auto r = m.match(ref, sens, Pose2d());
     REQUIRE(r.ok());
     ex.push_back(r.T_ref_sens.x - mo.x);
@@ -113,8 +104,8 @@ TEST_CASE("PLICP dense preset handles partial overlap and reports a corridor's m
   PlicpMatcher<double> m(PlicpParams::dense_scan());
   for (int n : {360, 1081}) {
     INFO("beams " << n);
-    const LaserScan ref = simulate_scan(s, a, dense_test_beams(n));
-    const LaserScan sens = simulate_scan(s, a * mo, dense_test_beams(n));
+    const LaserScan ref = simulate_scan(s, a, test::plicp_test_beams(n));
+    const LaserScan sens = simulate_scan(s, a * mo, test::plicp_test_beams(n));
     const auto r = m.match(ref, sens, Pose2d(0.3, 0.25, 0.5));
     REQUIRE(r.ok());
     CHECK(r.valid_correspondences < int(0.9 * r.sensor_points));
@@ -124,8 +115,8 @@ TEST_CASE("PLICP dense preset handles partial overlap and reports a corridor's m
   // Corridor: the fitted lines of a straight wall carry no information along it.
   const Scene2D c = Scene2D::corridor(60.0, 3.0);
   const Pose2d ca(0.0, 0.2, 0.05), cmo(0.3, 0.05, 0.03);
-  const LaserScan ref = simulate_scan(c, ca, dense_test_beams(1081));
-  const LaserScan sens = simulate_scan(c, ca * cmo, dense_test_beams(1081));
+  const LaserScan ref = simulate_scan(c, ca, test::plicp_test_beams(1081));
+  const LaserScan sens = simulate_scan(c, ca * cmo, test::plicp_test_beams(1081));
   const auto r = m.match(ref, sens, Pose2d(0.1, 0.0, 0.0));
   REQUIRE(r.ok());
   const Pose2d world = ca * r.T_ref_sens, truth = ca * cmo;
@@ -140,8 +131,8 @@ TEST_CASE("PLICP dense preset handles partial overlap and reports a corridor's m
 TEST_CASE("PLICP min_point_spacing_deg: a bearing rule that fills gaps", "[scan2d][plicp][dense]") {
   const Scene2D room = Scene2D::room();
   const Pose2d a(3.0, 2.5, 0.2), mo(0.1, -0.05, 0.04);
-  const LaserScan ref = simulate_scan(room, a, dense_test_beams(1081));
-  LaserScan sens = simulate_scan(room, a * mo, dense_test_beams(1081));
+  const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081));
+  LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081));
   // Exactly 3 increments (270° / 1080 = 0.25°) with every bin valid: the same points as stride 3.
   PlicpParams by_angle, by_stride;
   by_angle.min_point_spacing_deg = 0.75;
@@ -166,7 +157,7 @@ TEST_CASE("PLICP min_point_spacing_deg: a bearing rule that fills gaps", "[scan2
   // A spacing below the increment keeps every point.
   by_angle.min_point_spacing_deg = 0.1;
   ma.set_params(by_angle);
-  CHECK(ma.match(ref, simulate_scan(room, a * mo, dense_test_beams(1081)), Pose2d()).sensor_points == 1081);
+  CHECK(ma.match(ref, simulate_scan(room, a * mo, test::plicp_test_beams(1081)), Pose2d()).sensor_points == 1081);
 }
 
 TEST_CASE("PLICP normal_points: fitted lines reduce the error of dense noisy scans", "[scan2d][plicp][dense]") {
@@ -185,8 +176,8 @@ TEST_CASE("PLICP normal_points: fitted lines reduce the error of dense noisy sca
   for (int k = 0; k < pairs; ++k) {
     const Pose2d a(rng.uniform(3.0, 6.0), rng.uniform(2.5, 4.5), rng.uniform(-3.1, 3.1));
     const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
-    const LaserScan ref = simulate_scan(room, a, dense_test_beams(1081, 0.02), &rng);
-    const LaserScan sens = simulate_scan(room, a * mo, dense_test_beams(1081, 0.02), &rng);
+    const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081, 0.02), &rng);
+    const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081, 0.02), &rng);
     const auto x2 = m2.match(ref, sens, Pose2d()), x9 = m9.match(ref, sens, Pose2d());
     REQUIRE(x2.ok());
     REQUIRE(x9.ok());
@@ -204,7 +195,7 @@ TEST_CASE("PLICP normal_points: fitted lines reduce the error of dense noisy sca
   CHECK(it9 < it2);
   // Noise-free walls: the fitted line is the wall, the answer exact.
   const Pose2d a(3.0, 2.5, 0.2), mo(0.2, 0.05, 0.05);
-  const auto x = m9.match(simulate_scan(room, a, dense_test_beams(1081)), simulate_scan(room, a * mo, dense_test_beams(1081)),
+  const auto x = m9.match(simulate_scan(room, a, test::plicp_test_beams(1081)), simulate_scan(room, a * mo, test::plicp_test_beams(1081)),
                           Pose2d());
   REQUIRE(x.ok());
   CHECK(dense_trans_err(x.T_ref_sens, mo) < 1e-4);
@@ -225,8 +216,8 @@ TEST_CASE("PLICP min_relative_error_decrease stops the wandering tail", "[scan2d
   for (int k = 0; k < 3; ++k) {
     const Pose2d a(rng.uniform(3.0, 6.0), rng.uniform(2.5, 4.5), rng.uniform(-3.1, 3.1));
     const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
-    const LaserScan ref = simulate_scan(room, a, dense_test_beams(1081, 0.01), &rng);
-    const LaserScan sens = simulate_scan(room, a * mo, dense_test_beams(1081, 0.01), &rng);
+    const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081, 0.01), &rng);
+    const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081, 0.01), &rng);
     const auto r0 = m_off.match(ref, sens, Pose2d()), r1 = m_on.match(ref, sens, Pose2d());
     REQUIRE(r0.ok());
     REQUIRE(r1.status == PlicpStatus::converged);
@@ -266,7 +257,7 @@ TEST_CASE("PLICP dense options: validation names the field, bad data gives resul
   CHECK(d.outliers_max_perc == t.outliers_max_perc);
   CHECK(d.metric == IcpMetric::point_to_line);
 
-  const LaserScan good = simulate_scan(Scene2D::room(), Pose2d(3, 2.5, 0), dense_test_beams(1081));
+  const LaserScan good = simulate_scan(Scene2D::room(), Pose2d(3, 2.5, 0), test::plicp_test_beams(1081));
   PlicpMatcher<float> m(PlicpParams::dense_scan());
   LaserScan empty = good;
   empty.ranges.clear();
@@ -290,8 +281,8 @@ TEMPLATE_TEST_CASE("PLICP dense preset allocates nothing after warm-up", "[scan2
   std::vector<PolarScan<TestType>> R(3), S(3);
   for (int k = 0; k < 3; ++k) {
     const Pose2d a(2.5 + 0.5 * k, 2.5, 0.3 * k);
-    R[std::size_t(k)].assign(simulate_scan(room, a, dense_test_beams(1081, 0.01), &rng));
-    S[std::size_t(k)].assign(simulate_scan(room, a * Pose2d(0.1, 0.02, 0.05), dense_test_beams(1081, 0.01), &rng));
+    R[std::size_t(k)].assign(simulate_scan(room, a, test::plicp_test_beams(1081, 0.01), &rng));
+    S[std::size_t(k)].assign(simulate_scan(room, a * Pose2d(0.1, 0.02, 0.05), test::plicp_test_beams(1081, 0.01), &rng));
   }
   PlicpMatcher<TestType> m(PlicpParams::dense_scan());
   m.match(R[0], S[0], Pose2<TestType>());  // warm-up
