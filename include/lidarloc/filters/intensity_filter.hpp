@@ -13,7 +13,10 @@
 /// (FilterStatus::missing_field), never a silent pass-through.
 ///
 /// Cost: one pass, branch-free per point, one field-type dispatch per call (any intensity type:
-/// float, uint8, uint16, ...). x, y, z are read only for the points that pass. Heap: only the
+/// float, uint8, uint16, ...). x, y, z are read only for the points that pass. A contiguous float
+/// or uint8 column (PointCloud, Vlp16Frame) skips 64 points per test where nothing passes; a
+/// uint8 column is compared as bytes against ceil(min_intensity), the same kept set as comparing
+/// the bytes converted to float. Heap: only the
 /// output's growth. Thread safety: pure function.
 
 #include <cmath>
@@ -128,6 +131,62 @@ struct IntensityPred {
     return static_cast<float>(v);
   }
 #endif
+};
+
+/// Smallest byte value b with float(b) >= t, as an int: 0 when every byte passes (t ≤ 0, −inf),
+/// 256 when none does (t > 255, +inf). b is an integer, so float(b) >= t ⇔ b >= ceil(t) for t in
+/// (0, 255]; this keeps the uint8 path's kept set exactly that of comparing the bytes as float.
+inline int byte_threshold(float t) {
+  if (!(t > 0.f)) return 0;  // also −0.f; NaN is refused before any filter runs
+  if (t > 255.f) return 256;
+  return static_cast<int>(std::ceil(t));
+}
+
+/// The predicate for a uint8 intensity (a VLP-16's native one-byte reflectivity): the same kept
+/// set as the primary template's (each byte converted to float, then compared), but a contiguous
+/// column (stride 1) is compared 16 bytes per instruction and skipped 64 bytes per test: a
+/// 29k-point frame is a 29 KB stream instead of the float column's 116 KB (speed round 7).
+template <>
+struct IntensityPred<std::uint8_t> {
+  TypedField<std::uint8_t> f;
+  float t;
+  int k = byte_threshold(t);  ///< keep ⇔ byte ≥ k (256: nothing is kept)
+  bool operator()(std::uint32_t i) const { return int(f[i]) >= k; }
+  bool contiguous() const { return f.stride == 1; }
+#if defined(__SSE2__)
+  template <typename Indices>
+  std::uint32_t mask16(const Indices& ids, std::size_t i) const {
+    if constexpr (std::is_same_v<Indices, AllIndices>) {
+      if (contiguous()) {
+        if (k > 255) return 0;
+        // byte ≥ k ⇔ max(byte, k) == byte (SSE2 has only the unsigned max, no unsigned compare).
+        const __m128i kv = _mm_set1_epi8(static_cast<char>(k));
+        const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(f.data + i));
+        return std::uint32_t(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, kv), v)));
+      }
+    }
+    return generic_mask16(ids, i, *this);
+  }
+#endif
+  /// True when none of the 64 points at i is kept: the maximum of the 64 bytes is below k. SSE2:
+  /// four 16-byte loads and maxima, one compare, one movemask. Elsewhere (the aarch64 build) a
+  /// plain maximum loop the compiler vectorises. Strided columns answer false (masks decide).
+  bool none64(const AllIndices&, std::size_t i) const {
+    if (k > 255) return true;
+    if (!contiguous()) return false;
+    const unsigned char* p = f.data + i;
+#if defined(__SSE2__)
+    const __m128i* q = reinterpret_cast<const __m128i*>(p);
+    const __m128i m = _mm_max_epu8(_mm_max_epu8(_mm_loadu_si128(q), _mm_loadu_si128(q + 1)),
+                                   _mm_max_epu8(_mm_loadu_si128(q + 2), _mm_loadu_si128(q + 3)));
+    const __m128i kv = _mm_set1_epi8(static_cast<char>(k));
+    return _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(m, kv), m)) == 0;
+#else
+    unsigned char m = 0;
+    for (unsigned j = 0; j < 64; ++j) m = p[j] > m ? p[j] : m;
+    return int(m) < k;
+#endif
+  }
 };
 
 /// with_keep for the intensity filter: one dispatch on the stored intensity type.
