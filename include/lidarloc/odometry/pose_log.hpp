@@ -19,15 +19,11 @@ namespace lidarloc {
 inline Result<std::vector<TimedPose>> parse_pose_log(std::string_view text, std::string_view source = "<poses>") {
   using namespace odometry_detail;
   std::vector<TimedPose> poses;
-  LineReader lines(text);
-  std::string_view line;
-  while (lines.next(line)) {
+  DataLineReader lines(text, source);
+  LineFields f;
+  while (lines.next(f)) {
     const std::size_t n = lines.line_number();
-    const LineFields f = split_fields(line);
-    if (f.comment_or_blank) continue;
     double v[4] = {0, 0, 0, 0};
-    if (poses.empty() && f.count > 0 && !parse_double(f.field[0], v[0])) continue;  // header line
-    if (f.empty_field) return Status(ErrorCode::parse_error, where(source, n) + "empty field");
     if (f.count != 4)
       return Status(ErrorCode::parse_error,
                     where(source, n) + "expected 4 fields (t x y yaw), found " + std::to_string(f.count));
@@ -36,6 +32,7 @@ inline Result<std::vector<TimedPose>> parse_pose_log(std::string_view text, std:
       return Status(ErrorCode::parse_error, where(source, n) + "time goes backwards");
     poses.push_back({v[0], Pose2d(v[1], v[2], v[3])});
   }
+  if (!lines.status().ok()) return lines.status();
   if (poses.empty()) return Status(ErrorCode::empty_input, std::string(source) + ": no data lines");
   return poses;
 }

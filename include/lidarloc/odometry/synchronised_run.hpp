@@ -42,15 +42,11 @@ inline Result<SynchronisedRun> parse_synchronised_run(std::string_view text, std
                                                       SynchronisedRunLayout layout = {}) {
   using namespace odometry_detail;
   SynchronisedRun run;
-  LineReader lines(text);
-  std::string_view line;
-  while (lines.next(line)) {
+  DataLineReader lines(text, source);
+  LineFields f;
+  while (lines.next(f)) {
     const std::size_t n = lines.line_number();
-    const LineFields f = split_fields(line);
-    if (f.comment_or_blank) continue;
     double v[4] = {0, 0, 0, 0};
-    if (run.samples.empty() && f.count > 0 && !parse_double(f.field[0], v[0])) continue;  // header line
-    if (f.empty_field) return Status(ErrorCode::parse_error, where(source, n) + "empty field");
     if (f.count != 6)
       return Status(ErrorCode::parse_error, where(source, n) + "expected 6 fields (t x y yaw ticks ticks), found " +
                                                 std::to_string(f.count));
@@ -69,6 +65,7 @@ inline Result<SynchronisedRun> parse_synchronised_run(std::string_view text, std
     run.samples.push_back(s);
     run.truth.push_back({v[0], Pose2d(v[1], v[2], v[3])});
   }
+  if (!lines.status().ok()) return lines.status();
   if (run.samples.empty()) return Status(ErrorCode::empty_input, std::string(source) + ": no data lines");
   return run;
 }

@@ -53,16 +53,11 @@ struct TickSample {
 inline Result<TickLog> parse_tick_log(std::string_view text, std::string_view source = "<ticks>") {
   using namespace odometry_detail;
   TickLog log;
-  LineReader lines(text);
-  std::string_view line;
+  DataLineReader lines(text, source);
+  LineFields f;
   std::size_t fields_expected = 0;
-  while (lines.next(line)) {
+  while (lines.next(f)) {
     const std::size_t n = lines.line_number();
-    const LineFields f = split_fields(line);
-    if (f.comment_or_blank) continue;
-    double t = 0;
-    if (log.rows.empty() && f.count > 0 && !parse_double(f.field[0], t)) continue;  // header line
-    if (f.empty_field) return Status(ErrorCode::parse_error, where(source, n) + "empty field");
     if (f.count != 3 && f.count != 4)
       return Status(ErrorCode::parse_error, where(source, n) + "expected 3 or 4 fields (t left_ticks right_ticks "
                                                                "[gyro_z_rad_s]), found " + std::to_string(f.count));
@@ -88,6 +83,7 @@ inline Result<TickLog> parse_tick_log(std::string_view text, std::string_view so
     log.rows.push_back(r);
     log.line_numbers.push_back(n);
   }
+  if (!lines.status().ok()) return lines.status();
   if (log.rows.empty()) return Status(ErrorCode::empty_input, std::string(source) + ": no data lines");
   return log;
 }

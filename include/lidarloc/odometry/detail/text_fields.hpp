@@ -105,6 +105,44 @@ class LineReader {
   std::size_t number_ = 0;
 };
 
+inline std::string where(std::string_view source, std::size_t line) {
+  return std::string(source) + ":" + std::to_string(line) + ": ";
+}
+
+/// The data lines of a numeric log (tick logs, pose logs, synchronised runs share the rules):
+/// '#' comments and blank lines are skipped anywhere; before the first data line, a line whose
+/// first field is not a number is a header and skipped; an empty field (",,", a leading comma) is
+/// an error. next() gives the next data line's fields, false at the end or on an error — then
+/// status() names the line and the cause.
+class DataLineReader {
+ public:
+  DataLineReader(std::string_view text, std::string_view source) : lines_(text), source_(source) {}
+  bool next(LineFields& f) {
+    std::string_view line;
+    while (lines_.next(line)) {
+      f = split_fields(line);
+      if (f.comment_or_blank) continue;
+      double first = 0;
+      if (!seen_data_ && f.count > 0 && !parse_double(f.field[0], first)) continue;  // header line
+      if (f.empty_field) {
+        status_ = Status(ErrorCode::parse_error, where(source_, lines_.line_number()) + "empty field");
+        return false;
+      }
+      seen_data_ = true;
+      return true;
+    }
+    return false;
+  }
+  std::size_t line_number() const { return lines_.line_number(); }
+  const Status& status() const { return status_; }
+
+ private:
+  LineReader lines_;
+  std::string_view source_;
+  bool seen_data_ = false;
+  Status status_;
+};
+
 inline Result<std::string> read_text_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status(ErrorCode::io_error, path + ": cannot open");
@@ -112,10 +150,6 @@ inline Result<std::string> read_text_file(const std::string& path) {
   ss << in.rdbuf();
   if (in.bad()) return Status(ErrorCode::io_error, path + ": read error");
   return ss.str();
-}
-
-inline std::string where(std::string_view source, std::size_t line) {
-  return std::string(source) + ":" + std::to_string(line) + ": ";
 }
 
 /// Fields 0–3 of a data line as a stamped pose `t x y yaw` (finite numbers) into v[0..3]; the
