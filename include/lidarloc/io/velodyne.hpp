@@ -30,6 +30,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <utility>
 
 #include "lidarloc/core/angles.hpp"
@@ -37,6 +38,7 @@
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/io/detail/velodyne_azimuth.hpp"
+#include "lidarloc/io/vlp16_frame.hpp"
 
 namespace lidarloc {
 
@@ -561,20 +563,50 @@ struct Vlp16AddResult {
   bool scan_completed = false;   ///< true: `scan_out` now holds a finished rotation (see last_scan())
 };
 
+namespace detail {
+/// The two frame layouts a rotation can be assembled into: the general PointCloud<float>
+/// (intensity as float) and Vlp16Frame (the packet's reflectivity byte as is).
+inline void vlp16_prepare_frame(PointCloud<float>& c) { c.has_intensity = c.has_ring = c.has_time = true; }
+inline void vlp16_prepare_frame(Vlp16Frame& c) { c.has_ring = c.has_time = true; }
+inline void vlp16_append_point(PointCloud<float>& c, const Vlp16Point& p, double t) {
+  c.x.push_back(p.x);
+  c.y.push_back(p.y);
+  c.z.push_back(p.z);
+  c.intensity.push_back(float(p.intensity));
+  c.ring.push_back(p.ring);
+  c.time.push_back(t);
+}
+inline void vlp16_append_point(Vlp16Frame& c, const Vlp16Point& p, double t) {
+  c.x.push_back(p.x);
+  c.y.push_back(p.y);
+  c.z.push_back(p.z);
+  c.intensity.push_back(p.intensity);
+  c.ring.push_back(p.ring);
+  c.time.push_back(t);
+}
+}  // namespace detail
+
 /// Accumulates packets into rotations, writing x y z intensity ring time (time in s since the
-/// rotation's first packet timestamp) into a caller-reused PointCloud<float>.
+/// rotation's first packet timestamp) into a caller-reused frame: `Vlp16ScanAssembler` writes a
+/// PointCloud<float> (intensity converted to float), `Vlp16FrameAssembler` a Vlp16Frame (the
+/// reflectivity byte as sent: what firmware feeds the beacon detector). Both cut, time and order
+/// the points identically; only the intensity's storage type differs.
 ///
-/// Buffers: the assembler owns two clouds (the rotation being built and the start of the next);
+/// Buffers: the assembler owns two frames (the rotation being built and the start of the next);
 /// a completed rotation is *swapped* into `scan_out`, whose old buffers come back into rotation.
 /// So after two or three rotations of the same size nothing is allocated any more (reserve_points
 /// makes that immediate). Not thread-safe.
-class Vlp16ScanAssembler {
+template <typename Frame>
+class BasicVlp16ScanAssembler {
+  static_assert(std::is_same_v<Frame, PointCloud<float>> || std::is_same_v<Frame, Vlp16Frame>,
+                "lidarloc: a VLP-16 rotation is assembled into PointCloud<float> or Vlp16Frame");
+
  public:
-  explicit Vlp16ScanAssembler(const Vlp16ScanParams& params = {})
+  explicit BasicVlp16ScanAssembler(const Vlp16ScanParams& params = {})
       : params_(params), decoder_(params.decoder) {
     LIDARLOC_ASSERT(params.validate().ok(), "Vlp16ScanAssembler: invalid Vlp16ScanParams (call validate())");
     cut_rad_ = double(params.cut_azimuth_deg) * (pi_v<double> / 180.0);
-    for (PointCloud<float>* c : {&current_, &next_}) prepare(*c);
+    for (Frame* c : {&current_, &next_}) prepare(*c);
   }
 
   const Vlp16Decoder& decoder() const { return decoder_; }
@@ -588,7 +620,7 @@ class Vlp16ScanAssembler {
   /// cut is crossed), that rotation is swapped into `scan_out` (its previous content is discarded,
   /// its buffers recycled) and scan_completed is true; otherwise `scan_out` is untouched.
   /// Malformed packets are counted in the rotation's info and skipped.
-  Vlp16AddResult add_packet(const std::uint8_t* data, std::size_t size, PointCloud<float>& scan_out) {
+  Vlp16AddResult add_packet(const std::uint8_t* data, std::size_t size, Frame& scan_out) {
     Vlp16AddResult r;
     const Vlp16PacketHeader h = parse_vlp16_header(data, size, params_.decoder.product_id);
     if (!h.ok()) {
@@ -624,7 +656,7 @@ class Vlp16ScanAssembler {
 
   /// Ends the current rotation now (manual cut, or the end of the stream): swaps it into
   /// `scan_out` and returns true, or returns false (scan_out untouched) when it has no points.
-  bool finish_scan(PointCloud<float>& scan_out) { return complete(scan_out); }
+  bool finish_scan(Frame& scan_out) { return complete(scan_out); }
 
   /// Forgets the rotation being assembled (e.g. after a stream discontinuity).
   void reset() {
@@ -649,8 +681,8 @@ class Vlp16ScanAssembler {
     if (a < 0) a += 2 * pi_v<double>;
     return a;
   }
-  void prepare(PointCloud<float>& c) const {
-    c.has_intensity = c.has_ring = c.has_time = true;
+  void prepare(Frame& c) const {
+    detail::vlp16_prepare_frame(c);
     if (params_.reserve_points) c.reserve(params_.reserve_points);
   }
   /// Counts a packet into a rotation; its first packet's timestamp is the rotation's time origin.
@@ -660,17 +692,12 @@ class Vlp16ScanAssembler {
     const double end = vlp16_time_delta_s(info.start_timestamp_us, ts) + end_offset_s;
     if (end > info.duration_s) info.duration_s = end;
   }
-  static void append(PointCloud<float>& c, const Vlp16ScanInfo& info, std::uint32_t ts, const Vlp16Point& p) {
-    c.x.push_back(p.x);
-    c.y.push_back(p.y);
-    c.z.push_back(p.z);
-    c.intensity.push_back(float(p.intensity));
-    c.ring.push_back(p.ring);
-    c.time.push_back(vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
+  static void append(Frame& c, const Vlp16ScanInfo& info, std::uint32_t ts, const Vlp16Point& p) {
+    detail::vlp16_append_point(c, p, vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
   }
   /// Hands the current rotation out (if it has points) and promotes the points after the cut to
   /// the new current rotation. Returns whether a rotation was handed out.
-  bool complete(PointCloud<float>& scan_out) {
+  bool complete(Frame& scan_out) {
     bool handed = false;
     if (!current_.empty()) {
       cur_info_.points = current_.size();
@@ -694,11 +721,16 @@ class Vlp16ScanAssembler {
   Vlp16ScanParams params_;
   Vlp16Decoder decoder_;
   double cut_rad_ = 0.0;
-  PointCloud<float> current_, next_;
+  Frame current_, next_;
   Vlp16ScanInfo cur_info_, next_info_, last_info_;
   bool have_prev_ = false;
   double prev_last_phase_ = 0.0;
   bool started_at_cut_ = false;
 };
+
+/// Rotations as PointCloud<float> (intensity as float): the general container.
+using Vlp16ScanAssembler = BasicVlp16ScanAssembler<PointCloud<float>>;
+/// Rotations as Vlp16Frame (reflectivity as the packet's byte): packets → frame → detect.
+using Vlp16FrameAssembler = BasicVlp16ScanAssembler<Vlp16Frame>;
 
 }  // namespace lidarloc

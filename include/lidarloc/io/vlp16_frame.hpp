@@ -1,0 +1,114 @@
+#pragma once
+/// @file
+/// Vlp16Frame — an owning structure-of-arrays frame in the layout a VLP-16 sends: x, y, z as
+/// float, the calibrated reflectivity as ONE BYTE (0–100 diffuse, 101–255 retro-reflective; the
+/// packet's own field, no float conversion), ring, and per-point time. `view()` is the PointView
+/// every algorithm takes; its intensity field has DataType::uint8, which the intensity filter
+/// reads as bytes (a 29k-point rotation is then a 29 KB intensity stream instead of 116 KB).
+///
+/// What firmware uses: packets → Vlp16FrameAssembler (io/velodyne.hpp) → this frame →
+/// BeaconDetector::detect(frame.view()). Any sensor with a one-byte reflectivity fits (the
+/// benchmarks convert 128-beam frames too); PointCloud<float> remains the general container.
+///
+/// Fields: ring and time exist when their flag is set (the assembler sets both); the vectors of
+/// the fields in use have size() elements. Unorganised (no width × height): missing returns are
+/// simply absent, as in a decoded packet stream. Heap: grows like std::vector; clear() keeps the
+/// capacity, so a reused frame stops allocating once it has seen its largest rotation. Not
+/// thread-safe for writes.
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "lidarloc/core/point_view.hpp"
+#include "lidarloc/core/result.hpp"
+
+namespace lidarloc {
+
+class Vlp16Frame {
+ public:
+  std::vector<float> x, y, z;             ///< m, sensor frame (REP-103)
+  std::vector<std::uint8_t> intensity;    ///< calibrated reflectivity, always present
+  std::vector<std::uint16_t> ring;        ///< used when has_ring
+  std::vector<double> time;               ///< s; used when has_time
+  bool has_ring = false;
+  bool has_time = false;
+
+  std::size_t size() const { return x.size(); }
+  bool empty() const { return x.empty(); }
+
+  void clear() {
+    x.clear(); y.clear(); z.clear();
+    intensity.clear(); ring.clear(); time.clear();
+  }
+
+  void reserve(std::size_t n) {
+    x.reserve(n); y.reserve(n); z.reserve(n);
+    intensity.reserve(n);
+    if (has_ring) ring.reserve(n);
+    if (has_time) time.reserve(n);
+  }
+
+  /// Resizes every field in use (new points are zero).
+  void resize(std::size_t n) {
+    x.resize(n); y.resize(n); z.resize(n);
+    intensity.resize(n);
+    ring.resize(has_ring ? n : 0);
+    time.resize(has_time ? n : 0);
+  }
+
+  /// Appends a point; ring and time are stored when their flags are set.
+  void push_back(float px, float py, float pz, std::uint8_t reflectivity, std::uint16_t pring = 0,
+                 double pt = 0.0) {
+    x.push_back(px); y.push_back(py); z.push_back(pz);
+    intensity.push_back(reflectivity);
+    if (has_ring) ring.push_back(pring);
+    if (has_time) time.push_back(pt);
+  }
+
+  /// A view over this frame (intensity: uint8); invalidated by anything that reallocates.
+  PointView view() const {
+    PointView v = view_of_arrays(size(), x.data(), y.data(), z.data(), intensity.data());
+    if (!v.empty() && has_ring) v.ring = field_of_array(ring.data());
+    if (!v.empty() && has_time) v.time = field_of_array(time.data());
+    return v;
+  }
+
+  /// Copies a view into this frame (cleared first, capacity kept), for frames that were built as
+  /// float clouds (PCD files, the simulator). Lossless only where the view's intensities are
+  /// integers in [0, 255]: otherwise nothing is kept (the frame is left empty) and the status
+  /// names the first offending point. x, y, z are converted to float (NaN points are kept as
+  /// they are); ring and time are copied when the view has them. Heap: the vectors' growth, and
+  /// the message of a failure.
+  Status assign(const PointView& v) {
+    clear();
+    has_ring = v.has_ring();
+    has_time = v.has_time();
+    if (v.empty()) return {};
+    if (!v.has_intensity())
+      return {ErrorCode::invalid_argument, "Vlp16Frame::assign: the view has no intensity field"};
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double r = v.intensity.get<double>(i);
+      if (!(r >= 0.0 && r <= 255.0 && std::floor(r) == r)) {
+        clear();
+        return {ErrorCode::invalid_argument, "Vlp16Frame::assign: point " + std::to_string(i) +
+                                                 " has intensity " + std::to_string(r) +
+                                                 ", not an integer in [0, 255]"};
+      }
+    }
+    resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      x[i] = v.x.get<float>(i);
+      y[i] = v.y.get<float>(i);
+      z[i] = v.z.get<float>(i);
+      intensity[i] = static_cast<std::uint8_t>(v.intensity.get<double>(i));
+      if (has_ring) ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
+      if (has_time) time[i] = v.time_at(i);
+    }
+    return {};
+  }
+};
+
+}  // namespace lidarloc
