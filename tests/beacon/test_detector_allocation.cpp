@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "beacon_test_support.hpp"
+#include "lidarloc/io/vlp16_frame.hpp"
 
 using namespace lidarloc;
 using namespace lidarloc::test;
@@ -24,6 +25,25 @@ TEST_CASE("the detector allocates nothing per frame after warm-up", "[beacon][de
   REQUIRE(found > 0);
   const std::size_t n = count_allocations([&] {
     for (const BeaconFrame& f : frames) (void)det.detect(f.frame.cloud.view());
+  });
+  CHECK(n == 0);
+}
+
+TEST_CASE("the detector allocates nothing per uint8 frame (Vlp16Frame) after warm-up",
+          "[beacon][detector][allocation][u8]") {
+  sim::BeaconSceneParams sp;
+  sp.max_range_m = 6.0;
+  sp.distractor_probability = 0.7;
+  sp.beacon_probability = 0.7;
+  Rng rng(32);
+  std::vector<Vlp16Frame> frames(10);
+  for (Vlp16Frame& f : frames) REQUIRE(f.assign(simulate_beacon_frame(sp, rng).frame.cloud.view()).ok());
+  BeaconDetector det;
+  int found = 0;
+  for (const Vlp16Frame& f : frames) found += det.detect(f.view()).found() ? 1 : 0;  // warm-up
+  REQUIRE(found > 0);
+  const std::size_t n = count_allocations([&] {
+    for (const Vlp16Frame& f : frames) (void)det.detect(f.view());
   });
   CHECK(n == 0);
 }
