@@ -43,6 +43,17 @@ inline int check_contract(const std::string& tool, const std::string& output_fil
 
 }  // namespace lidarloc::test
 
+/// Checks a tool's output file against DESIGN.md §5 with check_contract.py (a failed check is a
+/// failed CHECK; without python3 or the checker, a warning says it was skipped).
+#define LIDARLOC_CHECK_CONTRACT(tool, output_file)                                               \
+  do {                                                                                           \
+    const int lidarloc_contract_rc = ::lidarloc::test::check_contract(tool, output_file);      \
+    if (lidarloc_contract_rc == -1)                                                             \
+      WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");     \
+    else                                                                                         \
+      CHECK(lidarloc_contract_rc == 0);                                                          \
+  } while (false)
+
 /// Skips the rest of a test (with a warning) when a tool was not built.
 #define LIDARLOC_REQUIRE_TOOL(tool)                                                       \
   if (!::lidarloc::test::tool_exists(tool)) {                                            \

@@ -14,7 +14,6 @@
 #include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
 
-using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
@@ -71,9 +70,7 @@ TEST_CASE("simulate_arena writes frames, poses and truth; brick_detect finds the
   CHECK(err_phi < 2.0 * 3.14159265358979 / 180.0);
   const std::string out_file = dir + "/detect.jsonl";
   std::ofstream(out_file) << det.out;
-  const int contract = check_contract("brick_detect", out_file);
-  if (contract == -1) WARN("check_contract.py unavailable: contract not checked");
-  else CHECK(contract == 0);
+  LIDARLOC_CHECK_CONTRACT("brick_detect", out_file);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 

@@ -15,7 +15,6 @@
 #include "support/temp_dir.hpp"
 #include "support/text_files.hpp"
 
-using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
@@ -82,9 +81,7 @@ TEST_CASE("simulate_flange → flange_locate: contract and accuracy", "[tools][f
   CHECK(k == 6);
   CHECK(found >= 4);
   write_text(dir + "/out.jsonl", all);
-  const int rc = check_contract("flange_locate", dir + "/out.jsonl");
-  if (rc == -1) WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");
-  else CHECK(rc == 0);
+  LIDARLOC_CHECK_CONTRACT("flange_locate", dir + "/out.jsonl");
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 

@@ -15,6 +15,7 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/odometry/synchronised_run.hpp"
+#include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
 #include "support/text_files.hpp"
 #include "support/test_data.hpp"
@@ -41,8 +42,6 @@ Run run_tool(const std::string& cmdline, const std::string& tag) {
 }
 
 bool have_tool(const std::string& name) { return lidarloc::test::file_exists(lidarloc::test::bin_dir() + "/" + name); }
-bool have_python() { return std::system("python3 -c pass >/dev/null 2>&1") == 0; }
-std::string contract_script() { return lidarloc::test::source_dir() + "/../shared/tools/check_contract.py"; }
 
 std::vector<std::vector<double>> numbers(const std::string& text) {
   std::vector<std::vector<double>> rows;
@@ -110,12 +109,8 @@ TEST_CASE("odometry_replay: closed-form circle, contract, cumulative vs incremen
   CHECK(rows[200][1] == Approx(R * std::sin(th)).margin(2e-6));
   CHECK(rows[200][2] == Approx(R * (1 - std::cos(th))).margin(2e-6));
   CHECK(rows[200][3] == Approx(std::remainder(th, 2 * M_PI)).margin(2e-6));
-  if (have_python() && lidarloc::test::file_exists(contract_script())) {
-    write_text(temp_path("replay.out"), a.out);
-    CHECK(std::system(("python3 " + contract_script() + " odometry_replay " + temp_path("replay.out") + " >/dev/null").c_str()) == 0);
-  } else {
-    WARN("contract check skipped: python3 or check_contract.py absent");
-  }
+  write_text(temp_path("replay.out"), a.out);
+  LIDARLOC_CHECK_CONTRACT("odometry_replay", temp_path("replay.out"));
 }
 
 TEST_CASE("odometry_replay: gyro column, --no-gyro, and errors with line numbers", "[tools][odometry]") {
@@ -180,12 +175,8 @@ TEST_CASE("odometry_calibrate on OptiOdom's circular runs: contract and improvem
     return std::atof(r.out.c_str() + p + key.size() + 4);
   };
   CHECK(value("rms_after") < 0.6 * value("rms_before"));
-  if (have_python() && lidarloc::test::file_exists(contract_script())) {
-    write_text(temp_path("calibrate.out"), r.out);
-    CHECK(std::system(("python3 " + contract_script() + " odometry_calibrate " + temp_path("calibrate.out") + " >/dev/null").c_str()) == 0);
-  } else {
-    WARN("contract check skipped: python3 or check_contract.py absent");
-  }
+  write_text(temp_path("calibrate.out"), r.out);
+  LIDARLOC_CHECK_CONTRACT("odometry_calibrate", temp_path("calibrate.out"));
   // One turning direction only: still prints the JSON, warns, exit code 3.
   const Run one = run_tool(bin + " --ticks " + temp_path("c1.ticks") + " --truth " + temp_path("c1.truth") + kWheels +
                                " --increments",

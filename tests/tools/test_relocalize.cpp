@@ -57,9 +57,7 @@ TEST_CASE("simulate_kidnap -> relocalize: contract, order, accuracy against the 
   CHECK(contains(requests[0], "\"previous_scans\": ["));
   const ToolRun r = run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' > '" + out + "'");
   REQUIRE(r.exit_code == 0);
-  const int rc = check_contract("relocalize", out);
-  if (rc == -1) WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");
-  else CHECK(rc == 0);
+  LIDARLOC_CHECK_CONTRACT("relocalize", out);
   const std::vector<std::string> results = lines_of(read_text(out));
   REQUIRE(results.size() == 6);
   int ok = 0;
@@ -98,8 +96,7 @@ TEST_CASE("relocalize: a malformed line gives found=false with an error, and pro
   }
   const ToolRun r = run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' > '" + out + "'");
   REQUIRE(r.exit_code == 0);
-  const int rc = check_contract("relocalize", out);
-  if (rc != -1) CHECK(rc == 0);
+  LIDARLOC_CHECK_CONTRACT("relocalize", out);
   const std::vector<std::string> res = lines_of(read_text(out));
   REQUIRE(res.size() == 8);
   CHECK(contains(res[0], "\"found\": true"));
@@ -135,8 +132,7 @@ TEST_CASE("relocalize on real lgfloor Hokuyo scans (bare LaserScan lines, --trac
   const ToolRun r =
       run_tool("relocalize", "--map '" + yaml + "' --requests '" + req + "' --laser-pose 0.135,0,0 --track > '" + out + "'");
   REQUIRE(r.exit_code == 0);
-  const int rc = check_contract("relocalize", out);
-  if (rc != -1) CHECK(rc == 0);
+  LIDARLOC_CHECK_CONTRACT("relocalize", out);
   const std::vector<std::string> res = lines_of(read_text(out));
   REQUIRE(res.size() == 10);
   int found = 0;
