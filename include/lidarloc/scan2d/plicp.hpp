@@ -33,6 +33,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -299,6 +300,20 @@ class PlicpMatcher {
     return -1;
   }
 
+  /// Certified correspondences (speed only; on by default): a sensor point whose previous j1 is
+  /// provably still the nearest valid reference point of its search window — by the distance
+  /// bounds its last search established and how far the point has moved since — keeps j1 without
+  /// a search. The search would return the same j1 (it starts there and nothing in the window is
+  /// nearer), so every result is bit-identical with it off; off = search every point every
+  /// iteration (for tests that compare the two).
+  void set_certified_search(bool on) { certify_ = on; }
+  /// Correspondence searches run / skipped by certification over the matcher's lifetime.
+  struct SearchStats {
+    long searched = 0;
+    long certified = 0;
+  };
+  const SearchStats& search_stats() const { return search_stats_; }
+
  private:
   // One run of the iteration (steps 1–5 above) on the active sensor points from x; x ends as the
   // last estimate (on failure: the one before the failed step). `fail` is `converged` when the
@@ -325,9 +340,14 @@ class PlicpMatcher {
     };
     for (; it < params_.max_iterations; ++it) {
       project_(sens, x_old);
+      // Certificates pay only when the points moved little since the last search (late
+      // iterations: 1e-5–1e-3 m); after a larger step nearly all would fail and their test costs
+      // a mispredicted branch per point. Speed only: a certificate tried or not, the answer is
+      // the search's.
+      const bool cert = certify_ && it > 0 && last_motion_ < kCertMotionGate;
       if (!params_.use_jump_tables) find_correspondences_brute_(ref);
-      else if (ref.circular()) find_correspondences_jump_<true>(ref);
-      else find_correspondences_jump_<false>(ref);
+      else if (ref.circular()) cert ? find_correspondences_jump_<true, true>(ref) : find_correspondences_jump_<true, false>(ref);
+      else cert ? find_correspondences_jump_<false, true>(ref) : find_correspondences_jump_<false, false>(ref);
       const int found = count_valid_();
       res.candidate_correspondences = found;
       if (too_few_(found)) return failed(PlicpStatus::too_few_correspondences, "too few correspondences before trimming");
@@ -339,6 +359,7 @@ class PlicpMatcher {
       if (!solve_(ref, sens, x_old, x_new)) return failed(PlicpStatus::solver_failed, "closed-form step singular or not finite");
       const double dxy = std::hypot(x_new.x - x_old.x, x_new.y - x_old.y);
       const double dth = std::abs(angle_diff(x_new.yaw, x_old.yaw));
+      last_motion_ = dxy + dth * sens_rho_max_;  // bounds every sensor point's move
       const std::uint64_t h = hash_correspondences_();
       bool repeated = false;
       for (int a = 0; a < it; ++a) repeated = repeated || hashes_[std::size_t(a)] == h;
@@ -400,6 +421,7 @@ class PlicpMatcher {
     } else {
       prev_j1_.assign(m, -1);
     }
+    cert_.assign(m, Cert{});  // (anchors belong to the previous active set)
     have_quantile_hint_ = false;
     active_step_ = step;
   }
@@ -408,6 +430,20 @@ class PlicpMatcher {
     double rho = 0;
     long start_cell = 0, from = 0, to = 0;
     bool usable = false;
+  };
+
+  // Certification anchor of one sensor point (find_correspondences_jump_): at its last search the
+  // point was at a = (ax, ay), the search found j1 (at d1) and every other valid reference point
+  // of the bins [from, to] (virtual) was at least B away. While the point stays within δ of a,
+  // with d1 + 2δ < B (move2 = the square of that δ, less the rounding margin), j1 stays the
+  // unique nearest: d(p, j1) ≤ d1 + δ < B − δ ≤ d(p, q) for every other q. ok = false: no
+  // anchor (no search yet, or its correspondence was not valid).
+  struct Cert {
+    double ax = 0, ay = 0;
+    double move2 = 0;  // the squared distance from a below which the certificate holds
+    long from = 0, to = -1;
+    int j1 = -1;       // −1: the search found no point within max_d
+    bool ok = false;
   };
 
   struct LineFit {  // normal_points > 2: one reference bin's fitted line (line_fit_)
@@ -463,6 +499,8 @@ class PlicpMatcher {
         fit_stamp_ = 1;
       }
     }
+    sens_rho_max_ = 0;
+    for (const std::size_t k : sens_idx_) sens_rho_max_ = std::max(sens_rho_max_, double(sens.range(k)));
     all_idx_ = sens_idx_;  // (no allocation once its capacity suffices)
     active_step_ = 1;
     const std::size_t m = sens_idx_.size();
@@ -470,6 +508,7 @@ class PlicpMatcher {
     corr_.resize(m);
     window_.resize(m);
     prev_j1_.assign(m, -1);
+    cert_.assign(m, Cert{});
     sort_buf_.resize(m);
     select_buf_.resize(m);
     select_cls_.resize(m);
@@ -618,13 +657,14 @@ class PlicpMatcher {
   // point matched, with the early-stop bound ρ·sin Δθ and the jump tables. `circ` (the scan wraps
   // around) is a template parameter: the wrap tests sit in the innermost loops, and with them
   // compiled out the -O2 build runs as fast as -O3's loop unswitching made it (measured).
-  template <bool circ>
+  template <bool circ, bool cert>
   void find_correspondences_jump_(const PolarScan<Scalar>& ref) {
     const long n = long(ref.size());
     const double inc = double(ref.angle_increment());
     const double a0 = double(ref.angle_min());
     const double inv_inc = 1.0 / inc;
-    const double max_d2 = params_.max_correspondence_dist_m * params_.max_correspondence_dist_m;
+    const double max_d = params_.max_correspondence_dist_m;
+    const double max_d2 = max_d * max_d;
     const double max_ang = deg_to_rad(params_.max_angular_correction_deg);
     // Virtual index → bin. The window spans at most one turn around a start in [−1, n], so one
     // conditional wrap suffices (no integer division in the inner loop).
@@ -665,7 +705,22 @@ class PlicpMatcher {
         w.usable = w.usable && w.from <= w.to;
       }
     }
-    // Pass 2: the search.
+    // Pass 2: the search, or its answer certified (set_certified_search). A certificate is
+    // exact: when the point's last search, at the anchor a, found j1 and showed every other valid
+    // point of its window at least B from a, and the point is now δ = |p − a| from there, every
+    // other point is at least B − δ from p (triangle inequality). If d(p, j1) < B − δ and the
+    // window lies inside the anchor's, j1 is the unique nearest point of the window; the search
+    // starts at j1 (the warm start below) and keeps a point only when strictly nearer, so it
+    // returns j1 with best = the same dist2_ value. The margins cover rounding (points and
+    // bearings are Scalar; float coordinates carry ≈ 6e-8 relative error).
+    constexpr double cert_rel = std::is_same<Scalar, float>::value ? 1e-5 : 1e-9;
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    // A stop's bound ρ·sin Δθ (ρ past 90°) holds beyond the window too, out to Δθ = π: a walk
+    // that stopped covers half a turn from the bearing's bin, less two bins for the bearing's
+    // rounding and the points' offsets within their bins (the window of a later iteration may
+    // then shift without losing the certificate). A walk that reached the window's end covers
+    // the window only.
+    const long half_turn = std::max(0L, long(std::floor(pi_v<double> * inv_inc)) - 2);
     long last_best = 0;  // virtual index of the previous point's j1
     bool have_last = false;
     for (std::size_t k = 0; k < sens_idx_.size(); ++k) {
@@ -687,76 +742,164 @@ class PlicpMatcher {
         start = lb;
       }
       start = std::min(std::max(start, from), to);
-      // One direction after the other (csm alternates them to find a good bound early; with the
-      // warm start the best is usually the first point visited, and the alternation's
-      // data-dependent branches cost more than they save). The answer does not depend on the
-      // order: the bound ρ·sin Δθ holds for every point beyond, whatever its range, and the jumps
-      // do not depend on the best distance.
-      //
-      // Long walks (a start far from the bearing's bin: the near side has no bound; points so
-      // near the sensor that ρ·sin Δθ ≤ ρ stays below √best; points with no match, which walk
-      // until the bound reaches the maximum distance) get exact skips by range once they have
-      // visited long_walk bins: a block of range_block bins (or the rest of the window) none of
-      // whose ranges lies within √best of ρ holds no nearer point (|p − q| ≥ |ρ − |q||), so the
-      // walk passes it. Shorter walks — nearly all — do not pay for the test.
-      constexpr int long_walk = 16;
       long j1 = std::numeric_limits<long>::min();
       double best = max_d2;
-      int steps = 0;
-      for (long down = start; down >= from;) {
-        const std::size_t j = real(down);
-        if (!ref.valid(j)) { --down; continue; }
-        const double d2 = dist2_(p, ref.point(j));
-        if (d2 < best) { best = d2; j1 = down; }
-        if (down < start_cell) {
-          // Every point further down is at least ρ·sin Δθ away (ρ when Δθ > 90°): the cross and
-          // dot products of p with the bin's bearing give it without trigonometry.
-          const auto& u = ref.direction(j);
-          const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
-          const double min_d = dot < 0 ? rho : double(u.x()) * p.y() - double(u.y()) * p.x();
-          if (min_d > 0 && min_d * min_d > best) break;
-          down += double(ref.range(j)) < rho ? ref.down_bigger(j) : ref.down_smaller(j);
-        } else {
-          --down;
+      Cert& ce = cert_[k];
+      bool certified = false;
+      if (!cert) {
+      } else if (ce.ok && from >= ce.from && to <= ce.to && ce.j1 < 0) {
+        // The last search found nothing within max_d: if every point is still at least max_d
+        // away, this one finds nothing either (whatever its start).
+        const double dx = p.x() - ce.ax, dy = p.y() - ce.ay;
+        if (dx * dx + dy * dy < ce.move2) {
+          ++search_stats_.certified;
+          continue;
         }
-        if constexpr (!circ) {
-          if (++steps > long_walk && down >= from) {
-            if (range_stop_(ref, std::size_t(from), std::size_t(down), rho, best)) break;
-            // Pass the rest of down's block, but not start_cell from above: the bound and the
-            // jumps start below it, so the walk must reach start_cell − 1 as before.
-            if (skip_block_(ref, std::size_t(down), rho, best)) {
-              const long block_lo = long(std::size_t(down) / Ref::range_block * Ref::range_block);
-              down = (down >= start_cell ? std::max(block_lo, start_cell) : block_lo) - 1;
-            }
+      } else if (ce.ok && prev_j1_[k] == ce.j1 && from >= ce.from && to <= ce.to && long(real(start)) == ce.j1) {
+        const double d2 = dist2_(p, ref.point(std::size_t(ce.j1)));
+        if (d2 < max_d2) {
+          const double dx = p.x() - ce.ax, dy = p.y() - ce.ay;
+          if (dx * dx + dy * dy < ce.move2) {
+            certified = true;
+            best = d2;
+            j1 = start;
           }
         }
       }
-      steps = 0;
-      for (long up = start + 1; up <= to;) {
-        const std::size_t j = real(up);
-        if (!ref.valid(j)) { ++up; continue; }
-        const double d2 = dist2_(p, ref.point(j));
-        if (d2 < best) { best = d2; j1 = up; }
-        if (up > start_cell) {
-          const auto& u = ref.direction(j);
-          const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
-          const double min_d = dot < 0 ? rho : double(u.y()) * p.x() - double(u.x()) * p.y();
-          if (min_d > 0 && min_d * min_d > best) break;
-          up += double(ref.range(j)) < rho ? ref.up_bigger(j) : ref.up_smaller(j);
-        } else {
-          ++up;
-        }
-        if constexpr (!circ) {
-          if (++steps > long_walk && up <= to) {
-            if (range_stop_(ref, std::size_t(up), std::size_t(to), rho, best)) break;
-            if (skip_block_(ref, std::size_t(up), rho, best)) {
-              const long block_hi = long(std::size_t(up) / Ref::range_block * Ref::range_block + Ref::range_block - 1);
-              up = (up <= start_cell ? std::min(block_hi, start_cell) : block_hi) + 1;
+      // The certificate of this search: sec2 = the smallest d² of the visited points other than
+      // the best (capped at max_d2: a lower bound is all that is needed), lb = a lower bound on
+      // the distance of every point of the window passed without a visit: beyond a stop, ρ·sin Δθ
+      // (or ρ); inside a jump, see jump_bound_; a range skip gives up (lb = 0, rare).
+      double sec2 = inf, lb = inf;
+      long cover_from = from, cover_to = to;  // the bins the certificate speaks for
+      if (!certified) {
+        // One direction after the other (csm alternates them to find a good bound early; with the
+        // warm start the best is usually the first point visited, and the alternation's
+        // data-dependent branches cost more than they save). The answer does not depend on the
+        // order: the bound ρ·sin Δθ holds for every point beyond, whatever its range, and the jumps
+        // do not depend on the best distance.
+        //
+        // Long walks (a start far from the bearing's bin: the near side has no bound; points so
+        // near the sensor that ρ·sin Δθ ≤ ρ stays below √best; points with no match, which walk
+        // until the bound reaches the maximum distance) get exact skips by range once they have
+        // visited long_walk bins: a block of range_block bins (or the rest of the window) none of
+        // whose ranges lies within √best of ρ holds no nearer point (|p − q| ≥ |ρ − |q||), so the
+        // walk passes it. Shorter walks — nearly all — do not pay for the test.
+        constexpr int long_walk = 16;
+        int steps = 0;
+        for (long down = start; down >= from;) {
+          const std::size_t j = real(down);
+          if (!ref.valid(j)) { --down; continue; }
+          const double d2 = dist2_(p, ref.point(j));
+          if constexpr (cert) {
+            if (d2 < best) { sec2 = std::min(sec2, best); best = d2; j1 = down; }
+            else sec2 = std::min(sec2, d2);
+          } else {
+            if (d2 < best) { best = d2; j1 = down; }
+          }
+          if (down < start_cell) {
+            // Every point further down is at least ρ·sin Δθ away (ρ when Δθ > 90°): the cross and
+            // dot products of p with the bin's bearing give it without trigonometry.
+            const auto& u = ref.direction(j);
+            const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
+            const double min_d = dot < 0 ? rho : double(u.x()) * p.y() - double(u.y()) * p.x();
+            if (min_d > 0 && min_d * min_d > best) {
+              if constexpr (cert) {
+                lb = std::min(lb, circ || down >= 1 ? std::max(min_d, beyond_bound_(ref, real(down - 1), p, rho, false)) : inf);
+                cover_from = start_cell - half_turn;
+              }
+              break;
+            }
+            const double rj = double(ref.range(j));
+            const int jump = rj < rho ? ref.down_bigger(j) : ref.down_smaller(j);
+            // (selects, not branches: whether a jump passes points is a coin flip)
+            if constexpr (cert) {
+              const double jb = jump_bound_(min_d, dot, rj, rho, d2);
+              lb = std::min(lb, jump < -1 ? jb : inf);
+            }
+            down += jump;
+          } else {
+            --down;
+          }
+          if constexpr (!circ) {
+            if (++steps > long_walk && down >= from) {
+              if (range_stop_(ref, std::size_t(from), std::size_t(down), rho, best)) {
+                if constexpr (cert) lb = std::min(lb, range_gap_(ref, std::size_t(from), std::size_t(down), rho));
+                break;
+              }
+              // Pass the rest of down's block, but not start_cell from above: the bound and the
+              // jumps start below it, so the walk must reach start_cell − 1 as before.
+              if (skip_block_(ref, std::size_t(down), rho, best)) {
+                if constexpr (cert) lb = std::min(lb, range_gap_(ref, std::size_t(down), std::size_t(down), rho));
+                const long block_lo = long(std::size_t(down) / Ref::range_block * Ref::range_block);
+                down = (down >= start_cell ? std::max(block_lo, start_cell) : block_lo) - 1;
+              }
             }
           }
         }
+        steps = 0;
+        for (long up = start + 1; up <= to;) {
+          const std::size_t j = real(up);
+          if (!ref.valid(j)) { ++up; continue; }
+          const double d2 = dist2_(p, ref.point(j));
+          if constexpr (cert) {
+            if (d2 < best) { sec2 = std::min(sec2, best); best = d2; j1 = up; }
+            else sec2 = std::min(sec2, d2);
+          } else {
+            if (d2 < best) { best = d2; j1 = up; }
+          }
+          if (up > start_cell) {
+            const auto& u = ref.direction(j);
+            const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
+            const double min_d = dot < 0 ? rho : double(u.y()) * p.x() - double(u.x()) * p.y();
+            if (min_d > 0 && min_d * min_d > best) {
+              if constexpr (cert) {
+                lb = std::min(lb, circ || up + 1 < n ? std::max(min_d, beyond_bound_(ref, real(up + 1), p, rho, true)) : inf);
+                cover_to = start_cell + half_turn;
+              }
+              break;
+            }
+            const double rj = double(ref.range(j));
+            const int jump = rj < rho ? ref.up_bigger(j) : ref.up_smaller(j);
+            if constexpr (cert) {
+              const double jb = jump_bound_(min_d, dot, rj, rho, d2);
+              lb = std::min(lb, jump > 1 ? jb : inf);
+            }
+            up += jump;
+          } else {
+            ++up;
+          }
+          if constexpr (!circ) {
+            if (++steps > long_walk && up <= to) {
+              if (range_stop_(ref, std::size_t(up), std::size_t(to), rho, best)) {
+                if constexpr (cert) lb = std::min(lb, range_gap_(ref, std::size_t(up), std::size_t(to), rho));
+                break;
+              }
+              if (skip_block_(ref, std::size_t(up), rho, best)) {
+                if constexpr (cert) lb = std::min(lb, range_gap_(ref, std::size_t(up), std::size_t(up), rho));
+                const long block_hi = long(std::size_t(up) / Ref::range_block * Ref::range_block + Ref::range_block - 1);
+                up = (up <= start_cell ? std::min(block_hi, start_cell) : block_hi) + 1;
+              }
+            }
+          }
+        }
+        ++search_stats_.searched;
+      } else {
+        ++search_stats_.certified;
       }
-      if (j1 == std::numeric_limits<long>::min()) continue;
+      if constexpr (cert) ce.ok = false;
+      if (j1 == std::numeric_limits<long>::min()) {
+        if constexpr (!cert) continue;
+        // (certified points always have a j1) An anchor for "nothing within max_d".
+        ce.ax = p.x();
+        ce.ay = p.y();
+        ce.move2 = move2_(std::min(std::sqrt(sec2), lb), max_d, rho, cert_rel, false);
+        ce.from = cover_from;
+        ce.to = cover_to;
+        ce.j1 = -1;
+        ce.ok = true;
+        continue;
+      }
       const int j1r = int(real(j1));
       if (!circ && (j1r == 0 || j1r == n - 1)) continue;  // csm: the ends have one-sided lines
       int j2 = -1;
@@ -768,7 +911,58 @@ class PlicpMatcher {
       c.j2 = j2;
       c.dist2 = best;
       c.valid = true;
+      if constexpr (!cert) {
+      } else if (certified) {
+        ce.ok = true;  // the anchor stays
+      } else {
+        ce.ax = p.x();
+        ce.ay = p.y();
+        ce.move2 = move2_(std::min(std::sqrt(sec2), lb), std::sqrt(best), rho, cert_rel, true);
+        ce.from = cover_from;
+        ce.to = cover_to;
+        ce.j1 = long(j1r);
+        ce.ok = true;
+      }
     }
+  }
+
+  // Lower bound on the distance from p to every point a jump from bin j passes (their ranges are
+  // all ≤ r_j when r_j < ρ, ≥ r_j otherwise, and their bearings lie beyond j's, Δθ ≥ Δθ_j). With
+  // d² = ρ² + r² − 2ρr cos Δθ, nondecreasing in Δθ on [0, π]: for r ≥ r_j ≥ ρ (also increasing
+  // in r) the nearest such place is q_j itself; for r ≤ r_j < ρ it is q_j when ρ cos Δθ_j ≥ r_j,
+  // else the foot of p on j's ray (ρ sin Δθ_j, or ρ past 90°). When the bound of the walk is not
+  // positive (j is not yet beyond p's bearing): the ranges alone, |ρ − r_j|.
+  static double jump_bound_(double min_d, double dot, double rj, double rho, double d2) {
+    const double d = std::sqrt(d2), gap = std::abs(rho - rj);
+    const double on_ray = (int(rj >= rho) | int(dot >= rj)) ? d : min_d;
+    return min_d > 0 ? on_ray : gap;
+  }
+
+  // The walk's stop bound (ρ·sin Δθ, ρ past 90°) of the first bin beyond the stop (`up`: the
+  // direction), valid for every point from that bin on (bearings are monotone in the bin index;
+  // an invalid bin has its nominal bearing); ≤ 0 (no bound) when that bin is not beyond p's
+  // bearing. Only for the certificate: the walk itself stops as before.
+  static double beyond_bound_(const Ref& ref, std::size_t j, const Eigen::Vector2d& p, double rho, bool up) {
+    const auto& u = ref.direction(j);
+    const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
+    const double cross = up ? double(u.y()) * p.x() - double(u.x()) * p.y() : double(u.x()) * p.y() - double(u.y()) * p.x();
+    return dot < 0 ? rho : cross;
+  }
+
+  // The certificate's radius: the point may move δ with d1 + 2δ < B (found a j1 at d1) or
+  // max_d + δ < B (found none: every point stays beyond max_d), less a margin for rounding.
+  static double move2_(double bound, double d1, double rho, double rel, bool found) {
+    const double b = bound * (1 - 1e-9) - rel * (1 + rho) - 1e-12;
+    const double delta = found ? 0.5 * (b - d1 * (1 + 1e-9)) : b - d1 * (1 + 1e-9);
+    return delta > 0 ? delta * delta * (1 - 1e-9) : -1.0;
+  }
+
+  // Lower bound on the distance from a point at range ρ to every valid point of the blocks meeting
+  // bins [a, b] (as ranges_beyond_, with its margin); ≤ 0: none.
+  static double range_gap_(const Ref& ref, std::size_t a, std::size_t b, double rho) {
+    Scalar lo, hi;
+    ref.range_bounds(a, b, lo, hi);
+    return std::max(double(lo) - rho, rho - double(hi)) - 1e-5 * (1.0 + rho);
   }
 
   void find_correspondences_brute_(const PolarScan<Scalar>& ref) {
@@ -1099,6 +1293,17 @@ class PlicpMatcher {
   std::vector<std::size_t> all_idx_;   // every valid sensor point (after sensor_stride)
   std::size_t active_step_ = 1;
   std::vector<long> prev_j1_;  // per sensor point: its j1 (bin) in the previous iteration, −1: none
+  std::vector<Cert> cert_;     // per sensor point: its certification anchor
+  bool certify_ = true;
+  double last_motion_ = 0;        // bound on the sensor points' move in the last step [m]
+  double sens_rho_max_ = 0;       // largest valid sensor range of this match [m]
+  // Certificates are tried only after a step that moved no sensor point more than this [m]:
+  // their radius is half the gap between the nearest and the next reference point (mm at
+  // 0.25–1° beams), so after a larger step nearly all fail, and both their test and keeping the
+  // anchors cost more than the searches they save (1081 beams: 1e9 (always) slower than the
+  // plain search; 3 mm and 3 cm ≈ equal, faster; docs/algorithms/scan2d.md "Speed", round 7).
+  static constexpr double kCertMotionGate = 3e-3;
+  SearchStats search_stats_;
   std::vector<Eigen::Vector2d> pw_;
   std::vector<Corr> corr_;
   std::vector<Window> window_;
