@@ -89,24 +89,34 @@ class Vlp16Frame {
     if (v.empty()) return {};
     if (!v.has_intensity())
       return {ErrorCode::invalid_argument, "Vlp16Frame::assign: the view has no intensity field"};
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const double r = v.intensity.get<double>(i);
-      if (!(r >= 0.0 && r <= 255.0 && std::floor(r) == r)) {
-        clear();
-        return {ErrorCode::invalid_argument, "Vlp16Frame::assign: point " + std::to_string(i) +
-                                                 " has intensity " + std::to_string(r) +
-                                                 ", not an integer in [0, 255]"};
+    // One field-type dispatch for the check and copy, one for x, y, z (no type switch per point).
+    const std::size_t n = v.size();
+    const std::size_t bad = visit_field(v.intensity, [&](const auto& f) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const double r = static_cast<double>(f[i]);
+        if (!(r >= 0.0 && r <= 255.0 && std::floor(r) == r)) return i;
       }
+      return n;
+    });
+    if (bad != n) {
+      const double r = v.intensity.get<double>(bad);
+      return {ErrorCode::invalid_argument, "Vlp16Frame::assign: point " + std::to_string(bad) + " has intensity " +
+                                               std::to_string(r) + ", not an integer in [0, 255]"};
     }
-    resize(v.size());
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      x[i] = v.x.get<float>(i);
-      y[i] = v.y.get<float>(i);
-      z[i] = v.z.get<float>(i);
-      intensity[i] = static_cast<std::uint8_t>(v.intensity.get<double>(i));
-      if (has_ring) ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
-      if (has_time) time[i] = v.time_at(i);
-    }
+    resize(n);
+    visit_field(v.intensity, [&](const auto& f) {
+      for (std::size_t i = 0; i < n; ++i) intensity[i] = static_cast<std::uint8_t>(f[i]);
+    });
+    visit_xyz(v, [&](const auto& acc) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto p = acc.template operator[]<float>(i);
+        x[i] = p.x();
+        y[i] = p.y();
+        z[i] = p.z();
+      }
+    });
+    for (std::size_t i = 0; has_ring && i < n; ++i) ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
+    for (std::size_t i = 0; has_time && i < n; ++i) time[i] = v.time_at(i);
     return {};
   }
 };
