@@ -21,7 +21,9 @@ std::vector<DetectedBrick> faces(const BrickPatternModel& m, const Pose2d& T, Pa
   for (const PatternBrick& b : m.bricks) {
     if (!keep(b)) continue;
     DetectedBrick d;
-    d.xy = T * BrickPatternModel::face_point(b, side) + Eigen::Vector2d(rng.normal(0, sigma), rng.normal(0, sigma));
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double noise_y = rng.normal(0, sigma), noise_x = rng.normal(0, sigma);
+    d.xy = T * BrickPatternModel::face_point(b, side) + Eigen::Vector2d(noise_x, noise_y);
     d.colour = b.colour;
     d.layer = b.layer;
     out.push_back(d);
@@ -44,7 +46,8 @@ TEST_CASE("PatternRansac fits the pattern seen from the front and from behind", 
   Rng rng(4);
   PatternRansac fit;
   for (int trial = 0; trial < 20; ++trial) {
-    const Pose2d T(rng.uniform(5, 15), rng.uniform(5, 15), rng.uniform(-3.1, 3.1));
+    const double yaw = rng.uniform(-3.1, 3.1), ty = rng.uniform(5, 15), tx = rng.uniform(5, 15);
+    const Pose2d T(tx, ty, yaw);
     for (const PatternSide side : {PatternSide::front, PatternSide::rear}) {
       const auto d = faces(m, T, side, rng, 0.01, all);
       const double y = side == PatternSide::front ? 3.0 : -3.0;

@@ -109,7 +109,9 @@ TEST_CASE("SymbolicMap equals the linear-scan definition on random detections", 
       Eigen::Vector2d xy;
       if (rng.uniform01() < 0.8) {
         const Eigen::Vector2d& c = centres[rng.uniform_index(std::uint32_t(centres.size()))];
-        xy = c + Eigen::Vector2d(rng.normal(0, 0.2), rng.normal(0, 0.2));
+        // (named draws: a call's argument order is unspecified; this is the order g++ used)
+        const double dy = rng.normal(0, 0.2), dx = rng.normal(0, 0.2);
+        xy = c + Eigen::Vector2d(dx, dy);
       } else {
         xy = {rng.uniform(-25, 25), rng.uniform(-25, 25)};
       }

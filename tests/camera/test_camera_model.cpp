@@ -45,7 +45,9 @@ TEMPLATE_TEST_CASE("Brown-Conrady Jacobian matches central differences", "[camer
   Rng rng(601);
   for (const auto& d : lens_set<Scalar>()) {
     for (int k = 0; k < 200; ++k) {
-      const Eigen::Matrix<Scalar, 2, 1> x(Scalar(rng.uniform(-0.6, 0.6)), Scalar(rng.uniform(-0.4, 0.4)));
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double py = rng.uniform(-0.4, 0.4), px = rng.uniform(-0.6, 0.6);
+      const Eigen::Matrix<Scalar, 2, 1> x{Scalar(px), Scalar(py)};
       const auto j = d.jacobian(x);
       const Scalar h = Scalar(1e-6);
       for (int c = 0; c < 2; ++c) {
@@ -176,7 +178,8 @@ TEST_CASE("nearest_rotation matches the SVD's polar factor, reflections and rank
     return Eigen::Matrix3d(u * svd.matrixV().transpose());
   };
   for (int rep = 0; rep < 200; ++rep) {
-    const Eigen::Vector3d axis = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    const double az = rng.normal(), ay = rng.normal(), ax = rng.normal();
+    const Eigen::Vector3d axis = Eigen::Vector3d(ax, ay, az).normalized();
     const Eigen::Matrix3d r = Eigen::AngleAxisd(rng.uniform(-3.1, 3.1), axis).toRotationMatrix();
     Eigen::Matrix3d m = r;
     for (int i = 0; i < 9; ++i) m(i / 3, i % 3) += 0.05 * rng.normal();

@@ -20,7 +20,9 @@ struct TrueCircle {
 /// A random circle in front of the camera: depth 1–3 m, normal within max_tilt of −z.
 TrueCircle random_circle(Rng& rng, double max_tilt) {
   TrueCircle t;
-  t.center = Eigen::Vector3d(rng.uniform(-0.4, 0.4), rng.uniform(-0.25, 0.25), rng.uniform(1.0, 3.0));
+  // (named draws: a call's argument order is unspecified; this is the order g++ used)
+  const double cz = rng.uniform(1.0, 3.0), cy = rng.uniform(-0.25, 0.25), cx = rng.uniform(-0.4, 0.4);
+  t.center = Eigen::Vector3d(cx, cy, cz);
   const double tilt = rng.uniform(0.0, max_tilt), az = rng.uniform(-M_PI, M_PI);
   t.normal = Eigen::Vector3d(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
   t.radius = 0.07;
@@ -78,8 +80,8 @@ TEST_CASE("ellipse fit: noise, degenerate and short input", "[camera][conic]") {
   std::vector<Eigen::Vector2d> pts;
   for (int i = 0; i < 200; ++i) {
     const double t = rng.uniform(0, 2 * M_PI);
-    pts.push_back(Eigen::Vector2d(100 + 30 * std::cos(t), -20 + 12 * std::sin(t)) +
-                  Eigen::Vector2d(rng.normal(0, 0.3), rng.normal(0, 0.3)));
+    const double ny = rng.normal(0, 0.3), nx = rng.normal(0, 0.3);  // (g++'s order, see above)
+    pts.push_back(Eigen::Vector2d(100 + 30 * std::cos(t), -20 + 12 * std::sin(t)) + Eigen::Vector2d(nx, ny));
   }
   const auto f = fit_ellipse<double>(pts);
   REQUIRE(f.ok());

@@ -43,8 +43,11 @@ TEST_CASE("EM pattern fit converges from mu = 0, phi = 0 to the sampled pattern 
   Rng rng(36);
   Samples s;
   for (const PatternComponent& c : kPiles)
-    for (int n = 0; n < 25; ++n)
-      s.add(centre(mu, phi, c.offset_m) + Eigen::Vector2d(rng.normal(0, 0.3), rng.normal(0, 0.3)), c.type);
+    for (int n = 0; n < 25; ++n) {
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double ny = rng.normal(0, 0.3), nx = rng.normal(0, 0.3);
+      s.add(centre(mu, phi, c.offset_m) + Eigen::Vector2d(nx, ny), c.type);
+    }
   const Eigen::Vector2d mu0(0, 0);
   const double phi0 = 0.0;
   for (const PatternMStep m : {PatternMStep::thesis, PatternMStep::conditional, PatternMStep::joint}) {
@@ -175,7 +178,8 @@ TEST_CASE("how often the escapes are needed on sparse noisy maps", "[estimation]
     return (a.mu - b.mu).norm() < 0.01 && std::abs(angle_diff(a.phi, b.phi)) < deg_to_rad(0.2);
   };
   for (int t = 0; t < trials; ++t) {
-    const Eigen::Vector2d mu(rng.uniform(5, 35), rng.uniform(5, 25));
+    const double mu_y = rng.uniform(5, 25), mu_x = rng.uniform(5, 35);
+    const Eigen::Vector2d mu(mu_x, mu_y);
     const double phi = rng.uniform(-3.14, 3.14);
     Samples s;
     int colours = 0;
@@ -183,14 +187,18 @@ TEST_CASE("how often the escapes are needed on sparse noisy maps", "[estimation]
       if (rng.uniform01() < 0.2 && colours >= 2) continue;
       ++colours;
       const int n = 1 + int(rng.uniform_index(3));
-      for (int k = 0; k < n; ++k)
-        s.add(centre(mu, phi, c.offset_m) + Eigen::Vector2d(rng.normal(0, 0.15), rng.normal(0, 0.15)), c.type,
-              rng.uniform(0.5, 1.5));
+      for (int k = 0; k < n; ++k) {
+        const double conf = rng.uniform(0.5, 1.5), ny = rng.normal(0, 0.15), nx = rng.normal(0, 0.15);
+        s.add(centre(mu, phi, c.offset_m) + Eigen::Vector2d(nx, ny), c.type, conf);
+      }
     }
     // Low-confidence false clusters (single-segment detections) of every colour.
-    for (int k = 0; k < 6; ++k)
-      s.add(mu + Eigen::Vector2d(rng.uniform(-6, 6), rng.uniform(-6, 6)), std::uint32_t(rng.uniform_index(4)),
-            rng.uniform(0.05, 0.3));
+    for (int k = 0; k < 6; ++k) {
+      const double conf = rng.uniform(0.05, 0.3);
+      const auto type = std::uint32_t(rng.uniform_index(4));
+      const double oy = rng.uniform(-6, 6), ox = rng.uniform(-6, 6);
+      s.add(mu + Eigen::Vector2d(ox, oy), type, conf);
+    }
     EmPatternFitter<double> fit;
     EmPatternParams p;
     p.outlier_weight = eps;

@@ -15,7 +15,11 @@ std::vector<Eigen::Matrix<Scalar, 2, 1>> blobs(Rng& rng, const std::vector<Eigen
                                                double sigma) {
   std::vector<Eigen::Matrix<Scalar, 2, 1>> pts;
   for (int i = 0; i < per; ++i)
-    for (const auto& c : centres) pts.push_back((c + sigma * Eigen::Vector2d(rng.normal(), rng.normal())).cast<Scalar>());
+    for (const auto& c : centres) {
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double ny = rng.normal(), nx = rng.normal();
+      pts.push_back((c + sigma * Eigen::Vector2d(nx, ny)).cast<Scalar>());
+    }
   return pts;
 }
 
@@ -68,11 +72,16 @@ TEST_CASE("kmeans_2d reaches the exhaustive 2-means optimum on small sets", "[es
     // Two groups of random sizes and spreads, 4–8 units apart: the optimum is unique.
     std::vector<Eigen::Vector2d> pts;
     const int na = 2 + int(rng.uniform_index(8)), nb = 11 - na;
-    const Eigen::Vector2d ca(rng.uniform(0, 10), rng.uniform(0, 10));
+    const double ca_y = rng.uniform(0, 10), ca_x = rng.uniform(0, 10);
+    const Eigen::Vector2d ca(ca_x, ca_y);
     const double ang = rng.uniform(-M_PI, M_PI), sep = rng.uniform(4, 8);
     const Eigen::Vector2d cb = ca + sep * Eigen::Vector2d(std::cos(ang), std::sin(ang));
-    for (int i = 0; i < na; ++i) pts.push_back(ca + Eigen::Vector2d(rng.normal(), rng.normal()));
-    for (int i = 0; i < nb; ++i) pts.push_back(cb + Eigen::Vector2d(rng.normal(), rng.normal()));
+    auto near = [&](const Eigen::Vector2d& c) {
+      const double ny = rng.normal(), nx = rng.normal();
+      return Eigen::Vector2d(c.x() + nx, c.y() + ny);
+    };
+    for (int i = 0; i < na; ++i) pts.push_back(near(ca));
+    for (int i = 0; i < nb; ++i) pts.push_back(near(cb));
     KMeansParams p;
     p.seed = std::uint64_t(trial);
     const auto r = kmeans_2d<double>(pts, p);
@@ -83,7 +92,10 @@ TEST_CASE("kmeans_2d reaches the exhaustive 2-means optimum on small sets", "[es
   // nearest centre, every centre the mean of its points).
   for (int trial = 0; trial < 10; ++trial) {
     std::vector<Eigen::Vector2d> pts;
-    for (int i = 0; i < 11; ++i) pts.emplace_back(rng.uniform(0, 10), rng.uniform(0, 10));
+    for (int i = 0; i < 11; ++i) {
+      const double y = rng.uniform(0, 10), x = rng.uniform(0, 10);
+      pts.emplace_back(x, y);
+    }
     const auto r = kmeans_2d<double>(pts);
     REQUIRE(r.ok());
     CHECK(r.inertia >= best_two_means(pts) * (1 - 1e-12));
@@ -149,7 +161,10 @@ TEMPLATE_TEST_CASE("kmeans_2d degenerate input", "[estimation][kmeans]", float, 
   // One Lloyd iteration cannot converge on a hard case: reported, result still filled.
   Rng rng(74);
   std::vector<Vec2> pts;
-  for (int i = 0; i < 200; ++i) pts.push_back(Vec2(Scalar(rng.uniform(0, 1)), Scalar(rng.uniform(0, 1))));
+  for (int i = 0; i < 200; ++i) {
+    const double y = rng.uniform(0, 1), x = rng.uniform(0, 1);
+    pts.push_back(Vec2(Scalar(x), Scalar(y)));
+  }
   KMeansParams one_it;
   one_it.k = 8;
   one_it.max_iterations = 1;

@@ -81,7 +81,11 @@ std::vector<Eigen::Vector2d> line_with_outliers(Rng& rng, std::size_t n_in, std:
     const double t = rng.uniform(-5, 5);
     pts.emplace_back(t, 0.5 * t + 1 + rng.normal(0, 0.01));
   }
-  for (std::size_t i = 0; i < n_out; ++i) pts.emplace_back(rng.uniform(-5, 5), rng.uniform(-5, 5));
+  for (std::size_t i = 0; i < n_out; ++i) {
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double y = rng.uniform(-5, 5), x = rng.uniform(-5, 5);
+    pts.emplace_back(x, y);
+  }
   return pts;
 }
 

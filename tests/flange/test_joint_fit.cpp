@@ -114,10 +114,14 @@ TEST_CASE("joint fit: analytic gradient equals central differences of the robust
   FlangeFitParams prm;
   prm.tilt_prior_sigma_rad = 0.2;
   for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::Vector3d c1 = c + Eigen::Vector3d(rng.normal(0, 0.01), rng.normal(0, 0.01), rng.normal(0, 0.01));
-    const Eigen::Vector3d n1 = (n + Eigen::Vector3d(rng.normal(0, 0.1), rng.normal(0, 0.1), rng.normal(0, 0.1))).normalized();
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double cz = rng.normal(0, 0.01), cy = rng.normal(0, 0.01), cx = rng.normal(0, 0.01);
+    const Eigen::Vector3d c1 = c + Eigen::Vector3d(cx, cy, cz);
+    const double nz = rng.normal(0, 0.1), ny = rng.normal(0, 0.1), nx = rng.normal(0, 0.1);
+    const Eigen::Vector3d n1 = (n + Eigen::Vector3d(nx, ny, nz)).normalized();
     const Eigen::Vector3d b1 = n1.unitOrthogonal(), b2 = n1.cross(b1);
-    const Eigen::Vector2d delta(rng.normal(0, 1e-3), rng.normal(0, 1e-3));
+    const double dv = rng.normal(0, 1e-3), du = rng.normal(0, 1e-3);
+    const Eigen::Vector2d delta(du, dv);
     const detail::FlangeFitEval ev = detail::flange_fit_eval(pb, c1, n1, b1, b2, delta, prm);
     Eigen::Matrix<double, 5, 1> num;
     const double h = 1e-6;
@@ -140,7 +144,8 @@ TEST_CASE("joint fit: exact data are recovered from a perturbed start", "[flange
   Rng rng(712);
   const Rigid3d T = paper_extrinsics<double>();
   for (int trial = 0; trial < 30; ++trial) {
-    const Eigen::Vector3d c(rng.uniform(1.8, 3.2), rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.1));
+    const double cz = rng.uniform(-0.2, 0.1), cy = rng.uniform(-0.3, 0.3), cx = rng.uniform(1.8, 3.2);  // (g++'s order)
+    const Eigen::Vector3d c(cx, cy, cz);
     const double yaw = rng.uniform(-0.8, 0.8), pitch = rng.uniform(-0.1, 0.1);
     const Eigen::Vector3d n = Eigen::Vector3d(-std::cos(yaw), std::sin(yaw), pitch).normalized();
     Synthetic s = make_synthetic(c, n, {-0.035, 0.0, 0.04}, 0.0, 0.0, rng);
@@ -207,7 +212,8 @@ TEST_CASE("joint fit: the covariance predicts the error (NEES)", "[flange][joint
     // Range noise 2 cm, rim positions uniform within their 6 mm step, camera centre noise 1.5 px.
     Synthetic s = make_synthetic(c, n, {-0.04, 0.01, 0.045}, 0.02, 0.006, rng);
     FlangeCameraObservation cam = exact_camera(c, n, T);
-    cam.center_normalized += Eigen::Vector2d(rng.normal(0, 1.5), rng.normal(0, 1.5)) / 1430.0;
+    const double pv = rng.normal(0, 1.5), pu = rng.normal(0, 1.5);  // (g++'s order)
+    cam.center_normalized += Eigen::Vector2d(pu, pv) / 1430.0;
     cam.sigma_normalized = 1.5 / 1430.0;
     FlangeFitParams prm;
     prm.rim_sigma_floor_m = 1e-5;  // the simulated rims have no error beyond the step

@@ -18,8 +18,10 @@ PointCloud<Scalar> planar_patch(Rng& rng, std::size_t n, const Eigen::Vector3d& 
   const Eigen::Vector3d nrm = u.cross(v).normalized();
   PointCloud<Scalar> c;
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = origin + rng.uniform(-half_u, half_u) * u + rng.uniform(-half_v, half_v) * v +
-                              rng.normal(0.0, sigma) * nrm;
+    // (named draws: the operands' evaluation order is unspecified; this is the order g++ used,
+    // right to left through Eigen's operator+)
+    const double e = rng.normal(0.0, sigma), b = rng.uniform(-half_v, half_v), a = rng.uniform(-half_u, half_u);
+    const Eigen::Vector3d p = origin + a * u + b * v + e * nrm;
     c.push_back(Scalar(p.x()), Scalar(p.y()), Scalar(p.z()));
   }
   return c;

@@ -163,7 +163,9 @@ TEMPLATE_TEST_CASE("fit_circle_ransac with 30 % outliers", "[geometry][circle][r
   auto pts = arc<Scalar>(rng, 28, c, r, 0.2, 0.2 + 1.6 * M_PI, 0.001);
   std::vector<bool> outlier(pts.size(), false);
   for (int i = 0; i < 12; ++i) {  // background points (ground, pipe) in the ROI
-    pts.push_back((c + Eigen::Vector2d(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2))).cast<Scalar>());
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double oy = rng.uniform(-0.2, 0.2), ox = rng.uniform(-0.2, 0.2);
+    pts.push_back((c + Eigen::Vector2d(ox, oy)).cast<Scalar>());
     outlier.push_back(std::abs((pts.back().template cast<double>() - c).norm() - r) > 0.004);
   }
   CircleRansacWorkspace<Scalar> ws;

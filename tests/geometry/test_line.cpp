@@ -48,7 +48,10 @@ TEMPLATE_TEST_CASE("fit_line_2d is the total-least-squares line", "[geometry][li
   const Eigen::Vector2d d(std::cos(ang), std::sin(ang)), nrm(-d.y(), d.x()), p0(3, -2);
   std::vector<Vec2> pts;
   for (int i = 0; i < 300; ++i) {
-    const Eigen::Vector2d p = p0 + rng.uniform(-1, 1) * d + rng.normal(0, 0.01) * nrm;
+    // (named draws: the operands' evaluation order is unspecified; this is the order g++ used,
+    // right to left through Eigen's operator+)
+    const double e = rng.normal(0, 0.01), t = rng.uniform(-1, 1);
+    const Eigen::Vector2d p = p0 + t * d + e * nrm;
     pts.push_back(p.cast<Scalar>());
   }
   const auto r = fit_line_2d<Scalar>(pts);
@@ -105,7 +108,9 @@ TEMPLATE_TEST_CASE("fit_line_3d via PCA", "[geometry][line]", float, double) {
   const Eigen::Vector3d d = Eigen::Vector3d(1, 2, -0.5).normalized(), p0(10, 5, 1);
   PointCloud<Scalar> c;
   for (int i = 0; i < 200; ++i) {
-    const Eigen::Vector3d p = p0 + rng.uniform(-2, 2) * d + Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.005;
+    const double ez = rng.normal(), ey = rng.normal(), ex = rng.normal();  // (right to left, as above)
+    const double t = rng.uniform(-2, 2);
+    const Eigen::Vector3d p = p0 + t * d + Eigen::Vector3d(ex, ey, ez) * 0.005;
     c.push_back(Scalar(p.x()), Scalar(p.y()), Scalar(p.z()));
   }
   const auto r = fit_line_3d<Scalar>(c.view());
@@ -139,7 +144,7 @@ TEMPLATE_TEST_CASE("fit_line_ransac with 40 % outliers", "[geometry][line][ransa
     outlier.push_back(false);
   }
   for (int i = 0; i < 40; ++i) {
-    const double t = rng.uniform(-2, 2), off = rng.uniform(0.1, 1.5) * (rng.uniform01() < 0.5 ? -1 : 1);
+    const double t = rng.uniform(-2, 2), mag = rng.uniform(0.1, 1.5), off = mag * (rng.uniform01() < 0.5 ? -1 : 1);
     pts.push_back((base + Eigen::Vector2d(t, -0.3 * t + off)).cast<Scalar>());  // ≥ 0.095 m off the line
     outlier.push_back(true);
   }

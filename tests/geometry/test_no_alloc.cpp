@@ -24,7 +24,9 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
   for (int i = 0; i < 300; ++i) {
     float x = float(6 + rng.normal(0, 0.003));
     if (i % 10 == 0) x += 0.3f;
-    cloud.push_back(x, float(rng.uniform(-0.085, 0.085)), float(rng.uniform(-0.21, 0.21)));
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const float z = float(rng.uniform(-0.21, 0.21)), y = float(rng.uniform(-0.085, 0.085));
+    cloud.push_back(x, y, z);
   }
   std::vector<std::uint32_t> subset;
   for (std::uint32_t i = 0; i < 300; i += 2) subset.push_back(i);

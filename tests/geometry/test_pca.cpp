@@ -23,8 +23,11 @@ TEMPLATE_TEST_CASE("compute_pca matches brute-force moments", "[geometry][pca]",
   using Scalar = TestType;
   Rng rng(11);
   PointCloud<Scalar> c;
-  for (int i = 0; i < 500; ++i)
-    c.push_back(Scalar(rng.uniform(-2, 3)), Scalar(rng.normal(1, 0.5)), Scalar(rng.uniform(0, 0.2)));
+  for (int i = 0; i < 500; ++i) {
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double z = rng.uniform(0, 0.2), y = rng.normal(1, 0.5), x = rng.uniform(-2, 3);
+    c.push_back(Scalar(x), Scalar(y), Scalar(z));
+  }
   const bool sample = GENERATE(false, true);
   PcaParams params;
   params.normalization = sample ? CovarianceNormalization::sample : CovarianceNormalization::population;
@@ -71,7 +74,10 @@ TEMPLATE_TEST_CASE("compute_pca over an IndexSpan equals PCA of the copied subse
   using Scalar = TestType;
   Rng rng(13);
   PointCloud<Scalar> c;
-  for (int i = 0; i < 100; ++i) c.push_back(Scalar(rng.normal()), Scalar(rng.normal()), Scalar(rng.normal()));
+  for (int i = 0; i < 100; ++i) {
+    const double z = rng.normal(), y = rng.normal(), x = rng.normal();  // (g++'s order)
+    c.push_back(Scalar(x), Scalar(y), Scalar(z));
+  }
   const std::vector<std::uint32_t> subset = {3, 17, 4, 99, 50, 51, 52, 8, 0};
   PointCloud<Scalar> copy;
   for (const auto i : subset) copy.push_back(c.x[i], c.y[i], c.z[i]);

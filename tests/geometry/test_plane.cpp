@@ -111,7 +111,7 @@ PointCloud<Scalar> stripe_with_outliers(Rng& rng, std::size_t n, double outlier_
     if (rng.uniform01() >= outlier_fraction) continue;
     is_outlier[i] = true;
     // Off the plane by 0.1–0.5 m on either side: obstructions fused with the cluster.
-    const double off = rng.uniform(0.1, 0.5) * (rng.uniform01() < 0.5 ? -1 : 1);
+    const double mag = rng.uniform(0.1, 0.5), off = mag * (rng.uniform01() < 0.5 ? -1 : 1);
     c.x[i] = Scalar(double(c.x[i]) + off * nrm.x() + rng.uniform(-0.1, 0.1));
     c.y[i] = Scalar(double(c.y[i]) + off * nrm.y() + rng.uniform(-0.1, 0.1));
     c.z[i] = Scalar(double(c.z[i]) + rng.uniform(-0.1, 0.1));
@@ -231,8 +231,11 @@ TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input
   SECTION("min_inliers not reached → too_few_inliers with the model still given") {
     Rng rng(5);
     PointCloud<Scalar> c;
-    for (int i = 0; i < 50; ++i)
-      c.push_back(Scalar(rng.uniform(-1, 1)), Scalar(rng.uniform(-1, 1)), Scalar(rng.uniform(-1, 1)));
+    for (int i = 0; i < 50; ++i) {
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double z = rng.uniform(-1, 1), y = rng.uniform(-1, 1), x = rng.uniform(-1, 1);
+      c.push_back(Scalar(x), Scalar(y), Scalar(z));
+    }
     params.ransac.min_inliers = 40;
     const auto r = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers);
     CHECK(r.status == RansacStatus::too_few_inliers);

@@ -27,10 +27,14 @@ PointCloud<Scalar> random_cloud(std::size_t n, std::uint64_t seed, bool with_spe
   Rng rng(seed);
   PointCloud<Scalar> c;
   c.has_intensity = c.has_ring = c.has_time = true;
-  for (std::size_t i = 0; i < n; ++i)
-    c.push_back(Scalar(rng.uniform(-80, 80)), Scalar(rng.uniform(-80, 80)), Scalar(rng.uniform(-3, 10)),
-                float(rng.uniform(0, 255)), std::uint16_t(rng.uniform_index(64)),
-                1.7e9 + rng.uniform(0, 0.1));
+  for (std::size_t i = 0; i < n; ++i) {
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const double t = 1.7e9 + rng.uniform(0, 0.1);
+    const auto ring = std::uint16_t(rng.uniform_index(64));
+    const auto intensity = float(rng.uniform(0, 255));
+    const double z = rng.uniform(-3, 10), y = rng.uniform(-80, 80), x = rng.uniform(-80, 80);
+    c.push_back(Scalar(x), Scalar(y), Scalar(z), intensity, ring, t);
+  }
   if (with_specials && n >= 8) {
     const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
     c.x[0] = c.y[0] = c.z[0] = nan;

@@ -19,8 +19,11 @@ struct World {
 World random_world(Rng& rng, int w, int h, double res) {
   World W;
   W.grid = OccupancyGrid(w, h, res, Pose2d(-0.7, 0.4, 0.3), CellState::free);
-  for (int i = 0; i < w * h / 25; ++i)
-    W.grid.set(int(rng.uniform_index(std::uint32_t(w))), int(rng.uniform_index(std::uint32_t(h))), CellState::occupied);
+  for (int i = 0; i < w * h / 25; ++i) {
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const int cy = int(rng.uniform_index(std::uint32_t(h))), cx = int(rng.uniform_index(std::uint32_t(w)));
+    W.grid.set(cx, cy, CellState::occupied);
+  }
   LikelihoodFieldParams p;
   p.sigma_hit_m = 2 * res;
   REQUIRE(W.field.build(W.grid, p).ok());
@@ -53,7 +56,10 @@ TEST_CASE("Branch and bound returns exactly the brute-force best lattice pose", 
   for (int trial = 0; trial < 6; ++trial) {
     World W = random_world(rng, 48, 40, 0.1);
     std::vector<Eigen::Vector2d> pts;
-    for (int k = 0; k < 25; ++k) pts.emplace_back(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5));
+    for (int k = 0; k < 25; ++k) {
+      const double y = rng.uniform(-1.5, 1.5), x = rng.uniform(-1.5, 1.5);  // (g++'s order)
+      pts.emplace_back(x, y);
+    }
     SearchRegion region;
     region.window = {5, 3, 40, 33};
     if (trial % 2 == 1) {
@@ -93,7 +99,10 @@ TEST_CASE("Branch and bound: several distinct optima, min_score, weights and emp
   Rng rng(4);
   World W = random_world(rng, 40, 40, 0.1);
   std::vector<Eigen::Vector2d> pts;
-  for (int k = 0; k < 20; ++k) pts.emplace_back(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+  for (int k = 0; k < 20; ++k) {
+    const double y = rng.uniform(-1.0, 1.0), x = rng.uniform(-1.0, 1.0);  // (g++'s order)
+    pts.emplace_back(x, y);
+  }
   BranchAndBoundMatcher matcher;
   BranchAndBoundResult one, many;
   SearchRegion region;

@@ -17,7 +17,11 @@ using namespace lidarloc;
 TEST_CASE("near_occupied: an occupied cell centre within the tolerance of the point's cell centre", "[reloc][grid]") {
   OccupancyGrid g(40, 30, 0.05, Pose2d(1.0, -2.0, 0.3), CellState::free);
   Rng rng(3);
-  for (int k = 0; k < 25; ++k) g.set(int(rng.uniform(0.0, 40.0)), int(rng.uniform(0.0, 30.0)), CellState::occupied);
+  for (int k = 0; k < 25; ++k) {
+    // (named draws: a call's argument order is unspecified; this is the order g++ used)
+    const int cy = int(rng.uniform(0.0, 30.0)), cx = int(rng.uniform(0.0, 40.0));
+    g.set(cx, cy, CellState::occupied);
+  }
   for (double tol : {0.0, 0.05, 0.1, 0.12, 0.3}) {
     int mismatches = 0;
     for (int iy = 0; iy < g.height(); ++iy)

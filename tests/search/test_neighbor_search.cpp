@@ -108,7 +108,10 @@ void check_backend(const std::vector<P3>& pts, const std::vector<std::uint32_t>*
   for (int t = 0; t < 150; ++t) {
     V q;
     if (t % 3 == 0 && !o.p.empty()) q = o.p[rng.uniform_index(std::uint32_t(o.p.size()))];  // a cloud point
-    else q = V(S(rng.uniform(-12, 12)), S(rng.uniform(-12, 12)), S(rng.uniform(-2, 2)));  // anywhere, also outside
+    else {  // anywhere, also outside (named draws: a call's argument order is unspecified; g++'s order)
+      const double z = rng.uniform(-2, 2), y = rng.uniform(-12, 12), x = rng.uniform(-12, 12);
+      q = V(S(x), S(y), S(z));
+    }
     for (S radius : {S(0), S(0.05), S(0.42), S(1.3), S(6)}) {
       b.radius_search(q, radius, got);
       std::sort(got.begin(), got.end());

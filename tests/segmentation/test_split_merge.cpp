@@ -30,7 +30,9 @@ PointCloudd polyline(const std::vector<Eigen::Vector2d>& v, double step, double 
     const int n = int(std::floor(d.norm() / step + 1e-9));
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector2d p = v[k] + d * (double(i) * step / d.norm());
-      c.push_back(p.x() + rng.normal(0, sigma), p.y() + rng.normal(0, sigma), z);
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double ny = rng.normal(0, sigma), nx = rng.normal(0, sigma);
+      c.push_back(p.x() + nx, p.y() + ny, z);
     }
   }
   const Eigen::Vector2d e = v.back();
@@ -199,7 +201,8 @@ TEMPLATE_TEST_CASE("SplitMerge equals a recursive reference IEPF on noisy random
     const int corners = 2 + int(rng.uniform_index(5));
     double heading = rng.uniform(-3, 3);
     for (int k = 0; k < corners; ++k) {
-      heading += rng.uniform(0.5, 2.0) * (rng.uniform01() < 0.5 ? 1 : -1);
+      const double turn = rng.uniform(0.5, 2.0);
+      heading += turn * (rng.uniform01() < 0.5 ? 1 : -1);
       const double len = rng.uniform(0.2, 2.0);
       v.push_back(v.back() + len * Eigen::Vector2d(std::cos(heading), std::sin(heading)));
     }

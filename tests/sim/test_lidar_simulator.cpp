@@ -303,12 +303,27 @@ TEST_CASE("Culled ray caster equals brute force over random scenes and poses", "
   std::size_t compared = 0, hits = 0;
   for (int trial = 0; trial < 12; ++trial) {
     Scene scene;
-    if (trial % 3 != 2) scene.add(Plane{V(gen.uniform(-0.1, 0.1), gen.uniform(-0.1, 0.1), 1.0), gen.uniform(-1.5, -0.5)}, {20.f});
-    auto rv = [&](double a) { return V(gen.uniform(-a, a), gen.uniform(-a, a), gen.uniform(-a, a)); };
+    // Named draws: a call's argument order is unspecified (g++ and clang++ would build other
+    // scenes from one seed); the order kept is the one g++ used (arguments right to left,
+    // braced lists left to right).
+    if (trial % 3 != 2) {
+      const double ny = gen.uniform(-0.1, 0.1), nx = gen.uniform(-0.1, 0.1), off = gen.uniform(-1.5, -0.5);
+      scene.add(Plane{V(nx, ny, 1.0), off}, {20.f});
+    }
+    auto rv = [&](double a) {
+      const double z = gen.uniform(-a, a), y = gen.uniform(-a, a), x = gen.uniform(-a, a);
+      return V(x, y, z);
+    };
     for (int k = 0; k < 6; ++k) {
-      scene.add(Box{rv(6.0), Eigen::AngleAxisd(gen.uniform(-3, 3), rv(1).normalized()).toRotationMatrix(),
-                    V(gen.uniform(0.1, 2), gen.uniform(0.1, 2), gen.uniform(0.1, 2))},
-                {float(gen.uniform(0, 100))});
+      {
+        const auto box_intensity = float(gen.uniform(0, 100));
+        const V box_center = rv(6.0);
+        const V box_axis = rv(1).normalized();
+        const double box_angle = gen.uniform(-3, 3);
+        const double hz = gen.uniform(0.1, 2), hy = gen.uniform(0.1, 2), hx = gen.uniform(0.1, 2);
+        scene.add(Box{box_center, Eigen::AngleAxisd(box_angle, box_axis).toRotationMatrix(), V(hx, hy, hz)},
+                  {box_intensity});
+      }
       Rectangle r;
       r.center = rv(6.0);
       r.axis_u = rv(1).normalized();
@@ -341,8 +356,9 @@ TEST_CASE("Culled ray caster equals brute force over random scenes and poses", "
     model.max_range_m = trial % 3 == 1 ? 7.0 : 100.0;
     model.min_range_m = 0.3;
     LidarSimulator sim(model);
-    const Rigid3d T = pose(gen.uniform(-1, 1), gen.uniform(-1, 1), gen.uniform(-0.3, 0.8), gen.uniform(-0.5, 0.5),
-                           gen.uniform(-0.5, 0.5), gen.uniform(-3, 3));
+    const double a6 = gen.uniform(-3, 3), a5 = gen.uniform(-0.5, 0.5), a4 = gen.uniform(-0.5, 0.5);
+    const double a3 = gen.uniform(-0.3, 0.8), a2 = gen.uniform(-1, 1), a1 = gen.uniform(-1, 1);
+    const Rigid3d T = pose(a1, a2, a3, a4, a5, a6);
     Rng rng(9);
     LidarFrame<double> f;
     const LidarSimResult res = sim.simulate_organized(scene, T, rng, f);
