@@ -39,8 +39,9 @@ Study run_grid(BeaconDetector& det, const std::vector<double>& ranges, const std
       const double far_stripe = std::hypot(r * std::cos(a), std::abs(r * std::sin(a)) + half_sep);
       if (max_stripe_range_m > 0 && far_stripe > max_stripe_range_m) continue;
       const Pose2d T(r * std::cos(a), r * std::sin(a), rng.uniform(-M_PI, M_PI));
-      const BeaconFrame f = bare_beacon_frame(T, rng, rng.uniform(-0.3, 0.3), rng.uniform(-0.035, 0.035),
-                                              rng.uniform(-0.035, 0.035));
+      // (named draws: a call's argument order is unspecified; this is the order g++ used)
+      const double pitch = rng.uniform(-0.035, 0.035), roll = rng.uniform(-0.035, 0.035), dz = rng.uniform(-0.3, 0.3);
+      const BeaconFrame f = bare_beacon_frame(T, rng, dz, roll, pitch);
       const BeaconDetection d = det.detect(f.frame.cloud.view());
       ++s.frames;
       if (!d.found()) continue;
