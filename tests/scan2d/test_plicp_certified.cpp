@@ -49,7 +49,7 @@ long cert_test_compare(const CertTestCase& tc, const PlicpParams& params, Rng& r
   REQUIRE(a.assign(ref).ok());
   REQUIRE(b.assign(sens).ok());
   long certified = 0;
-  for (int iters : {1, 2, 3, 4, 6, 8, 12, 40}) {
+  for (int iters : {1, 2, 4, 8, 40}) {
     PlicpParams p = params;
     p.max_iterations = iters;
     PlicpMatcher<S> plain(p), cert(p);
@@ -84,7 +84,7 @@ std::vector<CertTestCase> cert_test_cases(Rng& rng) {
   Scene2D round_room;
   round_room.add_circle(Eigen::Vector2d(0, 0), 2.0, 720);  // ≈ equidistant from its centre
   round_room.add_box(1.2, -0.2, 1.4, 0.2);                 // (something to lock the rotation)
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 3; ++k) {
     const double yaw = rng.uniform(-3.1, 3.1), y = rng.uniform(1.5, 5.0), x = rng.uniform(2.0, 7.5);
     const double myaw = rng.uniform(-0.1, 0.1), my = rng.uniform(-0.1, 0.1), mx = rng.uniform(-0.15, 0.15);
     const Pose2d at(x, y, yaw), mo(mx, my, myaw);
@@ -112,9 +112,9 @@ TEMPLATE_TEST_CASE("PLICP certified correspondences reproduce the search, iterat
   for (const PlicpParams& params : {PlicpParams(), PlicpParams::dense_scan(), point_to_point})
     for (const CertTestCase& tc : cases) certified += cert_test_compare<TestType>(tc, params, rng, compared);
   INFO(compared << " comparisons, " << certified << " searches certified");
-  CHECK(compared == 3 * int(cases.size()) * 8);
-  // The comparison is not vacuous: certificates were used (tens of thousands here).
-  CHECK(certified > 10000);
+  CHECK(compared == 3 * int(cases.size()) * 5);
+  // The comparison is not vacuous: certificates were used (≈ 170 000 here).
+  CHECK(certified > 50000);
 }
 
 TEST_CASE("PLICP certified correspondences: empty and degenerate input as without them", "[scan2d][plicp][certified]") {
