@@ -429,6 +429,10 @@ class PlicpMatcher {
   struct Window {  // one sensor point's search window (find_correspondences_jump_, pass 1)
     double rho = 0;
     long start_cell = 0, from = 0, to = 0;
+    long range = 0;     // half-width before the clamps (certificates: how far the window may move)
+    double seam = 0;    // π − |bearing − centre|: how far the bearing is from its wrap
+    double d2 = 0;      // fast certificate: d² to j1
+    int fast = 0;       // pass 1 certified it: 1 = no match, 2 = j1 (its window was not needed)
     bool usable = false;
   };
 
@@ -441,7 +445,10 @@ class PlicpMatcher {
   struct Cert {
     double ax = 0, ay = 0;
     double move2 = 0;  // the squared distance from a below which the certificate holds
+    double fast2 = -1; // …and below which the window provably stays inside [from, to] and the
+                       // search's start at j1v (pass 1 then certifies without the window)
     long from = 0, to = -1;
+    long j1v = 0;      // j1's virtual index at the anchor (the search's start while fast2 holds)
     int j1 = -1;       // −1: the search found no point within max_d
     bool ok = false;
   };
@@ -677,9 +684,33 @@ class PlicpMatcher {
     // pipeline; inside the search loop below (whose branches mispredict) they stalled it. Same
     // arithmetic as before, so the same windows.
     const double centre = a0 + inc * double(n - 1) / 2.0;
+    const double max_d2_pass1 = params_.max_correspondence_dist_m * params_.max_correspondence_dist_m;
     for (std::size_t k = 0; k < sens_idx_.size(); ++k) {
       const Eigen::Vector2d& p = pw_[k];
       Window& w = window_[k];
+      if constexpr (cert) {
+        // A certificate whose radius also keeps the window inside the certified bins and the
+        // search's start at j1 (Cert::fast2) needs no window: decided here, before its arithmetic.
+        w.fast = 0;
+        const Cert& ce = cert_[k];
+        if (ce.ok) {
+          const double dx = p.x() - ce.ax, dy = p.y() - ce.ay;
+          if (dx * dx + dy * dy < ce.fast2) {
+            if (ce.j1 < 0) {
+              w.fast = 1;
+              continue;
+            }
+            if (prev_j1_[k] == ce.j1) {
+              const double d2 = dist2_(p, ref.point(std::size_t(ce.j1)));
+              if (d2 < max_d2_pass1) {
+                w.fast = 2;
+                w.d2 = d2;
+                continue;
+              }
+            }
+          }
+        }
+      }
       const double rho = p.norm();
       w.rho = rho;
       w.usable = rho > 0;
@@ -688,13 +719,16 @@ class PlicpMatcher {
       // the start bin and the window depend on it, so a fast atan2 (error < 1e-5 rad) is enough:
       // the stopping bound below is exact geometry.
       double phi = detail::fast_atan2(p.y(), p.x());
-      phi = centre + wrap_angle(phi - centre);
+      const double off = wrap_angle(phi - centre);
+      phi = centre + off;
+      w.seam = pi_v<double> - std::abs(off);
       const long start_cell = detail::round_to_long((phi - a0) * inv_inc);
       w.start_cell = start_cell;
       // csm's possible_interval: the bins reachable within the maximum corrections
       // (atan(x) <= x keeps the window conservative without a transcendental call).
       const double delta = max_ang + std::min(0.5 * pi_v<double>, params_.max_linear_correction_m / rho);
       long range = detail::ceil_to_long(delta * inv_inc) + 1;
+      w.range = range;
       if constexpr (circ) {
         range = std::min(range, n / 2);
         w.from = start_cell - range;
@@ -727,6 +761,26 @@ class PlicpMatcher {
       Corr& c = corr_[k];
       c.valid = false;
       const Window& w = window_[k];
+      if constexpr (cert) {
+        if (w.fast == 1) {
+          ++search_stats_.certified;
+          continue;
+        }
+        if (w.fast == 2) {
+          // (pass 1's certificate: the search would start at j1's virtual index and return it)
+          ++search_stats_.certified;
+          const Cert& ce = cert_[k];
+          int j2 = -1;
+          if (!pick_j2_(ref, pw_[k], ce.j1, j2)) continue;  // (never: it depends on j1 only)
+          last_best = ce.j1v;
+          have_last = true;
+          c.j1 = ce.j1;
+          c.j2 = j2;
+          c.dist2 = w.d2;
+          c.valid = true;
+          continue;
+        }
+      }
       if (!w.usable) continue;
       const Eigen::Vector2d& p = pw_[k];
       const double rho = w.rho;
@@ -896,6 +950,7 @@ class PlicpMatcher {
         ce.move2 = move2_(std::min(std::sqrt(sec2), lb), max_d, rho, cert_rel, false);
         ce.from = cover_from;
         ce.to = cover_to;
+        ce.fast2 = fast2_<circ>(w, cover_from, cover_to, 0, false, n, inv_inc, ce.move2);
         ce.j1 = -1;
         ce.ok = true;
         continue;
@@ -920,7 +975,9 @@ class PlicpMatcher {
         ce.move2 = move2_(std::min(std::sqrt(sec2), lb), std::sqrt(best), rho, cert_rel, true);
         ce.from = cover_from;
         ce.to = cover_to;
-        ce.j1 = long(j1r);
+        ce.fast2 = fast2_<circ>(w, cover_from, cover_to, j1, true, n, inv_inc, ce.move2);
+        ce.j1v = j1;
+        ce.j1 = j1r;
         ce.ok = true;
       }
     }
@@ -947,6 +1004,47 @@ class PlicpMatcher {
     const double dot = double(u.x()) * p.x() + double(u.y()) * p.y();
     const double cross = up ? double(u.y()) * p.x() - double(u.x()) * p.y() : double(u.x()) * p.y() - double(u.y()) * p.x();
     return dot < 0 ? rho : cross;
+  }
+
+  // Pass 1's certificate radius (Cert::fast2): δ small enough that, without computing the new
+  // window, it provably lies inside the certified bins [cover_from, cover_to] and (found) still
+  // holds j1v, and (circular) the warm start still maps j1 to j1v. From the anchor's window w:
+  // the bearing moves by ≤ asin(δ/ρ) ≤ (π/2)·δ/ρ (+ 2e-5 for the fast atan2 at both ends;
+  // the wrap at centre ± π is excluded by w.seam), so the start bin by ≤ that / inc + 1; the
+  // half-width ceil((max_ang + min(π/2, lin/ρ)) / inc) + 1 by ≤ lin·δ / (ρ(ρ − δ)) / inc + 1
+  // ≤ 2·lin·δ/ρ² / inc + 1 for δ ≤ ρ/2. One more bin for safety. −1: none.
+  template <bool circ>
+  double fast2_(const Window& w, long cover_from, long cover_to, long j1v, bool found, long n, double inv_inc,
+                double move2) const {
+    if (!(move2 > 0)) return -1.0;
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    const long sc = w.start_cell, R = w.range;
+    // Bins between the unclamped window and the certified bins on each side; a walk that ended
+    // at the window's end leaves none, unless that end is the scan's (a clamped linear window).
+    auto slack = [&](bool lo) -> double {
+      if (lo) {
+        if (cover_from != w.from) return double((sc - R) - cover_from);
+        return (!circ && sc - R <= 0) ? inf : 0.0;
+      }
+      if (cover_to != w.to) return double(cover_to - (sc + R));
+      return (!circ && sc + R >= n - 1) ? inf : 0.0;
+    };
+    double bins = std::min(slack(true), slack(false));
+    if (found) bins = std::min(bins, double(std::min(j1v - w.from, w.to - j1v)));
+    const double rho = w.rho, lin = params_.max_linear_correction_m;
+    const double half_pi = 0.5 * pi_v<double>;
+    const double per_m = (half_pi / rho + 2.0 * lin / (rho * rho)) * inv_inc;  // bins per metre
+    const double fixed = 3.0 + 2e-5 * inv_inc;
+    double d = std::isinf(bins) ? inf : (bins - fixed) / per_m;
+    d = std::min(d, 0.5 * rho);
+    d = std::min(d, (w.seam - 2e-5 - 1e-6) * rho / half_pi);
+    if (circ && found) {
+      // |start bin − j1v| < n/2: the warm start's turn (round((sc − j1) / n)) is unchanged.
+      const double room = double(n / 2 - 1 - std::abs(sc - j1v)) - 1.0 - 2e-5 * inv_inc;
+      d = std::min(d, room / inv_inc * rho / half_pi);
+    }
+    if (!(d > 0)) return -1.0;
+    return std::min(move2, d * d * (1 - 1e-9));
   }
 
   // The certificate's radius: the point may move δ with d1 + 2δ < B (found a j1 at d1) or
