@@ -8,6 +8,7 @@
 #include "lidarloc/geometry/symmetric_eigen.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"
+#include "plicp_test_beams.hpp"
 
 using namespace lidarloc;
 
@@ -30,7 +31,8 @@ TEST_CASE("Constrained solver recovers an exact transform (point-to-point and po
   const Pose2d truth(0.3, -0.2, 0.4);
   detail::ConstrainedSolver4 pp, pl;
   for (int k = 0; k < 30; ++k) {
-    const Eigen::Vector2d p(rng.uniform(-5, 5), rng.uniform(-5, 5));
+    const double py = rng.uniform(-5, 5), px = rng.uniform(-5, 5);  // (g++'s former argument order)
+    const Eigen::Vector2d p(px, py);
     const Eigen::Vector2d q = truth * p;
     pp.add_row({1, 0, p.x(), -p.y()}, q.x(), 1.0);
     pp.add_row({0, 1, p.y(), p.x()}, q.y(), 1.0);
@@ -120,8 +122,8 @@ TEST_CASE("Jump-table search finds the brute-force correspondences", "[scan2d][p
   Rng rng(11);
   int agree = 0, total = 0;
   for (int trial = 0; trial < 10; ++trial) {
-    const Pose2d a(rng.uniform(2, 6), rng.uniform(1.5, 4.5), rng.uniform(-3, 3));
-    const Pose2d mo(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+    const Pose2d a = test::plicp_test_pose(rng, 2, 6, 1.5, 4.5, -3, 3);
+    const Pose2d mo = test::plicp_test_pose(rng, -0.2, 0.2, -0.2, 0.2, -0.2, 0.2);
     const bool full = trial % 2 == 1;
     const LaserScan ref = simulate_scan(room, a, beams(360, full ? 360.0 : 180.0, 0.005), &rng);
     const LaserScan sens = simulate_scan(room, a * mo, beams(360, full ? 360.0 : 180.0, 0.005), &rng);

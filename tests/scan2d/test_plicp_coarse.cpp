@@ -26,8 +26,8 @@ TEMPLATE_TEST_CASE("PLICP coarse to fine: same accuracy, fewer full-resolution i
     int it_off = 0, it_on = 0, coarse_on = 0;
     const int pairs = 6;
     for (int k = 0; k < pairs; ++k) {
-      const Pose2d a(rng.uniform(2.0, 7.5), rng.uniform(1.5, 5.0), rng.uniform(-3.1, 3.1));
-      const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+      const Pose2d a = test::plicp_test_pose(rng, 2.0, 7.5, 1.5, 5.0, -3.1, 3.1);
+      const Pose2d mo = test::plicp_test_pose(rng, -0.15, 0.15, -0.1, 0.1, -0.1, 0.1);
       const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(n, 0.01), &rng);
       const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(n, 0.01), &rng);
       const auto r0 = m_off.match(ref, sens, Pose2<TestType>());

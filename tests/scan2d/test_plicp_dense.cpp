@@ -174,8 +174,8 @@ TEST_CASE("PLICP normal_points: fitted lines reduce the error of dense noisy sca
   int it2 = 0, it9 = 0;
   const int pairs = 4;
   for (int k = 0; k < pairs; ++k) {
-    const Pose2d a(rng.uniform(3.0, 6.0), rng.uniform(2.5, 4.5), rng.uniform(-3.1, 3.1));
-    const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    const Pose2d a = test::plicp_test_pose(rng, 3.0, 6.0, 2.5, 4.5, -3.1, 3.1);
+    const Pose2d mo = test::plicp_test_pose(rng, -0.15, 0.15, -0.1, 0.1, -0.1, 0.1);
     const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081, 0.02), &rng);
     const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081, 0.02), &rng);
     const auto x2 = m2.match(ref, sens, Pose2d()), x9 = m9.match(ref, sens, Pose2d());
@@ -214,8 +214,8 @@ TEST_CASE("PLICP min_relative_error_decrease stops the wandering tail", "[scan2d
   int it_off = 0, it_on = 0;
   double e_off = 0, e_on = 0;
   for (int k = 0; k < 3; ++k) {
-    const Pose2d a(rng.uniform(3.0, 6.0), rng.uniform(2.5, 4.5), rng.uniform(-3.1, 3.1));
-    const Pose2d mo(rng.uniform(-0.15, 0.15), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1));
+    const Pose2d a = test::plicp_test_pose(rng, 3.0, 6.0, 2.5, 4.5, -3.1, 3.1);
+    const Pose2d mo = test::plicp_test_pose(rng, -0.15, 0.15, -0.1, 0.1, -0.1, 0.1);
     const LaserScan ref = simulate_scan(room, a, test::plicp_test_beams(1081, 0.01), &rng);
     const LaserScan sens = simulate_scan(room, a * mo, test::plicp_test_beams(1081, 0.01), &rng);
     const auto r0 = m_off.match(ref, sens, Pose2d()), r1 = m_on.match(ref, sens, Pose2d());

@@ -11,6 +11,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"
+#include "plicp_test_beams.hpp"
 
 using namespace lidarloc;
 
@@ -79,8 +80,10 @@ TEST_CASE("Near-sensor scans: the search with range skips finds the brute-force 
   Rng rng(2026);
   int agree = 0, total = 0, near = 0;
   for (int trial = 0; trial < 6; ++trial) {
-    const Pose2d a(rng.uniform(6.6, 7.1), 1.5 + rng.uniform(0.02, 0.2), rng.uniform(-3.1, 3.1));
-    const Pose2d mo(rng.uniform(-0.05, 0.05), rng.uniform(-0.01, 0.01), rng.uniform(-0.05, 0.05));
+    // (named draws in g++'s former argument order: yaw, y, x)
+    const double yaw = rng.uniform(-3.1, 3.1), wall_gap = rng.uniform(0.02, 0.2), x = rng.uniform(6.6, 7.1);
+    const Pose2d a(x, 1.5 + wall_gap, yaw);
+    const Pose2d mo = test::plicp_test_pose(rng, -0.05, 0.05, -0.01, 0.01, -0.05, 0.05);
     const LaserScan ref = simulate_scan(room, a, range_skip_test_beams(1081, 270.0, 0.01), &rng);
     const LaserScan sens = simulate_scan(room, a * mo, range_skip_test_beams(1081, 270.0, 0.01), &rng);
     PlicpParams p;

@@ -62,7 +62,10 @@ TEST_CASE("ScanOdometry (keyframe-to-scan) and cloud_to_scan allocate nothing af
   CHECK(n == 0);
 
   std::vector<Eigen::Vector3f> pts;
-  for (int k = 0; k < 1000; ++k) pts.emplace_back(float(rng.uniform(-5, 5)), float(rng.uniform(-5, 5)), float(rng.uniform(-1, 1)));
+  for (int k = 0; k < 1000; ++k) {
+    const double z = rng.uniform(-1, 1), y = rng.uniform(-5, 5), x = rng.uniform(-5, 5);  // (g++'s former order)
+    pts.emplace_back(float(x), float(y), float(z));
+  }
   struct P {
     float x, y, z;
   };
