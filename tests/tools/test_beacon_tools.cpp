@@ -10,7 +10,6 @@
 #include "support/run_tool.hpp"
 #include "support/temp_dir.hpp"
 
-using lidarloc::test::check_contract;
 using lidarloc::test::run_tool;
 
 namespace {
@@ -44,9 +43,7 @@ TEST_CASE("simulate_beacon writes frames and truth; beacon_locate follows its co
     std::ofstream f(out);
     f << r.out;
   }
-  const int rc = check_contract("beacon_locate", out);
-  if (rc == -1) WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");
-  else CHECK(rc == 0);
+  LIDARLOC_CHECK_CONTRACT("beacon_locate", out);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 

@@ -54,9 +54,7 @@ TEST_CASE("scan_match on a 2-minute Intel excerpt: contract and relation error b
   }
   CHECK(lines == 610);
   CHECK(t0 == Approx(976052857.337530).epsilon(1e-15));
-  const int contract = check_contract("scan_match", out);
-  if (contract == -1) WARN("python3 or check_contract.py absent: contract not checked");
-  else CHECK(contract == 0);
+  LIDARLOC_CHECK_CONTRACT("scan_match", out);
 
   const ToolRun e = run_tool("slam_eval", "--relations '" + relations + "' --trajectory '" + out + "'");
   REQUIRE(e.exit_code == 0);
