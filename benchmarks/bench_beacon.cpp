@@ -7,6 +7,8 @@
 // simulator quantises intensities to integers), so their counters equal the float rows'.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <thread>
 #include <vector>
 
@@ -31,7 +33,10 @@ std::vector<Vlp16Frame> to_u8(const std::vector<TruthFrame>& frames) {
   std::vector<Vlp16Frame> out(frames.size());
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const Status s = out[k].assign(frames[k].cloud.view());
-    if (!s.ok()) out[k].clear();  // never for simulated frames; an empty frame would show in `points`
+    if (!s.ok()) {  // (simulated intensities are integers: a failure here is a broken benchmark)
+      std::fprintf(stderr, "bench_beacon: frame %zu has no uint8 layout: %s\n", k, s.message().c_str());
+      std::abort();
+    }
   }
   return out;
 }

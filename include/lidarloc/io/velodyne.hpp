@@ -563,29 +563,6 @@ struct Vlp16AddResult {
   bool scan_completed = false;   ///< true: `scan_out` now holds a finished rotation (see last_scan())
 };
 
-namespace detail {
-/// The two frame layouts a rotation can be assembled into: the general PointCloud<float>
-/// (intensity as float) and Vlp16Frame (the packet's reflectivity byte as is).
-inline void vlp16_prepare_frame(PointCloud<float>& c) { c.has_intensity = c.has_ring = c.has_time = true; }
-inline void vlp16_prepare_frame(Vlp16Frame& c) { c.has_ring = c.has_time = true; }
-inline void vlp16_append_point(PointCloud<float>& c, const Vlp16Point& p, double t) {
-  c.x.push_back(p.x);
-  c.y.push_back(p.y);
-  c.z.push_back(p.z);
-  c.intensity.push_back(float(p.intensity));
-  c.ring.push_back(p.ring);
-  c.time.push_back(t);
-}
-inline void vlp16_append_point(Vlp16Frame& c, const Vlp16Point& p, double t) {
-  c.x.push_back(p.x);
-  c.y.push_back(p.y);
-  c.z.push_back(p.z);
-  c.intensity.push_back(p.intensity);
-  c.ring.push_back(p.ring);
-  c.time.push_back(t);
-}
-}  // namespace detail
-
 /// Accumulates packets into rotations, writing x y z intensity ring time (time in s since the
 /// rotation's first packet timestamp) into a caller-reused frame: `Vlp16ScanAssembler` writes a
 /// PointCloud<float> (intensity converted to float), `Vlp16FrameAssembler` a Vlp16Frame (the
@@ -682,7 +659,8 @@ class BasicVlp16ScanAssembler {
     return a;
   }
   void prepare(Frame& c) const {
-    detail::vlp16_prepare_frame(c);
+    if constexpr (std::is_same_v<Frame, PointCloud<float>>) c.has_intensity = true;  // (a Vlp16Frame always has it)
+    c.has_ring = c.has_time = true;
     if (params_.reserve_points) c.reserve(params_.reserve_points);
   }
   /// Counts a packet into a rotation; its first packet's timestamp is the rotation's time origin.
@@ -693,7 +671,8 @@ class BasicVlp16ScanAssembler {
     if (end > info.duration_s) info.duration_s = end;
   }
   static void append(Frame& c, const Vlp16ScanInfo& info, std::uint32_t ts, const Vlp16Point& p) {
-    detail::vlp16_append_point(c, p, vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
+    // Both layouts' push_back (PointCloud's takes the intensity as float, Vlp16Frame's as the byte).
+    c.push_back(p.x, p.y, p.z, p.intensity, p.ring, vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
   }
   /// Hands the current rotation out (if it has points) and promotes the points after the cut to
   /// the new current rotation. Returns whether a rotation was handed out.
