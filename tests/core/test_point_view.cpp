@@ -154,3 +154,28 @@ TEST_CASE("PointCloud owns SoA data and gives views", "[core][point_cloud]") {
   c.clear();
   CHECK(c.view().empty());
 }
+
+TEST_CASE("PointCloud with a one-byte intensity column views it as uint8", "[core][point_cloud]") {
+  PointCloud<float, std::uint8_t> c;
+  CHECK(c.view().empty());
+  c.push_back(1, 2, 3, 7);  // intensity unused: not stored
+  CHECK(c.intensity.empty());
+  CHECK(!c.view().has_intensity());
+  c.clear();
+  c.has_intensity = c.has_ring = true;
+  c.push_back(1, 2, 3, 255, 4);
+  c.push_back(4, 5, 6, 101, 9);
+  const PointView v = c.view();
+  REQUIRE(v.size() == 2);
+  REQUIRE(v.has_intensity());
+  CHECK(v.intensity.type == DataType::uint8);
+  CHECK(v.intensity_at(0) == 255.f);
+  CHECK(v.intensity_at(1) == 101.f);
+  CHECK(v.ring_at(1) == 9);
+  PointCloudf f;  // (copy_to_cloud widens the byte to float)
+  copy_to_cloud(v, f);
+  CHECK(f.intensity == std::vector<float>{255.f, 101.f});
+  c.resize(3);
+  CHECK(c.intensity.size() == 3);
+  CHECK(c.intensity[2] == 0);
+}

@@ -4,6 +4,11 @@
 /// field), used for library outputs (filtered clouds, voxel centroids, simulated frames, parsed
 /// files). `view()` gives the PointView every algorithm takes.
 ///
+/// `Intensity` is the intensity column's element type: float (the default; any sensor, any
+/// scale) or std::uint8_t (a sensor's one-byte reflectivity, as a VLP-16 sends it: a quarter of
+/// the bytes to stream; io/vlp16_frame.hpp). The view's intensity field carries that type, and
+/// the algorithms read either through PointView.
+///
 /// Optional fields exist when their flag is set; their vectors then have size() elements.
 /// An organised cloud (from a PCD with height > 1) keeps width × height with NaN points in place.
 /// Heap: grows like std::vector; clear() keeps the capacity, so a reused cloud stops allocating
@@ -11,17 +16,22 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "lidarloc/core/point_view.hpp"
 
 namespace lidarloc {
 
-template <typename Scalar = float>
+template <typename Scalar = float, typename Intensity = float>
 class PointCloud {
+  static_assert(std::is_same_v<Intensity, float> || std::is_same_v<Intensity, std::uint8_t>,
+                "lidarloc: PointCloud intensities are float or std::uint8_t");
+
  public:
+  using IntensityType = Intensity;
   std::vector<Scalar> x, y, z;
-  std::vector<float> intensity;       ///< used when has_intensity
+  std::vector<Intensity> intensity;   ///< used when has_intensity
   std::vector<std::uint16_t> ring;    ///< used when has_ring
   std::vector<double> time;           ///< s; used when has_time
   bool has_intensity = false;
@@ -56,7 +66,8 @@ class PointCloud {
   }
 
   /// Appends a point; optional fields in use get the given (or default) values.
-  void push_back(Scalar px, Scalar py, Scalar pz, float pi = 0.f, std::uint16_t pring = 0, double pt = 0.0) {
+  void push_back(Scalar px, Scalar py, Scalar pz, Intensity pi = Intensity(0), std::uint16_t pring = 0,
+                 double pt = 0.0) {
     x.push_back(px); y.push_back(py); z.push_back(pz);
     if (has_intensity) intensity.push_back(pi);
     if (has_ring) ring.push_back(pring);
@@ -68,7 +79,7 @@ class PointCloud {
   /// A view over this cloud; invalidated by anything that reallocates the vectors.
   PointView view() const {
     PointView v = view_of_arrays(size(), x.data(), y.data(), z.data(),
-                                 has_intensity ? intensity.data() : static_cast<const float*>(nullptr));
+                                 has_intensity ? intensity.data() : static_cast<const Intensity*>(nullptr));
     if (!v.empty() && has_ring) v.ring = field_of_array(ring.data());
     if (!v.empty() && has_time) v.time = field_of_array(time.data());
     return v;

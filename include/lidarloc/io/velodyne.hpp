@@ -659,8 +659,7 @@ class BasicVlp16ScanAssembler {
     return a;
   }
   void prepare(Frame& c) const {
-    if constexpr (std::is_same_v<Frame, PointCloud<float>>) c.has_intensity = true;  // (a Vlp16Frame always has it)
-    c.has_ring = c.has_time = true;
+    c.has_intensity = c.has_ring = c.has_time = true;
     if (params_.reserve_points) c.reserve(params_.reserve_points);
   }
   /// Counts a packet into a rotation; its first packet's timestamp is the rotation's time origin.
@@ -671,7 +670,7 @@ class BasicVlp16ScanAssembler {
     if (end > info.duration_s) info.duration_s = end;
   }
   static void append(Frame& c, const Vlp16ScanInfo& info, std::uint32_t ts, const Vlp16Point& p) {
-    // Both layouts' push_back (PointCloud's takes the intensity as float, Vlp16Frame's as the byte).
+    // PointCloud<float>'s push_back takes the intensity as float, Vlp16Frame's as the byte.
     c.push_back(p.x, p.y, p.z, p.intensity, p.ring, vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
   }
   /// Hands the current rotation out (if it has points) and promotes the points after the cut to

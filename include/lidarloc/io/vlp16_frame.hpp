@@ -10,71 +10,26 @@
 /// BeaconDetector::detect(frame.view()). Any sensor with a one-byte reflectivity fits (the
 /// benchmarks convert 128-beam frames too); PointCloud<float> remains the general container.
 ///
-/// Fields: ring and time exist when their flag is set (the assembler sets both); the vectors of
-/// the fields in use have size() elements. Unorganised (no width × height): missing returns are
-/// simply absent, as in a decoded packet stream. Heap: grows like std::vector; clear() keeps the
-/// capacity, so a reused frame stops allocating once it has seen its largest rotation. Not
-/// thread-safe for writes.
+/// The container is PointCloud<float, std::uint8_t> (core/point_cloud.hpp: the same members,
+/// growth and view as every cloud) with the intensity always in use; ring and time exist when
+/// their flag is set (the assembler sets both). Unorganised (width 0): missing returns are simply
+/// absent, as in a decoded packet stream. clear() keeps the capacity, so a reused frame stops
+/// allocating once it has seen its largest rotation. Not thread-safe for writes.
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
-#include <vector>
 
+#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 
 namespace lidarloc {
 
-class Vlp16Frame {
+class Vlp16Frame : public PointCloud<float, std::uint8_t> {
  public:
-  std::vector<float> x, y, z;             ///< m, sensor frame (REP-103)
-  std::vector<std::uint8_t> intensity;    ///< calibrated reflectivity, always present
-  std::vector<std::uint16_t> ring;        ///< used when has_ring
-  std::vector<double> time;               ///< s; used when has_time
-  bool has_ring = false;
-  bool has_time = false;
-
-  std::size_t size() const { return x.size(); }
-  bool empty() const { return x.empty(); }
-
-  void clear() {
-    x.clear(); y.clear(); z.clear();
-    intensity.clear(); ring.clear(); time.clear();
-  }
-
-  void reserve(std::size_t n) {
-    x.reserve(n); y.reserve(n); z.reserve(n);
-    intensity.reserve(n);
-    if (has_ring) ring.reserve(n);
-    if (has_time) time.reserve(n);
-  }
-
-  /// Resizes every field in use (new points are zero).
-  void resize(std::size_t n) {
-    x.resize(n); y.resize(n); z.resize(n);
-    intensity.resize(n);
-    ring.resize(has_ring ? n : 0);
-    time.resize(has_time ? n : 0);
-  }
-
-  /// Appends a point; ring and time are stored when their flags are set.
-  void push_back(float px, float py, float pz, std::uint8_t reflectivity, std::uint16_t pring = 0,
-                 double pt = 0.0) {
-    x.push_back(px); y.push_back(py); z.push_back(pz);
-    intensity.push_back(reflectivity);
-    if (has_ring) ring.push_back(pring);
-    if (has_time) time.push_back(pt);
-  }
-
-  /// A view over this frame (intensity: uint8); invalidated by anything that reallocates.
-  PointView view() const {
-    PointView v = view_of_arrays(size(), x.data(), y.data(), z.data(), intensity.data());
-    if (!v.empty() && has_ring) v.ring = field_of_array(ring.data());
-    if (!v.empty() && has_time) v.time = field_of_array(time.data());
-    return v;
-  }
+  Vlp16Frame() { has_intensity = true; }  // the reflectivity byte is the point of this layout
 
   /// Copies a view into this frame (cleared first, capacity kept), for frames that were built as
   /// float clouds (PCD files, the simulator). Lossless only where the view's intensities are
@@ -84,6 +39,7 @@ class Vlp16Frame {
   /// the message of a failure.
   Status assign(const PointView& v) {
     clear();
+    has_intensity = true;
     has_ring = v.has_ring();
     has_time = v.has_time();
     if (v.empty()) return {};
