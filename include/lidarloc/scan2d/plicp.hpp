@@ -523,6 +523,9 @@ class PlicpMatcher {
     weights_.resize(m);
     best_per_ref_.resize(ref.size());
     cov_cols_.resize(ref.size());
+    cov_unit_.resize(ref.size());
+    cov_unit_stamp_.resize(ref.size(), 0u);
+    cov_col_stamp_.resize(ref.size(), 0u);
     hashes_.resize(std::size_t(params_.max_iterations));
   }
 
@@ -564,7 +567,9 @@ class PlicpMatcher {
   // from j1 to its nearer neighbour + 2 cm (a depth jump: the points beyond lie on another
   // surface). The set is consecutive valid bins: `lo` (the lowest reached) and the count give it
   // back by walking next_valid_up (the covariance does). Squared distances: one square root.
-  int fit_bins_(const PolarScan<Scalar>& ref, int j1, long& lo) const {
+  // The points gathered are left in fit_x_/fit_y_ in ascending bin order (from lo), so line_fit_
+  // sums them without walking the bins a second time.
+  int fit_bins_(const PolarScan<Scalar>& ref, int j1, long& lo) {
     using V2 = Eigen::Vector2d;
     const auto q = [&](long j) -> V2 { return ref.point(std::size_t(j)).template cast<double>(); };
     lo = j1;
@@ -578,6 +583,9 @@ class PlicpMatcher {
     const double max_step2 = max_step * max_step;
     const int half = (params_.normal_points - 1) / 2;
     int cnt = 1;
+    fit_x_[kFitMid] = q1.x();
+    fit_y_[kFitMid] = q1.y();
+    int n_up = 0, n_dn = 0;
     for (int side = 0; side < 2; ++side) {
       long prev = j1;
       V2 qp = q1;
@@ -590,9 +598,13 @@ class PlicpMatcher {
         ++cnt;
         prev = nxt;
         qp = qn;
+        const int slot = side == 0 ? kFitMid + ++n_up : kFitMid - ++n_dn;
+        fit_x_[slot] = qn.x();
+        fit_y_[slot] = qn.y();
         if (side == 1) lo = nxt;
       }
     }
+    fit_first_ = kFitMid - n_dn;
     return cnt;
   }
 
@@ -609,15 +621,13 @@ class PlicpMatcher {
     // Sums about j1 (not the origin): the scatter matrix then loses no digits to the ranges.
     const double ox = double(ref.point(std::size_t(j1)).x()), oy = double(ref.point(std::size_t(j1)).y());
     double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-    long j = lo;
-    for (int a = 0; a < cnt; ++a) {
-      const double dx = double(ref.point(std::size_t(j)).x()) - ox, dy = double(ref.point(std::size_t(j)).y()) - oy;
+    for (int a = 0; a < cnt; ++a) {  // (from lo up, the order of the bins: the same sums)
+      const double dx = fit_x_[fit_first_ + a] - ox, dy = fit_y_[fit_first_ + a] - oy;
       sx += dx;
       sy += dy;
       sxx += dx * dx;
       sxy += dx * dy;
       syy += dy * dy;
-      j = ref.next_valid_up(std::size_t(j));
     }
     const double inv_n = 1.0 / cnt;
     const double mx = sx * inv_n, my = sy * inv_n;
@@ -1270,6 +1280,14 @@ class PlicpMatcher {
     return h;
   }
 
+  // D += u vᵀ inline, with Eigen's outer-product arithmetic (D(i, j) += v_j · u_i, u evaluated
+  // once), so the same bits; GCC at -O2 called Eigen's product kernel out of line per update.
+  static void add_outer_(Eigen::Matrix3d& D, const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
+    D.col(0) += v(0) * u;
+    D.col(1) += v(1) * u;
+    D.col(2) += v(2) * u;
+  }
+
   // Censi 2007: cov(x) ≈ (∂²J/∂x²)⁻¹ (∂²J/∂z∂x) Σ_z (∂²J/∂z∂x)ᵀ (∂²J/∂x²)⁻¹, z = the ranges of both
   // scans, Σ_z = σ² I. Derivatives in closed form for J = Σ w d_k², d_k the point-to-line (or
   // point-to-point) residual; a reference range used by several correspondences gets one column.
@@ -1283,8 +1301,32 @@ class PlicpMatcher {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Matrix3d G = Eigen::Matrix3d::Zero();  // Σ_z g_z g_zᵀ
     const bool fitted_lines = params_.metric == IcpMetric::point_to_line && params_.normal_points > 2;
+    // Per match: each reference bin's unit bearing q/|q| (the same expression as before, so the
+    // same bits) computed once — a fitted line's bins recurred in up to k correspondences, each
+    // paying a square root and two divisions — and, with fitted lines, the columns touched
+    // (the others are zero: they added +0 to every entry of G, which is never −0, so skipping
+    // them leaves G's bits as they were).
+    if (++cov_stamp_ == 0) {  // (after 2³² matches) stamps from before would look current
+      std::fill(cov_unit_stamp_.begin(), cov_unit_stamp_.end(), 0u);
+      std::fill(cov_col_stamp_.begin(), cov_col_stamp_.end(), 0u);
+      cov_stamp_ = 1;
+    }
+    auto unit = [&](std::size_t j) -> const Eigen::Vector2d& {
+      if (cov_unit_stamp_[j] != cov_stamp_) {
+        const Eigen::Vector2d q = ref.point(j).template cast<double>();
+        cov_unit_[j] = q / q.norm();
+        cov_unit_stamp_[j] = cov_stamp_;
+      }
+      return cov_unit_[j];
+    };
+    auto column = [&](std::size_t j) -> V3& {
+      if (fitted_lines && cov_col_stamp_[j] != cov_stamp_) {
+        cov_cols_[j].setZero();
+        cov_col_stamp_[j] = cov_stamp_;
+      }
+      return cov_cols_[j];
+    };
     if (fitted_lines) {
-      for (std::size_t j = 0; j < ref.size(); ++j) cov_cols_[j].setZero();
     } else {
       for (std::size_t k = 0; k < corr_.size(); ++k) {
         const Corr& cr = corr_[k];
@@ -1302,7 +1344,7 @@ class PlicpMatcher {
       const Eigen::Vector2d p = sens.point(bi).template cast<double>();
       const Eigen::Vector2d vi = p / double(sens.range(bi));
       const Eigen::Vector2d q1 = ref.point(std::size_t(cr.j1)).template cast<double>();
-      const Eigen::Vector2d v1 = q1 / q1.norm();
+      const Eigen::Vector2d& v1 = unit(std::size_t(cr.j1));
       const Eigen::Vector2d Rp = rot(p), Rdp = rot_d(p);
       if (cr.fitted) {
         // k-point line n·x = nq: the same H and sensor-range terms with d = n·(Rp + t) − nq. A
@@ -1311,20 +1353,19 @@ class PlicpMatcher {
         const Eigen::Vector2d nn(cr.nx, cr.ny);
         const double d = nn.dot(Rp + t) - cr.nq;
         const V3 grad(nn.x(), nn.y(), nn.dot(Rdp));
-        H += 2.0 * w * grad * grad.transpose();
+        add_outer_(H, 2.0 * w * grad, grad);
         H(2, 2) += 2.0 * w * d * nn.dot(-Rp);
         const V3 gi = 2.0 * w * (nn.dot(rot(vi)) * grad + d * V3(0, 0, nn.dot(rot_d(vi))));
-        G += gi * gi.transpose();
+        add_outer_(G, gi, gi);
         const LineFit& f = fits_[std::size_t(cr.j1)];  // (computed by trim_ in this match)
         long j = f.lo;
         for (int a = 0; a < f.count; ++a) {
-          const Eigen::Vector2d qj = ref.point(std::size_t(j)).template cast<double>();
-          cov_cols_[std::size_t(j)] += 2.0 * w * (-nn.dot(qj / qj.norm()) / double(f.count)) * grad;
+          column(std::size_t(j)) += 2.0 * w * (-nn.dot(unit(std::size_t(j))) / double(f.count)) * grad;
           j = ref.next_valid_up(std::size_t(j));
         }
       } else if (params_.metric == IcpMetric::point_to_line) {
         const Eigen::Vector2d q2 = ref.point(std::size_t(cr.j2)).template cast<double>();
-        const Eigen::Vector2d v2 = q2 / q2.norm();
+        const Eigen::Vector2d& v2 = unit(std::size_t(cr.j2));
         const Eigen::Vector2d u = q2 - q1;
         const double L = u.norm();
         const Eigen::Vector2d uh = u / L;
@@ -1332,16 +1373,16 @@ class PlicpMatcher {
         const Eigen::Vector2d e = Rp + t - q1;
         const double d = nn.dot(e);
         const V3 grad(nn.x(), nn.y(), nn.dot(Rdp));
-        H += 2.0 * w * grad * grad.transpose();
+        add_outer_(H, 2.0 * w * grad, grad);
         H(2, 2) += 2.0 * w * d * nn.dot(-Rp);
         // Sensor range ρ_i.
         const V3 gi = 2.0 * w * (nn.dot(rot(vi)) * grad + d * V3(0, 0, nn.dot(rot_d(vi))));
-        G += gi * gi.transpose();
+        add_outer_(G, gi, gi);
         // Reference ranges ρ_j1, ρ_j2 move the line: dn/dρ_j1 = û (n·v_j1)/L, dn/dρ_j2 = −û (n·v_j2)/L.
         const Eigen::Vector2d dn1 = uh * (nn.dot(v1) / L);
         const Eigen::Vector2d dn2 = -uh * (nn.dot(v2) / L);
-        cov_cols_[std::size_t(cr.j1)] += 2.0 * w * ((dn1.dot(e) - nn.dot(v1)) * grad + d * V3(dn1.x(), dn1.y(), dn1.dot(Rdp)));
-        cov_cols_[std::size_t(cr.j2)] += 2.0 * w * (dn2.dot(e) * grad + d * V3(dn2.x(), dn2.y(), dn2.dot(Rdp)));
+        column(std::size_t(cr.j1)) += 2.0 * w * ((dn1.dot(e) - nn.dot(v1)) * grad + d * V3(dn1.x(), dn1.y(), dn1.dot(Rdp)));
+        column(std::size_t(cr.j2)) += 2.0 * w * (dn2.dot(e) * grad + d * V3(dn2.x(), dn2.y(), dn2.dot(Rdp)));
       } else {
         const Eigen::Vector2d e = Rp + t - q1;
         Eigen::Matrix<double, 2, 3> Je;
@@ -1349,12 +1390,13 @@ class PlicpMatcher {
         H += 2.0 * w * Je.transpose() * Je;
         H(2, 2) += 2.0 * w * e.dot(-Rp);
         const V3 gi = 2.0 * w * (Je.transpose() * rot(vi) + V3(0, 0, e.dot(rot_d(vi))));
-        G += gi * gi.transpose();
-        cov_cols_[std::size_t(cr.j1)] += 2.0 * w * (Je.transpose() * (-v1));
+        add_outer_(G, gi, gi);
+        column(std::size_t(cr.j1)) += 2.0 * w * (Je.transpose() * (-v1));
       }
     }
     if (fitted_lines) {
-      for (std::size_t j = 0; j < ref.size(); ++j) G += cov_cols_[j] * cov_cols_[j].transpose();
+      for (std::size_t j = 0; j < ref.size(); ++j)
+        if (cov_col_stamp_[j] == cov_stamp_) add_outer_(G, cov_cols_[j], cov_cols_[j]);
     }
     for (std::size_t k = 0; k < corr_.size() && !fitted_lines; ++k) {
       const Corr& cr = corr_[k];
@@ -1363,7 +1405,7 @@ class PlicpMatcher {
       for (int jj : {cr.j1, cr.j2}) {
         V3& col = cov_cols_[std::size_t(jj)];
         if (col.squaredNorm() > 0) {
-          G += col * col.transpose();
+          add_outer_(G, col, col);
           col.setZero();
         }
       }
@@ -1410,8 +1452,16 @@ class PlicpMatcher {
   double hint_lo_ = 0, hint_hi_ = 0;  // last trimming quantiles (select_two_)
   bool have_quantile_hint_ = false;
   std::vector<Eigen::Vector3d> cov_cols_;
+  std::vector<Eigen::Vector2d> cov_unit_;  // covariance_: per reference bin, q/|q| (this match)
+  std::vector<std::uint32_t> cov_unit_stamp_, cov_col_stamp_;  // == cov_stamp_: set in this match
+  std::uint32_t cov_stamp_ = 0;
   std::vector<LineFit> fits_;  // normal_points > 2: per reference bin
   std::uint32_t fit_stamp_ = 0;
+  // fit_bins_ → line_fit_: the fit's points, fit_x_/fit_y_[kFitMid + i] the i-th valid bin above
+  // (i > 0) or below (i < 0) j1; fit_first_ = the lowest filled slot.
+  static constexpr int kFitMid = 15;  // (normal_points ≤ 31: at most 15 points on each side)
+  double fit_x_[2 * kFitMid + 1] = {}, fit_y_[2 * kFitMid + 1] = {};
+  int fit_first_ = kFitMid;
   std::vector<std::uint64_t> hashes_;
   detail::ConstrainedSolver4 solver_;
   double total_error_ = 0, mean_error_ = 0;

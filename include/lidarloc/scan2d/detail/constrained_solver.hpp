@@ -60,8 +60,15 @@ struct ConstrainedSolver4 {
   __attribute__((always_inline))
 #endif
   void add_row(const Vec4& a, double c, double w) {
-    M.noalias() += w * a * a.transpose();
-    b.noalias() += (w * c) * a;
+    // M += (w a) aᵀ column by column: the same products as Eigen's outer product (it forms
+    // w·a_i once and adds a_j · (w·a_i) to M(i, j)), so the same bits, but inline — GCC at -O2
+    // called Eigen's generic_product_impl::addTo per row (≈ 4 % of a dense-preset match).
+    const Vec4 wa = w * a;
+    M.col(0) += a(0) * wa;
+    M.col(1) += a(1) * wa;
+    M.col(2) += a(2) * wa;
+    M.col(3) += a(3) * wa;
+    b += (w * c) * a;
     weight_sum += w;
   }
 
