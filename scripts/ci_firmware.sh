@@ -23,8 +23,10 @@ aarch64-linux-gnu-g++ "${flags[@]}" -DLIDARLOC_FIRMWARE_HOSTED "$src/tests/firmw
 qemu-aarch64 -L /usr/aarch64-linux-gnu "$tmp/fw_a64" && echo "   aarch64 firmware TU runs: ok"
 
 echo "-- 3. core test suites for aarch64 under qemu-user"
-# The core: views and types, filters, voxel grid, search, clustering, PCA/planes/RANSAC, the beacon.
-core_tests=(core filters search segmentation geometry estimation sensor beacon no_exceptions)
+# The core: views and types, filters, voxel grid, search, clustering, PCA/planes/RANSAC, the beacon;
+# and scan2d, whose PLICP certificates must agree with the search where FMA contraction rounds
+# (measured 2026-12-13: unity TU ≈ 25 s CPU to cross-build, 14.5 s under qemu).
+core_tests=(core filters search segmentation geometry estimation sensor beacon no_exceptions scan2d)
 cmake -S "$src" -B "$work" -DCMAKE_TOOLCHAIN_FILE="$src/cmake/toolchains/aarch64-linux-gnu.cmake" \
   -DLIDARLOC_WERROR=ON -DLIDARLOC_BUILD_BENCHMARKS=OFF -DLIDARLOC_BUILD_EXAMPLES=OFF \
   -DLIDARLOC_HEADER_CHECK=OFF -DLIDARLOC_UNITY_BUILD=ON >/dev/null
