@@ -610,9 +610,14 @@ class PlicpMatcher {
 
   // j1's total-least-squares line (normal = the eigenvector of the smallest eigenvalue of the
   // points' scatter matrix, through their centroid), computed once per reference bin and match.
+  // (Split so that the memoised case, ≈ 4 of 5 calls, inlines into trim_: the call itself was a
+  // visible share of a dense-preset match.)
   const LineFit& line_fit_(const PolarScan<Scalar>& ref, int j1) {
     LineFit& f = fits_[std::size_t(j1)];
     if (f.stamp == fit_stamp_) return f;
+    return compute_line_fit_(ref, j1, f);
+  }
+  const LineFit& compute_line_fit_(const PolarScan<Scalar>& ref, int j1, LineFit& f) {
     f.stamp = fit_stamp_;
     f.ok = false;
     long lo = j1;
