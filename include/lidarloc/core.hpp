@@ -2,6 +2,7 @@
 /// @file Umbrella header of lidarloc/core.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/point_buffer.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"

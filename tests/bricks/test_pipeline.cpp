@@ -256,6 +256,29 @@ TEST_CASE("brick pipeline: empty, all-NaN, bad pose and bad parameters", "[brick
   CHECK(p.validate().message().find("cluster_distance_m") != std::string::npos);
 }
 
+TEST_CASE("brick pipeline: a finite but absurd pose (1e20 m away) is a frame outside the arena", "[bricks][pipeline]") {
+  // A real arena frame placed 1e20 m away: before the grid indices were saturated
+  // (core/grid_index.hpp) the clearance cells converted 1e19 to int64 — undefined behaviour,
+  // which CI's sanitizer stage aborts on. Outside the arena nothing may be reported.
+  sim::MbzircArena arena(small_arena(1));
+  sim::LidarSimulator lidar(sim::LidarModel::vlp16());
+  sim::LidarFrame<float> f;
+  Rng rng(7);
+  arena.set_frame(20);
+  lidar.simulate(arena.scene(), arena.sensor_pose(20), rng, f);
+  BrickPipeline<float> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
+  REQUIRE(pipe.process(f.cloud.view(), arena.sensor_pose(20)).ok());
+  REQUIRE_FALSE(pipe.segments().empty());  // (the frame itself shows bricks)
+  BrickPipeline<float> far_pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
+  Rigid3d far = arena.sensor_pose(20);
+  far.translation() += Eigen::Vector3d(1e20, -1e20, 0.0);
+  const BrickFrameResult r = far_pipe.process(f.cloud.view(), far);
+  REQUIRE(r.ok());
+  CHECK(far_pipe.segments().empty());
+  CHECK(far_pipe.piles().empty());
+  CHECK(far_pipe.map().size() == 0);
+}
+
 TEST_CASE("brick pipeline: a frame of the same size allocates nothing after warm-up", "[bricks][pipeline][alloc]") {
   sim::MbzircArena arena(small_arena(1));
   sim::LidarSimulator lidar(sim::LidarModel::vlp16());

@@ -58,6 +58,15 @@ TEMPLATE_TEST_CASE("LikelihoodField: distances, Gaussian hit values, scores and 
   CHECK(f.hit(30, 33) == Approx(std::exp(-0.15 * 0.15 / (2 * 0.01))).margin(1e-6));
   CHECK(f.distance_m(40, 40) == Approx(0.5));  // capped
   CHECK(f.hit(-1, 0) == 0.f);
+  // Points far off the grid (even beyond int's range in cells) read as 0, the grid says "out".
+  for (const double far : {1e20, -1e20, 1e30}) {  // (finite as float too)
+    CHECK(f.hit_at(V(TestType(far), TestType(-far))) == 0.f);
+    V grad;
+    CHECK(f.interpolate(V(TestType(far), TestType(far)), &grad) == TestType(0));
+    const Eigen::Vector2i c = g.cell_of(Eigen::Vector2d(far, 0.5 * far));
+    CHECK_FALSE(g.in_bounds(c.x(), c.y()));
+    CHECK_FALSE(g.near_occupied(Eigen::Vector2d(far, far), 0.1));
+  }
   CHECK(f.hit(30, 30) == 1.f);
   // Points on the pillar and on a wall score 1; log-likelihood follows the mixture.
   const Pose2<TestType> T = g.T_map_grid().cast<TestType>();

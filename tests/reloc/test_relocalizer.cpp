@@ -193,3 +193,35 @@ TEST_CASE("Relocalizer is deterministic and allocates nothing after warm-up", "[
   CHECK(lidarloc::test::count_allocations([&] { c = rel.relocalize(g); }) == 0);
   CHECK(c.stage == RelocStage::global);
 }
+
+TEST_CASE("Relocalizer: absurd but finite input (history 1e20 m away, ranges of 1e29 m) gives an answer or a reason",
+          "[reloc][relocalizer]") {
+  // Before the grid indices were saturated (core/grid_index.hpp), these requests converted
+  // doubles beyond int's range to cell indices: undefined behaviour, which CI's sanitizer stage
+  // aborts on. Now the far history is a prior outside the map (the global search answers) and
+  // the far end points are misses.
+  Relocalizer<double>& rel = reloc_for_office<double>();
+  sim::KidnapScenarioParams kp;
+  sim::KidnapScenario sc(small_office(), kp);
+  Rng rng(41);
+  sim::KidnapTrial t;
+  REQUIRE(sc.generate(rng, t));
+  for (Pose2d& p : t.history) p = Pose2d(p.x + 1e20, p.y - 1e20, p.yaw);
+  PoseHistory<double> h;
+  const auto far = rel.relocalize(request_of(t, h));
+  INFO("far history: " << to_string(far.status) << " stage " << to_string(far.stage));
+  CHECK(far.stage == RelocStage::global);
+  CHECK(close(far, t.truth));
+
+  LaserScan huge = t.scan;
+  huge.range_max = 1e30f;
+  for (std::size_t k = 0; k < huge.ranges.size(); k += 4) huge.ranges[k] = 1e29f;
+  auto req = request_of(t, h);
+  req.history = nullptr;
+  req.scan = &huge;
+  req.previous_scans = {};
+  const auto r = rel.relocalize(req);
+  INFO("far end points: " << to_string(r.status) << " reason " << r.reason);
+  CHECK((r.status == RelocStatus::ok || r.status == RelocStatus::not_found));
+  if (r.ok()) CHECK(close(r, t.truth));
+}

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "lidarloc/bricks/brick_types.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/result.hpp"
 
 namespace lidarloc {
@@ -108,7 +109,7 @@ inline BrickClassification classify_segment(double length_m, std::uint32_t point
                                             const BrickClassifyParams& p) {
   BrickClassification c;
   c.length_m = (p.correct_for_spacing && points > 1) ? length_m * double(points) / double(points - 1) : length_m;
-  c.layer = height_m > 0.0 ? int(std::floor(height_m / p.layer_height_m)) : 0;
+  c.layer = height_m > 0.0 ? floor_index<int>(height_m / p.layer_height_m) : 0;
   if (points < p.min_points) {
     c.rejection = BrickRejection::too_few_points;
     return c;

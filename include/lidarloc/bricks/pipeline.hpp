@@ -37,6 +37,7 @@
 #include "lidarloc/bricks/ground_filter.hpp"
 #include "lidarloc/bricks/pattern_ransac.hpp"
 #include "lidarloc/bricks/symbolic_map.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
@@ -423,7 +424,7 @@ class BrickPipeline {
 
   std::uint64_t cell_key(double x, double y) const {
     const double inv = 1.0 / params_.clear_cell_m;
-    const std::int64_t cx = std::int64_t(std::floor(x * inv)), cy = std::int64_t(std::floor(y * inv));
+    const std::int64_t cx = floor_index<std::int64_t>(x * inv), cy = floor_index<std::int64_t>(y * inv);
     return (std::uint64_t(cx) << 32) ^ (std::uint64_t(cy) & 0xffffffffULL);
   }
   /// Map-frame cells of the points of "tall" height (see clear_min_height_m), sorted.
@@ -447,7 +448,9 @@ class BrickPipeline {
     if (tall_.empty()) return false;
     const double step = params_.clear_cell_m;
     const double len = (b - a).template head<2>().norm();
-    const int n = std::max(1, int(std::ceil(len / step)));
+    // (capped, and saturated for absurd input: beyond 65 536 samples, i.e. kilometres at the default
+    // cell, the walk samples more sparsely than a cell)
+    const int n = std::max(1, std::min(1 << 16, ceil_index<int>(len / step)));
     for (int k = 0; k <= n; ++k) {
       const Eigen::Vector3d p = a + (b - a) * (double(k) / double(n));
       for (int dx = -1; dx <= 1; ++dx)

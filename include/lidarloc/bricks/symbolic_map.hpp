@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 
@@ -227,7 +228,7 @@ class SymbolicMap {
     bool used = false;
   };
 
-  std::int64_t cell_coord(double v) const { return std::int64_t(std::floor(v * inv_cell_)); }
+  std::int64_t cell_coord(double v) const { return floor_index<std::int64_t>(v * inv_cell_); }
   /// (type, cell x, cell y) → 64 bits: 8 bits type, 28 bits per coordinate (±1.3e8 cells).
   static std::uint64_t pack(std::uint8_t type, std::int64_t cx, std::int64_t cy) {
     const std::uint64_t mask = (std::uint64_t(1) << 28) - 1;

@@ -35,6 +35,7 @@
 #include <Eigen/LU>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/reloc/likelihood_pyramid.hpp"
@@ -90,8 +91,8 @@ struct CellEllipse {
   }
   /// The bounding box of the cells whose centres may lie inside.
   CellBox bounding_box() const {
-    return {int(std::floor(cx - half_x - 0.5)), int(std::floor(cy - half_y - 0.5)), int(std::ceil(cx + half_x - 0.5)),
-            int(std::ceil(cy + half_y - 0.5))};
+    return {floor_index<int>(cx - half_x - 0.5), floor_index<int>(cy - half_y - 0.5), ceil_index<int>(cx + half_x - 0.5),
+            ceil_index<int>(cy + half_y - 0.5)};
   }
 };
 
@@ -224,14 +225,15 @@ class BranchAndBoundMatcher {
     const double span = yaw_max - yaw_min;
     const double two_pi = 2.0 * pi_v<double>;
     const bool full_circle = span >= two_pi - step;
+    // Rotation count, capped at max_rotations before the conversion: absurd ranges (a scan with
+    // range_max 1e30) make the step underflow to 0 and the quotient infinite.
+    const double max_rot = double(params.max_rotations);
     std::size_t n_rot;
     if (full_circle) {
-      n_rot = std::size_t(std::ceil(two_pi / step));
-      n_rot = std::min<std::size_t>(n_rot, std::size_t(params.max_rotations));
+      n_rot = std::size_t(std::min(max_rot, std::ceil(two_pi / step)));
       step = two_pi / double(n_rot);
     } else {
-      n_rot = std::size_t(std::ceil(span / step)) + 1;
-      if (n_rot > std::size_t(params.max_rotations)) n_rot = std::size_t(params.max_rotations);
+      n_rot = std::size_t(std::min(max_rot, std::ceil(span / step) + 1));
       step = n_rot > 1 ? span / double(n_rot - 1) : 0.0;
     }
     res.angular_step_rad = step;
@@ -335,8 +337,8 @@ class BranchAndBoundMatcher {
       CellBox b{1 << 30, 1 << 30, -(1 << 30), -(1 << 30)};
       for (std::size_t k = 0; k < n_; ++k) {
         const double px = double(pts[k].x()), py = double(pts[k].y());
-        const int ix = int(std::floor(0.5 + (c * px - s * py) * inv_res));
-        const int iy = int(std::floor(0.5 + (s * px + c * py) * inv_res));
+        const int ix = floor_index<int>(0.5 + (c * px - s * py) * inv_res);
+        const int iy = floor_index<int>(0.5 + (s * px + c * py) * inv_res);
         ox_[r * n_ + k] = ix;
         oy_[r * n_ + k] = iy;
         b.x0 = std::min(b.x0, ix);

@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/reloc/distance_transform.hpp"
@@ -120,7 +121,7 @@ class LikelihoodField {
   template <typename Scalar>
   Eigen::Vector2i cell_of(const Eigen::Matrix<Scalar, 2, 1>& p_map) const {
     const Eigen::Vector2d g = T_grid_map_ * p_map.template cast<double>();
-    return {int(std::floor(g.x() / resolution_)), int(std::floor(g.y() / resolution_))};
+    return {floor_index<int>(g.x() / resolution_), floor_index<int>(g.y() / resolution_)};
   }
 
   /// Hit value of the cell containing a map-frame point.
@@ -138,7 +139,7 @@ class LikelihoodField {
     const Eigen::Vector2d g = T_grid_map_ * p_map.template cast<double>();
     const double u = g.x() / resolution_ - 0.5, v = g.y() / resolution_ - 0.5;
     const double fu = std::floor(u), fv = std::floor(v);
-    const int x0 = int(fu), y0 = int(fv);
+    const int x0 = floor_index<int>(u), y0 = floor_index<int>(v);  // (saturated: far points are off the grid)
     const double a = u - fu, b = v - fv;
     const double h00 = hit(x0, y0), h10 = hit(x0 + 1, y0), h01 = hit(x0, y0 + 1), h11 = hit(x0 + 1, y0 + 1);
     const double val = (1 - a) * (1 - b) * h00 + a * (1 - b) * h10 + (1 - a) * b * h01 + a * b * h11;

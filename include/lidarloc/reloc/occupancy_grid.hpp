@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 
@@ -81,7 +82,7 @@ class OccupancyGrid {
   template <typename Scalar>
   Eigen::Vector2i cell_of(const Eigen::Matrix<Scalar, 2, 1>& p_map) const {
     const Eigen::Matrix<Scalar, 2, 1> g = map_to_grid(p_map);
-    return {int(std::floor(double(g.x()) / resolution_)), int(std::floor(double(g.y()) / resolution_))};
+    return {floor_index<int>(double(g.x()) / resolution_), floor_index<int>(double(g.y()) / resolution_)};
   }
 
   /// Map-frame coordinates of a cell's centre.

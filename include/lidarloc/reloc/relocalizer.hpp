@@ -36,6 +36,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
@@ -292,8 +293,8 @@ class Relocalizer {
           hx += Lk / res_m;
           hy += Lk / res_m;
           SearchRegion ring;
-          const CellBox outer{int(std::floor(ell.cx - hx)), int(std::floor(ell.cy - hy)), int(std::ceil(ell.cx + hx)),
-                              int(std::ceil(ell.cy + hy))};
+          const CellBox outer{floor_index<int>(ell.cx - hx), floor_index<int>(ell.cy - hy), ceil_index<int>(ell.cx + hx),
+                              ceil_index<int>(ell.cy + hy)};
           ring.window = outer.intersect(full_window(fine_));
           if (k == 0) {
             ring.use_exclude_ellipse = true;

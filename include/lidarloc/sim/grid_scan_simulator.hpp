@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
@@ -90,7 +91,7 @@ class GridScanSimulator {
     const Eigen::Vector2d o = g.map_to_grid(origin_map) / g.resolution();  // cell units
     const double a = angle - g.T_map_grid().yaw;
     const double dx = std::cos(a), dy = std::sin(a);
-    int ix = int(std::floor(o.x())), iy = int(std::floor(o.y()));
+    int ix = floor_index<int>(o.x()), iy = floor_index<int>(o.y());
     const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
     const double inf = std::numeric_limits<double>::infinity();
     const double tdx = dx != 0 ? std::abs(1.0 / dx) : inf, tdy = dy != 0 ? std::abs(1.0 / dy) : inf;
