@@ -543,6 +543,10 @@ class PlicpMatcher {
   }
 
   // j2: the nearer valid neighbour of j1 (csm); false if none or the segment is too long.
+  // (Inlined into the search: GCC at -O2 called it once per matched point.)
+#if defined(__GNUC__) || defined(__clang__)
+  __attribute__((always_inline))
+#endif
   bool pick_j2_(const PolarScan<Scalar>& ref, const Eigen::Vector2d& p, int j1, int& j2) const {
     const long up = ref.next_valid_up(std::size_t(j1));
     const long down = ref.next_valid_down(std::size_t(j1));
@@ -1287,6 +1291,9 @@ class PlicpMatcher {
 
   // D += u vᵀ inline, with Eigen's outer-product arithmetic (D(i, j) += v_j · u_i, u evaluated
   // once), so the same bits; GCC at -O2 called Eigen's product kernel out of line per update.
+#if defined(__GNUC__) || defined(__clang__)
+  __attribute__((always_inline))
+#endif
   static void add_outer_(Eigen::Matrix3d& D, const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
     D.col(0) += v(0) * u;
     D.col(1) += v(1) * u;
