@@ -27,6 +27,14 @@ sim::ArenaParams small_arena(std::uint64_t seed) {
   return p;
 }
 
+/// Frame 20 of the seed-1 arena (the front of the piles), simulated into f.
+void arena_frame_20(sim::MbzircArena& arena, sim::LidarFrame<float>& f) {
+  sim::LidarSimulator lidar(sim::LidarModel::vlp16());
+  Rng rng(7);
+  arena.set_frame(20);
+  lidar.simulate(arena.scene(), arena.sensor_pose(20), rng, f);
+}
+
 /// Majority primitive label of a segment's points.
 template <typename Scalar>
 sim::PrimitiveId majority(const sim::LidarFrame<Scalar>& f, IndexSpan pts) {
@@ -261,11 +269,8 @@ TEST_CASE("brick pipeline: a finite but absurd pose (1e20 m away) is a frame out
   // (core/grid_index.hpp) the clearance cells converted 1e19 to int64 — undefined behaviour,
   // which CI's sanitizer stage aborts on. Outside the arena nothing may be reported.
   sim::MbzircArena arena(small_arena(1));
-  sim::LidarSimulator lidar(sim::LidarModel::vlp16());
   sim::LidarFrame<float> f;
-  Rng rng(7);
-  arena.set_frame(20);
-  lidar.simulate(arena.scene(), arena.sensor_pose(20), rng, f);
+  arena_frame_20(arena, f);
   BrickPipeline<float> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
   REQUIRE(pipe.process(f.cloud.view(), arena.sensor_pose(20)).ok());
   REQUIRE_FALSE(pipe.segments().empty());  // (the frame itself shows bricks)
@@ -281,11 +286,8 @@ TEST_CASE("brick pipeline: a finite but absurd pose (1e20 m away) is a frame out
 
 TEST_CASE("brick pipeline: a frame of the same size allocates nothing after warm-up", "[bricks][pipeline][alloc]") {
   sim::MbzircArena arena(small_arena(1));
-  sim::LidarSimulator lidar(sim::LidarModel::vlp16());
   sim::LidarFrame<float> f;
-  Rng rng(7);
-  arena.set_frame(20);
-  lidar.simulate(arena.scene(), arena.sensor_pose(20), rng, f);
+  arena_frame_20(arena, f);
   BrickPipeline<float> pipe(BrickPipelineParams::with_arena(-30, 30, -20, 20));
   const Rigid3d T = arena.sensor_pose(20);
   BrickFrameResult r;

@@ -48,6 +48,16 @@ RelocalizationRequest<Scalar> request_of(const sim::KidnapTrial& t, PoseHistory<
   return req;
 }
 
+/// One valid-prior kidnapping trial of the small office (seed 41).
+sim::KidnapTrial office_trial() {
+  sim::KidnapScenarioParams kp;
+  sim::KidnapScenario sc(small_office(), kp);
+  Rng rng(41);
+  sim::KidnapTrial t;
+  REQUIRE(sc.generate(rng, t));
+  return t;
+}
+
 template <typename Scalar>
 bool close(const RelocalizationResult<Scalar>& r, const Pose2d& truth, double m = 0.1, double deg = 2.0) {
   return r.ok() && (r.T_map_base.template cast<double>().translation() - truth.translation()).norm() <= m &&
@@ -171,11 +181,7 @@ TEST_CASE("Relocalizer degenerate input: not built, no scan, all-NaN, bad metada
 
 TEST_CASE("Relocalizer is deterministic and allocates nothing after warm-up", "[reloc][relocalizer]") {
   Relocalizer<double>& rel = reloc_for_office<double>();
-  sim::KidnapScenarioParams kp;
-  sim::KidnapScenario sc(small_office(), kp);
-  Rng rng(41);
-  sim::KidnapTrial t;
-  REQUIRE(sc.generate(rng, t));
+  const sim::KidnapTrial t = office_trial();
   PoseHistory<double> h;
   const auto req = request_of(t, h);
   const auto a = rel.relocalize(req);  // warm-up
@@ -201,11 +207,7 @@ TEST_CASE("Relocalizer: absurd but finite input (history 1e20 m away, ranges of 
   // aborts on. Now the far history is a prior outside the map (the global search answers) and
   // the far end points are misses.
   Relocalizer<double>& rel = reloc_for_office<double>();
-  sim::KidnapScenarioParams kp;
-  sim::KidnapScenario sc(small_office(), kp);
-  Rng rng(41);
-  sim::KidnapTrial t;
-  REQUIRE(sc.generate(rng, t));
+  sim::KidnapTrial t = office_trial();
   for (Pose2d& p : t.history) p = Pose2d(p.x + 1e20, p.y - 1e20, p.yaw);
   PoseHistory<double> h;
   const auto far = rel.relocalize(request_of(t, h));
