@@ -1338,8 +1338,7 @@ class PlicpMatcher {
       }
       return cov_cols_[j];
     };
-    if (fitted_lines) {
-    } else {
+    if (!fitted_lines) {  // (fitted lines zero their columns on first touch: column())
       for (std::size_t k = 0; k < corr_.size(); ++k) {
         const Corr& cr = corr_[k];
         if (cr.valid) {
