@@ -179,3 +179,17 @@ TEST_CASE("PointCloud with a one-byte intensity column views it as uint8", "[cor
   CHECK(c.intensity.size() == 3);
   CHECK(c.intensity[2] == 0);
 }
+
+TEST_CASE("copy_to_cloud into a byte column rounds and saturates, never converts out of range", "[core][point_cloud]") {
+  PointCloudf src;
+  src.has_intensity = true;
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const std::vector<float> in = {0.f, 101.4f, 101.6f, 255.f, 300.f, -5.f, 1e30f, nan, inf, -inf};
+  for (std::size_t i = 0; i < in.size(); ++i) src.push_back(float(i), 0.f, 0.f, in[i]);
+  PointCloud<double, std::uint8_t> dst;
+  copy_to_cloud(src.view(), dst);
+  REQUIRE(dst.size() == in.size());
+  CHECK(dst.has_intensity);
+  CHECK(dst.intensity == std::vector<std::uint8_t>{0, 101, 102, 255, 255, 0, 255, 0, 255, 0});
+  CHECK(dst.x[9] == 9.0);
+}

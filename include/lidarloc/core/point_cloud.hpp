@@ -14,6 +14,8 @@
 /// Heap: grows like std::vector; clear() keeps the capacity, so a reused cloud stops allocating
 /// once it has seen its largest frame. Not thread-safe for writes.
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -89,23 +91,47 @@ class PointCloud {
 using PointCloudf = PointCloud<float>;
 using PointCloudd = PointCloud<double>;
 
+namespace detail {
+// An intensity in the cloud's column type: float as is; a byte rounded to nearest and saturated
+// to [0, 255] (NaN: 0), so that no value converts out of range.
+template <typename Intensity, typename T>
+inline Intensity to_intensity(T value) {
+  if constexpr (std::is_same_v<Intensity, float>) {
+    return static_cast<float>(value);
+  } else {
+    const double r = static_cast<double>(value);
+    return static_cast<std::uint8_t>(std::min(255.0, std::max(0.0, std::round(r))));  // (max(0, NaN) = 0)
+  }
+}
+}  // namespace detail
+
 /// Copies a view into an owning cloud (keeps the optional fields the view has). `out` is cleared
-/// first and reuses its capacity.
-template <typename Scalar>
-void copy_to_cloud(const PointView& v, PointCloud<Scalar>& out) {
+/// first and reuses its capacity. One type dispatch per field, not per point. Into a byte column
+/// (Intensity = std::uint8_t) intensities are rounded and saturated to [0, 255]; Vlp16Frame::assign
+/// refuses a view whose intensities a byte would not hold exactly instead.
+template <typename Scalar, typename Intensity>
+void copy_to_cloud(const PointView& v, PointCloud<Scalar, Intensity>& out) {
   out.clear();
   out.has_intensity = v.has_intensity();
   out.has_ring = v.has_ring();
   out.has_time = v.has_time();
-  out.resize(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    out.x[i] = v.x.get<Scalar>(i);
-    out.y[i] = v.y.get<Scalar>(i);
-    out.z[i] = v.z.get<Scalar>(i);
-    if (out.has_intensity) out.intensity[i] = v.intensity_at(i);
-    if (out.has_ring) out.ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
-    if (out.has_time) out.time[i] = v.time_at(i);
-  }
+  const std::size_t n = v.size();
+  out.resize(n);
+  if (n == 0) return;
+  visit_xyz(v, [&](const auto& acc) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Matrix<Scalar, 3, 1> p = acc.template operator[]<Scalar>(i);
+      out.x[i] = p.x();
+      out.y[i] = p.y();
+      out.z[i] = p.z();
+    }
+  });
+  if (out.has_intensity)
+    visit_field(v.intensity, [&](const auto& f) {
+      for (std::size_t i = 0; i < n; ++i) out.intensity[i] = detail::to_intensity<Intensity>(f[i]);
+    });
+  for (std::size_t i = 0; out.has_ring && i < n; ++i) out.ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
+  for (std::size_t i = 0; out.has_time && i < n; ++i) out.time[i] = v.time_at(i);
 }
 
 }  // namespace lidarloc

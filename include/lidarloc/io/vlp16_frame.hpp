@@ -45,7 +45,8 @@ class Vlp16Frame : public PointCloud<float, std::uint8_t> {
     if (v.empty()) return {};
     if (!v.has_intensity())
       return {ErrorCode::invalid_argument, "Vlp16Frame::assign: the view has no intensity field"};
-    // One field-type dispatch for the check and copy, one for x, y, z (no type switch per point).
+    // One field-type dispatch for the check (no type switch per point); copy_to_cloud then copies
+    // with one per field.
     const std::size_t n = v.size();
     const std::size_t bad = visit_field(v.intensity, [&](const auto& f) {
       for (std::size_t i = 0; i < n; ++i) {
@@ -59,20 +60,7 @@ class Vlp16Frame : public PointCloud<float, std::uint8_t> {
       return {ErrorCode::invalid_argument, "Vlp16Frame::assign: point " + std::to_string(bad) + " has intensity " +
                                                std::to_string(r) + ", not an integer in [0, 255]"};
     }
-    resize(n);
-    visit_field(v.intensity, [&](const auto& f) {
-      for (std::size_t i = 0; i < n; ++i) intensity[i] = static_cast<std::uint8_t>(f[i]);
-    });
-    visit_xyz(v, [&](const auto& acc) {
-      for (std::size_t i = 0; i < n; ++i) {
-        const auto p = acc.template operator[]<float>(i);
-        x[i] = p.x();
-        y[i] = p.y();
-        z[i] = p.z();
-      }
-    });
-    for (std::size_t i = 0; has_ring && i < n; ++i) ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
-    for (std::size_t i = 0; has_time && i < n; ++i) time[i] = v.time_at(i);
+    copy_to_cloud(v, *this);  // (exact: every intensity is a byte value)
     return {};
   }
 };
