@@ -75,6 +75,32 @@ target_link_libraries(lidarloc PUBLIC lidarloc_headers)
 lidarloc_strict_warnings(lidarloc)
 set_target_properties(lidarloc PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME lidarloc)
 
+# Bags (ROS 1 bag, ROS 2 sqlite3, MCAP; src/io/bag/) are part of lidarloc. liblz4, libbz2, libzstd
+# and sqlite3 are linked when found; without one, what it serves reports "unsupported" (ROS 1 and
+# MCAP files without compression need none). LIDARLOC_BAG_DEFINITIONS / LIDARLOC_BAG_LIBRARIES are
+# reused by the fuzz targets, which compile the bag sources themselves.
+option(LIDARLOC_WITH_BAGS "Link liblz4, libbz2, libzstd and sqlite3 for bag reading when found" ON)
+set(LIDARLOC_BAG_DEFINITIONS)
+set(LIDARLOC_BAG_LIBRARIES)
+if(LIDARLOC_WITH_BAGS AND NOT CMAKE_CROSSCOMPILING)
+  set(_bag_found)
+  foreach(_dep IN ITEMS "LZ4;lz4;lz4frame.h" "BZ2;bz2;bzlib.h" "ZSTD;zstd;zstd.h" "SQLITE3;sqlite3;sqlite3.h")
+    list(GET _dep 0 _var)
+    list(GET _dep 1 _lib)
+    list(GET _dep 2 _hdr)
+    find_library(LIDARLOC_${_var}_LIBRARY NAMES ${_lib})
+    find_path(LIDARLOC_${_var}_INCLUDE_DIR ${_hdr})
+    if(LIDARLOC_${_var}_LIBRARY AND LIDARLOC_${_var}_INCLUDE_DIR)
+      list(APPEND LIDARLOC_BAG_DEFINITIONS LIDARLOC_HAVE_${_var}=1)
+      list(APPEND LIDARLOC_BAG_LIBRARIES ${LIDARLOC_${_var}_LIBRARY})
+      list(APPEND _bag_found ${_lib})
+    endif()
+  endforeach()
+  message(STATUS "lidarloc: bag reading with: ${_bag_found}")
+endif()
+target_compile_definitions(lidarloc PRIVATE ${LIDARLOC_BAG_DEFINITIONS})
+target_link_libraries(lidarloc PRIVATE ${LIDARLOC_BAG_LIBRARIES})
+
 # lidarloc::opencv_frontend — the optional OpenCV image front end of the flange locator
 # (include/lidarloc/flange/opencv/, header-only), only when OpenCV is found. The core never needs
 # it. It is not installed as a target: its header is installed with the others, and a consumer
