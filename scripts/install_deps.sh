@@ -14,7 +14,8 @@ for arg in "$@"; do
   case "$arg" in
     --cross) pkgs+=(clang gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-aarch64-linux-gnu qemu-user libclang-rt-14-dev) ;;
     --optional) pkgs+=(libpcl-dev) ;;
-    --bags) pkgs+=(python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs libfastcdr-dev sqlite3 nodejs npm); bags=1 ;;
+    --bags) pkgs+=(python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs libfastcdr-dev sqlite3 nodejs); bags=1
+      command -v npm >/dev/null || pkgs+=(npm) ;;  # nodesource nodejs ships npm itself
     *) echo "install_deps.sh: unknown option '$arg'" >&2; exit 2 ;;
   esac
 done
