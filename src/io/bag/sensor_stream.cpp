@@ -162,6 +162,18 @@ Status BagSensorStream::pick_frames(const BagStreamOptions& options) {
       }
       f = e->parent;
     }
+    // A sensor frame outside the tree (or none): the only moving edge, when there is one.
+    const TfBuffer::Edge* moving = nullptr;
+    int n_moving = 0;
+    for (const TfBuffer::Edge& e : tf_.edges())
+      if (!(e.is_static || e.constant)) {
+        moving = &e;
+        ++n_moving;
+      }
+    if (n_moving == 1 && (odom_frame_.empty() || base_frame_.empty()) && !tf_.has_frame(frame_id())) {
+      if (base_frame_.empty()) base_frame_ = moving->child;
+      if (odom_frame_.empty()) odom_frame_ = moving->parent;
+    }
   }
   if (odom_frame_.empty() || base_frame_.empty()) {
     odom_frame_.clear();
