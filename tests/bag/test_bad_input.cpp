@@ -172,3 +172,22 @@ TEST_CASE("decoders refuse cut and lying payloads", "[bag][bad]") {
   CHECK_FALSE(decode_tf(Span<const std::uint8_t>(), MessageEncoding::ros1, *std::make_unique<TfMsg>()).ok());
   CHECK_FALSE(decode_odometry(Span<const std::uint8_t>(p.data(), 9), MessageEncoding::unknown, *std::make_unique<OdometryMsg>()).ok());
 }
+
+TEST_CASE("MCAP with a summary opens from its index; a corrupt chunk fails when it is read", "[bag][bad][mcap]") {
+  if (!bag_features().zstd) return;
+  std::vector<std::uint8_t> b = test::read_file_bytes(test::bag_fixture("mcap_ros2_zstd.mcap"));
+  std::uint64_t header_len;
+  std::memcpy(&header_len, b.data() + 9, 8);
+  const std::size_t chunk = 8 + 9 + std::size_t(header_len);
+  REQUIRE(b[chunk] == 0x06);
+  for (std::size_t i = chunk + 53; i < chunk + 53 + 16; ++i) b[i] ^= 0xA5;  // inside the zstd frame
+  auto r = BagReader::open_memory(b.data(), b.size(), "corrupt.mcap");
+  REQUIRE(r.ok());  // the summary's statistics and chunk indexes: no chunk was decompressed
+  CHECK(r->message_count() == 29);
+  BagMessage m;
+  while (r->next(m)) {
+  }
+  CHECK_FALSE(r->status().ok());
+  CHECK(r->status().message().find("corrupt.mcap: zstd chunk: ") != std::string::npos);
+  CHECK(r->status().message().find("at byte " + std::to_string(chunk)) != std::string::npos);
+}

@@ -243,10 +243,16 @@ TEST_CASE("MCAP: zstd, lz4, unchunked, without summary, ros1 profile", "[bag][mc
   }
   check_fixture("mcap_ros2_unchunked.mcap", 29);
   check_fixture("mcap_ros2_nosummary.mcap", 29);
-  auto b = BagReader::open(test::bag_fixture("mcap_ros2_nosummary.mcap"));
+  // A channel without messages is only in the summary (the writer puts channels into the chunk of
+  // their first message).
+  auto b = BagReader::open(test::bag_fixture("mcap_ros2_zstd.mcap"));
   REQUIRE(b.ok());
+  REQUIRE(b->find_topic("/empty") >= 0);
   CHECK(b->topics()[std::size_t(b->find_topic("/empty"))].count == 0);
   CHECK(b->topics()[std::size_t(b->find_topic("/scan"))].serialization == "cdr");
+  auto nosummary = BagReader::open(test::bag_fixture("mcap_ros2_nosummary.mcap"));
+  REQUIRE(nosummary.ok());
+  CHECK(nosummary->find_topic("/empty") < 0);
 }
 
 TEST_CASE("a WAL-mode database is read without leaving -wal or -shm files", "[bag][ros2]") {

@@ -47,6 +47,7 @@ Status cloud2_to_pcd(const PointCloud2Msg& c, std::string& out) {
         "\nCOUNT" + counts + "\nWIDTH " + std::to_string(c.width) + "\nHEIGHT " + std::to_string(c.height) +
         "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA binary\n";
   const std::size_t head = out.size();
+  if (rec == 0 || n == 0) return {};  // no fields or no points: a header only
   out.resize(head + static_cast<std::size_t>(n * rec));
   char* w = &out[head];
   for (std::uint32_t r = 0; r < c.height; ++r)

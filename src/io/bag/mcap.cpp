@@ -205,8 +205,8 @@ Status McapBackend::open() {
   const bool has_footer = size >= 8 + 29 + 8 && std::memcmp(buf + size - 8, kMagic, 8) == 0 &&
                           buf[size - 37] == 0x02 && le64(buf + size - 36) == 20;
   if (has_footer) {
-    summary_start = le64(buf + size - 27);
-    const std::uint64_t offsets = le64(buf + size - 19);
+    summary_start = le64(buf + size - 28);
+    const std::uint64_t offsets = le64(buf + size - 20);
     summary_end = offsets != 0 && offsets < size - 37 ? offsets : size - 37;
     if (summary_start >= summary_end || summary_start < 8) summary_start = 0;
   }

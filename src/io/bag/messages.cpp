@@ -169,6 +169,7 @@ Result<PointView> PointCloud2Msg::view(std::vector<std::uint8_t>& scratch) const
     return Result<PointView>(ErrorCode::out_of_range, "sensor_msgs/PointCloud2: " + std::to_string(height) + " rows of " +
                                                           std::to_string(row_step) + " bytes exceed the " +
                                                           std::to_string(data.size()) + " data bytes");
+  if (row_bytes == 0) return view_over(*this, nullptr, 0, 0);  // no points (or point_step 0: refused there)
   scratch.resize(static_cast<std::size_t>(row_bytes * height));
   for (std::uint32_t r = 0; r < height; ++r)
     std::memcpy(scratch.data() + r * row_bytes, data.data() + std::uint64_t(r) * row_step, static_cast<std::size_t>(row_bytes));

@@ -155,7 +155,7 @@ class Wire {
       return;
     }
     out.resize(c);
-    std::memcpy(out.data(), q, std::size_t(c) * 4);
+    if (c > 0) std::memcpy(out.data(), q, std::size_t(c) * 4);
     if (big_)
       for (float& f : out) {
         unsigned char b[4];
