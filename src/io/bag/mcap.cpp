@@ -82,7 +82,7 @@ class McapBackend final : public Backend, public BlockParser {
                                                                            std::to_string(len) + " bytes (block byte " +
                                                                            std::to_string(pos) + ")")};
         const std::uint16_t ch = le16(c);
-        const int topic = channel_topic_[ch];
+        const int topic = topic_of(ch);
         if (topic >= 0 && selected[std::size_t(topic)]) {
           BlockMessage m;
           m.topic = std::uint32_t(topic);
@@ -104,8 +104,9 @@ class McapBackend final : public Backend, public BlockParser {
   /// Decompresses a chunk at open: channels, counts per channel, topics of the block.
   Status scan_block(Block& b, std::vector<std::uint64_t>& counts);
   void count_message(std::uint16_t ch, std::vector<std::uint64_t>& counts, Block& b) {
+    if (counts.size() <= ch) counts.resize(std::size_t(ch) + 1, 0);
     ++counts[ch];
-    const int t = channel_topic_[ch];
+    const int t = topic_of(ch);
     if (t >= 0 && std::find(b.topics.begin(), b.topics.end(), std::uint32_t(t)) == b.topics.end())
       b.topics.push_back(std::uint32_t(t));
   }
@@ -118,7 +119,8 @@ class McapBackend final : public Backend, public BlockParser {
   std::unique_ptr<MappedFile> map_;
   BagOpenOptions options_;
   std::vector<Schema> schemas_;
-  std::vector<int> channel_topic_ = std::vector<int>(65536, -1);
+  std::vector<int> channel_topic_;  ///< by channel id (grown to the largest id seen), −1 = unknown
+  int topic_of(std::uint16_t ch) const { return ch < channel_topic_.size() ? channel_topic_[ch] : -1; }
   std::vector<std::pair<std::uint16_t, std::uint16_t>> pending_channels_;  // channel, schema not yet seen
   BlockMerger merger_;
 };
@@ -143,7 +145,7 @@ Status McapBackend::read_channel(Cursor& c, std::uint64_t pos) {
   const std::string encoding = c.str();
   c.skip_prefixed32();  // metadata
   if (!c.ok) return {ErrorCode::parse_error, at_byte(name_, pos, "channel record cut off")};
-  if (channel_topic_[id] >= 0) return {};
+  if (topic_of(id) >= 0) return {};
   std::string type, definition;
   for (const Schema& s : schemas_)
     if (schema_id != 0 && s.id == schema_id) {
@@ -163,6 +165,7 @@ Status McapBackend::read_channel(Cursor& c, std::uint64_t pos) {
     bt.definition = definition;
     topics.push_back(std::move(bt));
   }
+  if (channel_topic_.size() <= id) channel_topic_.resize(std::size_t(id) + 1, -1);
   channel_topic_[id] = int(t);
   return {};
 }
@@ -214,7 +217,7 @@ Status McapBackend::open() {
 
   // The data section, top level.
   std::vector<Block> blocks;
-  std::vector<std::uint64_t> counts(65536, 0);
+  std::vector<std::uint64_t> counts;  // by channel id
   Block run;          // the current run of messages outside chunks
   bool in_run = false;
   auto close_run = [&]() {
@@ -278,7 +281,7 @@ Status McapBackend::open() {
 
   // The summary: channels, statistics, chunk indexes.
   bool have_stats = false;
-  std::vector<std::uint64_t> stat_counts(65536, 0);
+  std::vector<std::uint64_t> stat_counts;  // by channel id
   struct ChunkChannels {
     std::uint64_t chunk_start;
     std::vector<std::uint16_t> channels;
@@ -308,6 +311,7 @@ Status McapBackend::open() {
           return {ErrorCode::parse_error, at_byte(name_, p, "statistics record cut off")};
         for (std::uint32_t k = 0; k < bytes / 10; ++k) {
           const std::uint16_t ch = le16(c.p + c.i + 10 * k);
+          if (stat_counts.size() <= ch) stat_counts.resize(std::size_t(ch) + 1, 0);
           stat_counts[ch] = le64(c.p + c.i + 10 * k + 2);
         }
         have_stats = true;
@@ -341,13 +345,14 @@ Status McapBackend::open() {
       break;
     }
     for (std::uint16_t ch : it->channels) {
-      if (channel_topic_[ch] < 0) indexed = false;
-      else if (std::find(b.topics.begin(), b.topics.end(), std::uint32_t(channel_topic_[ch])) == b.topics.end())
-        b.topics.push_back(std::uint32_t(channel_topic_[ch]));
+      if (topic_of(ch) < 0) indexed = false;
+      else if (std::find(b.topics.begin(), b.topics.end(), std::uint32_t(topic_of(ch))) == b.topics.end())
+        b.topics.push_back(std::uint32_t(topic_of(ch)));
     }
   }
   if (indexed) {
-    for (std::size_t ch = 0; ch < counts.size(); ++ch)
+    counts.assign(channel_topic_.size(), 0);
+    for (std::size_t ch = 0; ch < counts.size() && ch < stat_counts.size(); ++ch)
       if (channel_topic_[ch] >= 0) counts[ch] = stat_counts[ch];
   } else {
     for (Block& b : blocks) {
@@ -358,7 +363,7 @@ Status McapBackend::open() {
     }
   }
   for (std::size_t ch = 0; ch < counts.size(); ++ch)
-    if (channel_topic_[ch] >= 0) topics[std::size_t(channel_topic_[ch])].count += counts[ch];
+    if (topic_of(std::uint16_t(ch)) >= 0) topics[std::size_t(channel_topic_[ch])].count += counts[ch];
 
   bool any = false;
   for (const Block& b : blocks) {
