@@ -165,6 +165,40 @@ class BlockMerger {
   Decompressor decompressor_;
 };
 
+/// The bytes of a block: in the mapped file when stored uncompressed, else decompressed into
+/// `buf`. Errors name the file and the block's record offset.
+Status block_bytes(const std::string& file, const MappedFile& map, const Block& b, Decompressor& dec,
+                   std::uint64_t max_out, ByteBuffer& buf, const std::uint8_t*& data, std::size_t& size);
+
+/// What the ROS 1 and MCAP readers share: the file, the limits and the merger over their blocks.
+class ChunkedBackend : public Backend, public BlockParser {
+ public:
+  ChunkedBackend(BagFormat f, std::string name, std::unique_ptr<MappedFile> map, const BagOpenOptions& options)
+      : name_(std::move(name)), map_(std::move(map)), options_(options) {
+    format = f;
+  }
+  Status begin(const std::vector<char>& selected) override {
+    merger_.begin(selected);
+    return {};
+  }
+  bool next(BagMessage& out, Status& error) override { return merger_.next(out, error); }
+
+ protected:
+  /// A block's bytes while opening (for files whose index does not say enough).
+  Status read_block_at_open(const Block& b, const std::uint8_t*& data, std::size_t& size) {
+    return block_bytes(name_, *map_, b, open_decompressor_, options_.max_chunk_bytes, open_buffer_, data, size);
+  }
+
+  std::string name_;
+  std::unique_ptr<MappedFile> map_;
+  BagOpenOptions options_;
+  BlockMerger merger_;
+
+ private:
+  Decompressor open_decompressor_;
+  ByteBuffer open_buffer_;
+};
+
 std::unique_ptr<Backend> open_ros1(const std::string& name, std::unique_ptr<MappedFile> map,
                                    const BagOpenOptions& options, Status& error);
 std::unique_ptr<Backend> open_mcap(const std::string& name, std::unique_ptr<MappedFile> map,

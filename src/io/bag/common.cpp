@@ -224,6 +224,18 @@ Status Decompressor::run(Compression c, const std::uint8_t* in, std::size_t in_s
   return {ErrorCode::unsupported, "unknown compression"};
 }
 
+Status block_bytes(const std::string& file, const MappedFile& map, const Block& b, Decompressor& dec,
+                   std::uint64_t max_out, ByteBuffer& buf, const std::uint8_t*& data, std::size_t& size) {
+  data = map.data() + b.offset;
+  size = static_cast<std::size_t>(b.size);
+  if (b.compression == Compression::none) return {};
+  Status s = dec.run(b.compression, data, size, b.uncompressed, max_out, buf);
+  if (!s.ok()) return {s.code(), at_byte(file, b.record, std::string(compression_name(b.compression)) + " chunk: " + s.message())};
+  data = buf.data();
+  size = buf.size();
+  return {};
+}
+
 // ------------------------------------------------------------------------------------------------
 void BlockMerger::reset(const std::string* file, const MappedFile* map, std::vector<Block> blocks,
                         BlockParser* parser, const BagOpenOptions& options) {
@@ -267,20 +279,15 @@ bool BlockMerger::fill_window(Status& error) {
       if (!block_wanted(b, selected_)) continue;
       ++nblocks;
       window_end = std::max(window_end, b.end_ns);
-      const std::uint8_t* data = map_->data() + b.offset;
-      std::size_t size = static_cast<std::size_t>(b.size);
-      if (b.compression != Compression::none) {
-        if (buffers_.size() <= nbuf) buffers_.resize(nbuf + 1);
-        ByteBuffer& buf = buffers_[nbuf++];
-        Status s = decompressor_.run(b.compression, data, size, b.uncompressed, options_.max_chunk_bytes, buf);
-        if (!s.ok()) {
-          error = Status(s.code(), at_byte(*file_, b.record, std::string(compression_name(b.compression)) +
-                                                                  " chunk: " + s.message()));
-          return false;
-        }
-        data = buf.data();
-        size = buf.size();
+      if (buffers_.size() <= nbuf) buffers_.resize(nbuf + 1);
+      const std::uint8_t* data = nullptr;
+      std::size_t size = 0;
+      Status got = block_bytes(*file_, *map_, b, decompressor_, options_.max_chunk_bytes, buffers_[nbuf], data, size);
+      if (!got.ok()) {
+        error = std::move(got);
+        return false;
       }
+      if (b.compression != Compression::none) ++nbuf;
       bytes += size;
       const std::size_t first = window_.size();
       Status s = parser_->parse(data, size, b, selected_, window_);

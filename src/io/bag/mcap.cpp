@@ -53,18 +53,11 @@ std::int64_t to_ns(std::uint64_t t) {
                                                                       : std::int64_t(t);
 }
 
-class McapBackend final : public Backend, public BlockParser {
+class McapBackend final : public ChunkedBackend {
  public:
   McapBackend(std::string name, std::unique_ptr<MappedFile> map, const BagOpenOptions& options)
-      : name_(std::move(name)), map_(std::move(map)), options_(options) {
-    format = BagFormat::mcap;
-  }
+      : ChunkedBackend(BagFormat::mcap, std::move(name), std::move(map), options) {}
   Status open();
-  Status begin(const std::vector<char>& selected) override {
-    merger_.begin(selected);
-    return {};
-  }
-  bool next(BagMessage& out, Status& error) override { return merger_.next(out, error); }
 
   Status parse(const std::uint8_t* data, std::size_t size, const Block& block, const std::vector<char>& selected,
                std::vector<BlockMessage>& out) override {
@@ -115,14 +108,10 @@ class McapBackend final : public Backend, public BlockParser {
     std::uint16_t id;
     std::string name, encoding, data;
   };
-  std::string name_;
-  std::unique_ptr<MappedFile> map_;
-  BagOpenOptions options_;
   std::vector<Schema> schemas_;
   std::vector<int> channel_topic_;  ///< by channel id (grown to the largest id seen), −1 = unknown
   int topic_of(std::uint16_t ch) const { return ch < channel_topic_.size() ? channel_topic_[ch] : -1; }
   std::vector<std::pair<std::uint16_t, std::uint16_t>> pending_channels_;  // channel, schema not yet seen
-  BlockMerger merger_;
 };
 
 Status McapBackend::read_schema(Cursor& c, std::uint64_t pos) {
@@ -171,17 +160,9 @@ Status McapBackend::read_channel(Cursor& c, std::uint64_t pos) {
 }
 
 Status McapBackend::scan_block(Block& b, std::vector<std::uint64_t>& counts) {
-  Decompressor dec;
-  ByteBuffer buf;
-  const std::uint8_t* data = map_->data() + b.offset;
-  std::size_t size = static_cast<std::size_t>(b.size);
-  if (b.compression != Compression::none) {
-    Status s = dec.run(b.compression, data, size, b.uncompressed, options_.max_chunk_bytes, buf);
-    if (!s.ok())
-      return {s.code(), at_byte(name_, b.record, std::string(compression_name(b.compression)) + " chunk: " + s.message())};
-    data = buf.data();
-    size = buf.size();
-  }
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+  if (Status s = read_block_at_open(b, data, size); !s.ok()) return s;
   std::uint64_t pos = 0;
   while (pos < size) {
     if (size - pos < 9 || le64(data + pos + 1) > size - pos - 9)

@@ -140,20 +140,11 @@ bool parse_connection(const Record& r, Connection& c) {
   return true;
 }
 
-class Ros1Backend final : public Backend, public BlockParser {
+class Ros1Backend final : public ChunkedBackend {
  public:
   Ros1Backend(std::string name, std::unique_ptr<MappedFile> map, const BagOpenOptions& options)
-      : name_(std::move(name)), map_(std::move(map)), options_(options) {
-    format = BagFormat::ros1;
-  }
-
+      : ChunkedBackend(BagFormat::ros1, std::move(name), std::move(map), options) {}
   Status open();
-
-  Status begin(const std::vector<char>& selected) override {
-    merger_.begin(selected);
-    return {};
-  }
-  bool next(BagMessage& out, Status& error) override { return merger_.next(out, error); }
 
   Status parse(const std::uint8_t* data, std::size_t size, const Block& block, const std::vector<char>& selected,
                std::vector<BlockMessage>& out) override {
@@ -205,26 +196,14 @@ class Ros1Backend final : public Backend, public BlockParser {
   }
   Status scan_chunk(Block& b);
 
-  std::string name_;
-  std::unique_ptr<MappedFile> map_;
-  BagOpenOptions options_;
   std::vector<int> conn_topic_;
-  BlockMerger merger_;
 };
 
 // Parses a chunk that has no chunk info: its connections, message count per topic and time range.
 Status Ros1Backend::scan_chunk(Block& b) {
-  Decompressor dec;
-  ByteBuffer buf;
-  const std::uint8_t* data = map_->data() + b.offset;
-  std::size_t size = static_cast<std::size_t>(b.size);
-  if (b.compression != Compression::none) {
-    Status s = dec.run(b.compression, data, size, b.uncompressed, options_.max_chunk_bytes, buf);
-    if (!s.ok())
-      return {s.code(), at_byte(name_, b.record, std::string(compression_name(b.compression)) + " chunk: " + s.message())};
-    data = buf.data();
-    size = buf.size();
-  }
+  const std::uint8_t* data = nullptr;
+  std::size_t size = 0;
+  if (Status s = read_block_at_open(b, data, size); !s.ok()) return s;
   std::uint64_t pos = 0;
   Record r;
   std::string what;
