@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <lidarloc/io/bag/bag_reader.hpp>
 #include <lidarloc/io/pcd.hpp>
 
 #include "bag/bag_fixture.hpp"
@@ -27,6 +28,10 @@ std::string q(const std::string& s) { return "'" + s + "'"; }
 
 TEST_CASE("bag_info: one JSON object with the format, time range, compressions and sorted topics", "[bag][tools]") {
   LIDARLOC_REQUIRE_TOOL("bag_info");
+  if (!bag_features().zstd) {
+    WARN("skipped: built without libzstd");
+    return;
+  }
   const auto r = test::run_tool("bag_info", q(test::bag_fixture("mcap_ros2_zstd.mcap")));
   REQUIRE(r.exit_code == 0);
   const auto j = nlohmann::json::parse(r.out);

@@ -90,8 +90,8 @@ class Decompressor {
              std::uint64_t max_out, ByteBuffer& out);
 
  private:
-  void* lz4_ = nullptr;   // LZ4F_dctx*
-  void* zstd_ = nullptr;  // ZSTD_DCtx*
+  [[maybe_unused]] void* lz4_ = nullptr;   // LZ4F_dctx* (unused in a build without liblz4)
+  [[maybe_unused]] void* zstd_ = nullptr;  // ZSTD_DCtx*
 };
 
 inline std::uint16_t le16(const std::uint8_t* p) { return std::uint16_t(p[0] | (p[1] << 8)); }

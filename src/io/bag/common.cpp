@@ -98,7 +98,7 @@ std::size_t first_reservation(std::size_t in_size, std::uint64_t expected, std::
 }
 
 // Room for more output: doubles, never beyond max_out. False when max_out is reached.
-bool grow(ByteBuffer& out, std::size_t used, std::uint64_t max_out) {
+[[maybe_unused]] bool grow(ByteBuffer& out, std::size_t used, std::uint64_t max_out) {
   if (used >= max_out) return false;
   const std::uint64_t want = std::min<std::uint64_t>(std::max<std::uint64_t>(2 * std::uint64_t(out.capacity()), 65536), max_out);
   out.resize(used);
@@ -123,6 +123,7 @@ Status Decompressor::run(Compression c, const std::uint8_t* in, std::size_t in_s
   }
   out.reserve(first_reservation(in_size, expected, max_out));
   std::size_t used = 0;
+  (void)used;  // unused when built without any decompressor
   switch (c) {
     case Compression::lz4: {
 #if LIDARLOC_HAVE_LZ4
