@@ -31,7 +31,7 @@ using namespace lidarloc;
 
 namespace {
 
-constexpr int kClouds = 192;                     // messages per synthetic bag
+constexpr int kClouds = 128;                     // messages per synthetic bag (128 MiB)
 constexpr std::uint32_t kPoints = 1 << 16;       // 16-byte points: 1 MiB of point data
 constexpr std::uint32_t kPointStep = 16;
 
@@ -203,9 +203,19 @@ std::string write_mcap(const std::string& path, const std::string& comp, int slo
   return path;
 }
 
+/// The synthetic bags are removed when the benchmark exits (the smoke runs in CI write them too).
+struct TempFiles {
+  std::vector<std::string> paths;
+  ~TempFiles() {
+    for (const std::string& p : paths) std::remove(p.c_str());
+  }
+};
+TempFiles g_temp_files;
+
 std::string tmp(const char* name) {
   const char* d = std::getenv("TMPDIR");
-  return std::string(d ? d : "/tmp") + "/lidarloc_bench_" + name;
+  g_temp_files.paths.push_back(std::string(d ? d : "/tmp") + "/lidarloc_bench_" + name);
+  return g_temp_files.paths.back();
 }
 
 void iterate_clouds(benchmark::State& state, const std::string& path) {

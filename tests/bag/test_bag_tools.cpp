@@ -121,3 +121,23 @@ TEST_CASE("bag_export: PointCloud2 to binary PCD with every field, and stamps.tx
   // A topic of a type bag_export does not convert: exit 2, nothing written.
   CHECK(test::run_tool("bag_export", q(test::bag_fixture("ros1_none.bag")) + " --topic /custom --out " + q(dir.file("c"))).exit_code == 2);
 }
+
+TEST_CASE("lidar_check on bag_export's packets equals lidar_check on the extracted packets", "[bag][tools][data]") {
+  LIDARLOC_REQUIRE_TOOL("bag_export");
+  LIDARLOC_REQUIRE_TOOL("lidar_check");
+  LIDARLOC_REQUIRE_DATA(meta, "nebula-vlp16/1673400471837873222/metadata.yaml");
+  LIDARLOC_REQUIRE_DATA(bin, "nebula-vlp16/vlp16_packets.bin");
+  LIDARLOC_REQUIRE_DATA(txt, "nebula-vlp16/vlp16_packets.txt");
+  if (!bag_features().sqlite3) return;
+  test::TempDir dir("bag_lidar_check");
+  const std::string folder = meta.substr(0, meta.rfind('/'));
+  REQUIRE(test::run_tool("bag_export", q(folder) + " --topic /velodyne_packets --out " + q(dir.path())).exit_code == 0);
+  const auto from_bag = test::run_tool("lidar_check", "--packets " + q(dir.file("packets.bin")) + " --scan-index " + q(dir.file("packets.txt")));
+  const auto from_files = test::run_tool("lidar_check", "--packets " + q(bin) + " --scan-index " + q(txt));
+  CHECK(from_bag.exit_code == from_files.exit_code);
+  auto a = nlohmann::json::parse(from_bag.out), b = nlohmann::json::parse(from_files.out);
+  for (auto* j : {&a, &b})
+    for (const char* k : {"file", "ms"}) j->erase(k);
+  CHECK(a == b);
+  CHECK(a["packets"] == 603);
+}
