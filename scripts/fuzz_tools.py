@@ -5,7 +5,7 @@
 
 Builds valid inputs for every tool (simulated beacon / flange / arena frames, an ASCII PCD and,
 when ../shared/data is there, excerpts of the Intel log and relations, OptiOdom ticks, the lgfloor
-map and scans, VLP-16 packets), then runs each tool N times on a mutated copy: structural edits
+map and scans, VLP-16 packets, the bag fixtures of tests/bag/data), then runs each tool N times on a mutated copy: structural edits
 (deleted, duplicated, truncated, shuffled lines, flipped bytes, PCD header fields, NaN / inf /
 1e38 floats in binary data) and numeric extremes (a number of a file or of the command line
 replaced by 1e20, 1e300, 1e-300, nan, inf, 2^31, 2^64, ...). A run fails when the tool dies on a
@@ -127,6 +127,15 @@ def make_seeds(bin_dir, data, d):
             dst.write(src.read(1206 * 100))
         t += [('lidar_check', 'lidar_check --packets {f}', f'{d}/packets.bin', 'bin'),
               ('cli_lidar_check', f'lidar_check --packets {d}/packets.bin --expected-hz 10 --rate-tolerance 0.05', None, 'cli')]
+    bags = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tests', 'bag', 'data')
+    if os.path.exists(f'{bags}/ros1_lz4.bag'):
+        t += [('bag_info_ros1', 'bag_info {f}', f'{bags}/ros1_lz4.bag', 'bin'),
+              ('bag_info_mcap', 'bag_info {f}', f'{bags}/mcap_ros2_zstd.mcap', 'bin'),
+              ('bag_info_sqlite', 'bag_info {f}', f'{bags}/ros2_humble.db3', 'bin'),
+              ('bag_export_scan', f'bag_export {{f}} --topic /scan --out {d}/bag_out', f'{bags}/ros1_none.bag', 'bin'),
+              ('bag_export_cloud', f'bag_export {{f}} --topic /cloud --out {d}/bag_out', f'{bags}/mcap_ros2_unchunked.mcap', 'bin'),
+              ('bag_export_tf', f'bag_export {{f}} --topic /tf --out {d}/bag_out --frames odom,base_link',
+               f'{bags}/ros1_bz2.bag', 'bin')]
     return t
 
 
