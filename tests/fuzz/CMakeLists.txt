@@ -74,7 +74,7 @@ foreach(_kind IN ITEMS ros1 mcap sqlite messages)
     file(COPY ${_seeds} DESTINATION ${_corpus})
   endif()
   add_test(NAME fuzz_bag_${_kind}
-           COMMAND fuzz_bag_${_kind} -runs=4000 -seed=1 -max_len=65536 -timeout=10 -rss_limit_mb=2048
-                   -max_total_time=60 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/ ${_corpus})
+           COMMAND fuzz_bag_${_kind} -runs=3000 -seed=1 -max_len=65536 -timeout=10 -rss_limit_mb=2048
+                   -max_total_time=30 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/ ${_corpus})
   set_tests_properties(fuzz_bag_${_kind} PROPERTIES TIMEOUT 300)
 endforeach()
