@@ -10,6 +10,7 @@
 #include "lidarloc/sim/grid_scan_simulator.hpp"  // occupancy-grid ray caster, people, glass (reloc)
 #include "lidarloc/sim/grid_worlds.hpp"          // generated office / corridor maps (reloc)
 #include "lidarloc/sim/kidnap_scenario.hpp"      // kidnapped-robot trials (reloc)
+#include "lidarloc/sim/kidnap_drive.hpp"         // a drive with a kidnapping (reloc tracker)
 #include "lidarloc/sim/arena.hpp"                // MBZIRC-like brick arena (bricks)
 #include "lidarloc/sim/flange_scenes.hpp"        // two-flange LiDAR + camera rig (flange)
 #include "lidarloc/sim/camera_renderer.hpp"  // RGB images by ray casting a Scene

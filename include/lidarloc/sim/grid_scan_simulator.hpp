@@ -5,6 +5,8 @@
 /// moving people (discs that stop beams; placed so that about `people_beam_fraction` of the beams
 /// hit them, as in paper 001's experiments with ~15 % dynamic obstacles) and glass-like dropouts
 /// (world-fixed angular sectors around the scene centre in which most beams return nothing).
+/// For a moving sensor, replenish_people() forgets the people left behind and adds new ones in the
+/// field of view, so the fraction of beams on people stays about the same along a drive.
 ///
 /// Ray casting: exact grid traversal (Amanatides & Woo, "A Fast Voxel Traversal Algorithm",
 /// Eurographics 1987) to the boundary of the first occupied cell; unknown cells are transparent,
@@ -65,6 +67,18 @@ struct GridScanSimulatorParams {
     return {};
   }
 };
+
+/// A Hokuyo URG-like 2D scanner (the socspioneer lgfloor robot's): 512 beams over 180° (from
+/// −π/2, 0.0061359233 rad apart), 0.02–5.6 m; the other fields keep their defaults.
+inline GridScanSimulatorParams hokuyo_urg_params() {
+  GridScanSimulatorParams p;
+  p.angle_min = -1.5707963f;
+  p.angle_increment = 0.0061359233f;
+  p.beams = 512;
+  p.range_min = 0.02f;
+  p.range_max = 5.6f;
+  return p;
+}
 
 /// What a simulated beam saw.
 enum class BeamLabel : std::uint8_t { wall = 0, person = 1, dropout = 2, glass = 3, no_hit = 4 };
@@ -157,19 +171,38 @@ class GridScanSimulator {
     glass_.clear();
     center_ = T_map_laser.translation();
     for (int k = 0; k < params_.glass_panels; ++k) glass_.push_back(rng.uniform(-pi_v<double>, pi_v<double>));
-    if (params_.people_beam_fraction <= 0) return;
-    for (int tries = 0; tries < 200 && int(people_.size()) < params_.max_people; ++tries) {
-      if (people_fraction(T_map_laser) >= params_.people_beam_fraction) break;
-      const double rr = rng.uniform(params_.people_min_range_m, params_.people_max_range_m);
-      const double aa = rng.uniform(-pi_v<double>, pi_v<double>);
-      const Eigen::Vector2d p = center_ + rr * Eigen::Vector2d(std::cos(aa), std::sin(aa));
-      if (!is_clear(p, params_.person_radius_m)) continue;
-      // Visible from the sensor (not behind a wall).
-      if (cast(center_, aa, rr) < rr - params_.person_radius_m) continue;
-      const double heading = rng.uniform(-pi_v<double>, pi_v<double>);
-      people_.push_back({p, params_.person_speed_mps * Eigen::Vector2d(std::cos(heading), std::sin(heading)),
-                         params_.person_radius_m});
+    add_people(T_map_laser, -pi_v<double>, pi_v<double>, rng);
+  }
+
+  /// For a moving sensor (a drive), keeps the fraction f of the beams at T_map_laser that hit
+  /// people within [F / excess, F · excess] around F = people_beam_fraction: people farther than
+  /// people_max_range_m + forget_margin_m from the sensor are forgotten; while f > F · excess a
+  /// random one of the people in view leaves (into a door, a side corridor); when f < F / excess
+  /// new ones are added, in the sensor's field of view only and none that would lift f above
+  /// F · excess, until f ≥ F (or max_people). Glass is not touched.
+  void replenish_people(const Pose2d& T_map_laser, Rng& rng, double forget_margin_m = 1.0, double excess = 1.5) {
+    const Eigen::Vector2d o = T_map_laser.translation();
+    const double keep = params_.people_max_range_m + forget_margin_m;
+    people_.erase(std::remove_if(people_.begin(), people_.end(),
+                                 [&](const SimPerson& p) { return (p.position - o).norm() > keep; }),
+                  people_.end());
+    while (!people_.empty() && people_fraction(T_map_laser) > excess * params_.people_beam_fraction) {
+      in_view_.clear();
+      for (int k = 0; k < params_.beams; ++k) {
+        const double a = T_map_laser.yaw + double(params_.angle_min) + double(k) * double(params_.angle_increment);
+        const std::size_t i = first_person(o, a);
+        if (i < people_.size() && person_range(o, a) < cast(o, a, params_.range_max) &&
+            std::find(in_view_.begin(), in_view_.end(), i) == in_view_.end())
+          in_view_.push_back(i);
+      }
+      if (in_view_.empty()) break;
+      people_.erase(people_.begin() + std::ptrdiff_t(in_view_[rng.uniform_index(std::uint32_t(in_view_.size()))]));
     }
+    if (people_fraction(T_map_laser) >= params_.people_beam_fraction / excess) return;
+    const double a0 = double(params_.angle_min);
+    const double a1 = a0 + double(params_.beams - 1) * double(params_.angle_increment);
+    add_people(T_map_laser, T_map_laser.yaw + std::min(a0, a1), T_map_laser.yaw + std::max(a0, a1), rng,
+               excess * params_.people_beam_fraction);
   }
 
   /// Moves the people for dt seconds; one who would walk into an obstacle turns around.
@@ -238,19 +271,56 @@ class GridScanSimulator {
   }
 
  private:
+  /// Adds people at random clear, visible positions in [people_min_range_m, people_max_range_m]
+  /// from the sensor at map-frame bearings in [bearing_lo, bearing_hi), each walking in a random
+  /// direction, until about people_beam_fraction of the beams hit people (or max_people); a
+  /// person that would lift the fraction above max_fraction is not added.
+  void add_people(const Pose2d& T_map_laser, double bearing_lo, double bearing_hi, Rng& rng,
+                  double max_fraction = std::numeric_limits<double>::infinity()) {
+    if (params_.people_beam_fraction <= 0) return;
+    const Eigen::Vector2d o = T_map_laser.translation();
+    for (int tries = 0; tries < 200 && int(people_.size()) < params_.max_people; ++tries) {
+      if (people_fraction(T_map_laser) >= params_.people_beam_fraction) break;
+      const double rr = rng.uniform(params_.people_min_range_m, params_.people_max_range_m);
+      const double aa = rng.uniform(bearing_lo, bearing_hi);
+      const Eigen::Vector2d p = o + rr * Eigen::Vector2d(std::cos(aa), std::sin(aa));
+      if (!is_clear(p, params_.person_radius_m)) continue;
+      // Visible from the sensor (not behind a wall).
+      if (cast(o, aa, rr) < rr - params_.person_radius_m) continue;
+      const double heading = rng.uniform(-pi_v<double>, pi_v<double>);
+      people_.push_back({p, params_.person_speed_mps * Eigen::Vector2d(std::cos(heading), std::sin(heading)),
+                         params_.person_radius_m});
+      if (max_fraction < 1 && people_fraction(T_map_laser) > max_fraction) people_.pop_back();
+    }
+  }
+
   /// Nearest intersection of a ray with the people's discs (+∞ if none).
   double person_range(const Eigen::Vector2d& o, double a) const {
-    const Eigen::Vector2d d(std::cos(a), std::sin(a));
     double best = std::numeric_limits<double>::infinity();
-    for (const SimPerson& p : people_) {
+    nearest_person(o, a, best);
+    return best;
+  }
+  /// Index of the person a ray meets first (people_.size() if none).
+  std::size_t first_person(const Eigen::Vector2d& o, double a) const {
+    double range = std::numeric_limits<double>::infinity();
+    return nearest_person(o, a, range);
+  }
+  std::size_t nearest_person(const Eigen::Vector2d& o, double a, double& best) const {
+    const Eigen::Vector2d d(std::cos(a), std::sin(a));
+    std::size_t who = people_.size();
+    for (std::size_t i = 0; i < people_.size(); ++i) {
+      const SimPerson& p = people_[i];
       const Eigen::Vector2d m = o - p.position;
       const double b = m.dot(d), c = m.squaredNorm() - p.radius * p.radius;
       const double disc = b * b - c;
       if (disc < 0) continue;
       const double t = -b - std::sqrt(disc);
-      if (t > 0 && t < best) best = t;
+      if (t > 0 && t < best) {
+        best = t;
+        who = i;
+      }
     }
-    return best;
+    return who;
   }
 
   bool in_glass(const Eigen::Vector2d& hit) const {
@@ -266,6 +336,7 @@ class GridScanSimulator {
   GridScanSimulatorParams params_;
   std::vector<SimPerson> people_;
   std::vector<double> glass_;  // world angles (rad) of the glass sectors, seen from center_
+  std::vector<std::size_t> in_view_;  // replenish_people's workspace
   Eigen::Vector2d center_ = Eigen::Vector2d::Zero();
 };
 
