@@ -47,6 +47,7 @@
 #include "lidarloc/reloc/likelihood_pyramid.hpp"
 #include "lidarloc/reloc/occupancy_grid.hpp"
 #include "lidarloc/reloc/pose_history.hpp"
+#include "lidarloc/reloc/reloc_candidate.hpp"
 #include "lidarloc/reloc/scan_features.hpp"
 #include "lidarloc/scan2d/laser_scan.hpp"
 
@@ -98,6 +99,10 @@ struct RelocalizerParams {
   double min_free_space_consistency = 0.6;
   std::size_t free_space_beams = 180;        ///< beams checked per candidate (evenly chosen)
   double robot_radius_m = 0.10;              ///< m, clearance from occupied cells at the pose
+  /// Validated poses closer than this (m) and with yaws closer than candidate_separation_rad are
+  /// one place in RelocalizationResult::candidates (and for runner_up_score).
+  double candidate_separation_m = 1.0;
+  double candidate_separation_rad = 0.3490658503988659;  ///< 20°
   bool allow_unknown_cells = false;          ///< may the robot stand on an unknown cell?
 
   Status validate() const {
@@ -121,6 +126,8 @@ struct RelocalizerParams {
     if (max_points < 3 || global_max_points < 3)
       return {ErrorCode::invalid_argument, "RelocalizerParams.max_points / global_max_points must be >= 3"};
     if (!(robot_radius_m >= 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.robot_radius_m must be >= 0"};
+    if (!(candidate_separation_m > 0) || !(candidate_separation_rad > 0) || !std::isfinite(candidate_separation_m))
+      return {ErrorCode::invalid_argument, "RelocalizerParams.candidate_separation_m / _rad must be > 0"};
     if (!(free_space_tolerance_m > 0) || !(min_free_space_consistency >= 0 && min_free_space_consistency <= 1) ||
         free_space_beams < 1)
       return {ErrorCode::invalid_argument, "RelocalizerParams: free_space_tolerance_m > 0, consistency in [0, 1]"};
@@ -139,7 +146,9 @@ inline const char* to_string(RelocStage s) {
   return "unknown";
 }
 
-enum class RelocStatus : std::uint8_t { ok = 0, not_built, invalid_request, too_few_points, not_found };
+/// `ambiguous`: distinct places explain the scan about equally well (RelocalizationResult::
+/// candidates lists them, best first); no pose is returned — wait for more evidence.
+enum class RelocStatus : std::uint8_t { ok = 0, not_built, invalid_request, too_few_points, not_found, ambiguous };
 inline const char* to_string(RelocStatus s) {
   switch (s) {
     case RelocStatus::ok: return "ok";
@@ -147,6 +156,7 @@ inline const char* to_string(RelocStatus s) {
     case RelocStatus::invalid_request: return "invalid_request";
     case RelocStatus::too_few_points: return "too_few_points";
     case RelocStatus::not_found: return "not_found";
+    case RelocStatus::ambiguous: return "ambiguous";
   }
   return "unknown";
 }
@@ -179,6 +189,11 @@ struct RelocalizationResult {
   /// none): close to score × consistency means the place is ambiguous for this scan.
   double runner_up_score = 0.0;
   Eigen::Matrix<Scalar, 3, 3> covariance = Eigen::Matrix<Scalar, 3, 3>::Zero();  ///< x, y, yaw
+  /// Distinct validated places, best first (rank = score × free_space_consistency): for an `ok`
+  /// result candidates[0] is the answer and the rest are runner-ups; for `ambiguous` the places
+  /// that could not be told apart. Fixed capacity (no heap); entries beyond candidate_count unused.
+  RelocCandidateArray<Scalar> candidates{};
+  std::size_t candidate_count = 0;
   // Work done.
   std::size_t beams = 0, valid_points = 0, dynamic_removed = 0, static_points = 0, feature_points = 0;
   std::size_t points_searched = 0;
@@ -466,6 +481,8 @@ class Relocalizer {
     const double consistency = free_space_consistency(T);
     if (consistency < params_.min_free_space_consistency) return false;
     const double combined = score * consistency;
+    insert_candidate(res.candidates, res.candidate_count, RelocCandidate<Scalar>{T, score, consistency},
+                     params_.candidate_separation_m, params_.candidate_separation_rad);
     const double best = res.score * res.free_space_consistency;
     if (!(combined > best)) {
       if ((T.translation() - res.T_map_base.translation()).norm() > 1.0)
