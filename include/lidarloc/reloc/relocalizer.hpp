@@ -174,6 +174,9 @@ struct RelocalizationRequest {
   bool has_imu_yaw = false;
   Scalar imu_yaw = 0;                     ///< rad, map frame (e.g. imu_yaw_prior(last yaw, pre-integration))
   Scalar imu_yaw_sigma = 0;               ///< rad, 1σ of imu_yaw (widens the consistency check)
+  /// Distinct coarse optima the global stage re-searches for this request (1–32; 0 = the
+  /// params' global_candidates) — e.g. more for a tracker that keeps several hypotheses.
+  int global_candidates = 0;
 };
 
 template <typename Scalar>
@@ -203,6 +206,16 @@ struct RelocalizationResult {
   std::size_t nodes_scored = 0, leaves_scored = 0, rotations = 0, refinements = 0;
   double best_prior_score = 0.0, best_spiral_score = 0.0, best_global_score = 0.0;  ///< lattice, 0 = none
   bool ok() const { return status == RelocStatus::ok; }
+};
+
+/// One pose refined by Relocalizer::match_around.
+template <typename Scalar>
+struct LocalMatch {
+  Pose2<Scalar> T_map_base;
+  double score = 0.0;                   ///< mean hit of the static end points (0: no valid pose)
+  double free_space_consistency = 0.0;  ///< fraction of checked beams not crossing occupied cells
+  Eigen::Matrix<Scalar, 3, 3> covariance = Eigen::Matrix<Scalar, 3, 3>::Zero();  ///< x, y, yaw
+  double rank() const { return score * free_space_consistency; }  ///< the relocalizer's ranking
 };
 
 template <typename Scalar>
@@ -265,16 +278,56 @@ class Relocalizer {
     return grid_.in_bounds(c.x(), c.y()) && fine_ok_.level(0).value(c.x(), c.y()) != 0;
   }
 
+  /// Local matches of one request around given poses — for a tracker that follows several pose
+  /// hypotheses with the same scan (reloc/tracker.hpp; beyond the paper). The request's points are
+  /// prepared as relocalize() prepares them (its history and IMU yaw are not used); then around
+  /// each poses[i] the fine field is searched exhaustively by branch and bound over the box
+  /// ± half_width_m × yaw ± half_yaw_rad, and the best lattice pose scoring ≥ min_score is refined
+  /// by Gauss–Newton (a zero window — both half widths ≤ 0 — refines poses[i] itself, without the
+  /// lattice search). out[i] (poses.size() entries) receives the refined pose, its mean hit (all
+  /// static points, extra points included), free-space consistency and covariance; score and
+  /// consistency are 0 (pose = poses[i]) when the window holds no valid pose scoring min_score.
+  /// No acceptance threshold: the caller decides. The result carries the status (ok, or why the
+  /// request failed) and the work done; its pose fields are not set.
+  Result match_around(const Request& req, Span<const Pose> poses, double half_width_m, double half_yaw_rad,
+                      double min_score, LocalMatch<Scalar>* out) {
+    Result res;
+    for (std::size_t i = 0; i < poses.size(); ++i) out[i] = LocalMatch<Scalar>{poses[i]};
+    if (!start_request(req, res)) return res;
+    BranchAndBoundParams bp = params_.search;
+    bp.min_score = std::clamp(min_score, 0.0, 1.0);
+    bp.max_results = 1;
+    const bool refine_only = !(half_width_m > 0) && !(half_yaw_rad > 0);
+    const int r = std::max(0, ceil_index<int>(half_width_m / fine_.resolution()));
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      if (!poses[i].is_finite()) continue;
+      Pose start = poses[i];
+      if (!refine_only) {
+        const Eigen::Vector2i c = fine_.cell_of(poses[i].translation());
+        SearchRegion box;
+        box.window = CellBox{c.x() - r, c.y() - r, c.x() + r, c.y() + r}.intersect(full_window(fine_));
+        if (box.window.empty()) continue;
+        const double yc = double(poses[i].yaw);
+        matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_,
+                       yc - std::max(0.0, half_yaw_rad), yc + std::max(0.0, half_yaw_rad), box, bp, bb_);
+        add_work(res, bb_);
+        if (!bb_.found) continue;
+        start = bb_.T_map_base.template cast<Scalar>();
+      }
+      ++res.refinements;
+      const FieldRefinementResult<Scalar> fr = refine_on_field(fine_, pts_, w_, start, params_.refinement);
+      const Pose T = pose_valid(fr.T_map_base) ? fr.T_map_base : start;
+      if (!pose_valid(T)) continue;
+      out[i] = LocalMatch<Scalar>{T, fine_.mean_hit(static_base_, T), free_space_consistency(T), fr.covariance};
+    }
+    res.status = RelocStatus::ok;
+    res.stage = RelocStage::prior;
+    return res;
+  }
+
   Result relocalize(const Request& req) {
     Result res;
-    if (!built_) return fail(res, RelocStatus::not_built, "call build() with a map first");
-    if (req.scan == nullptr) return fail(res, RelocStatus::invalid_request, "no scan");
-    if (!req.scan->validate().ok()) return fail(res, RelocStatus::invalid_request, "invalid LaserScan metadata");
-    if (!req.T_base_laser.is_finite()) return fail(res, RelocStatus::invalid_request, "non-finite laser mount");
-    if (req.has_imu_yaw && !std::isfinite(double(req.imu_yaw)))
-      return fail(res, RelocStatus::invalid_request, "non-finite IMU yaw");
-    prepare_points(req, res);
-    if (res.static_points < params_.min_points) return fail(res, RelocStatus::too_few_points, "too few static end points");
+    if (!start_request(req, res)) return res;
 
     const bool imu = params_.use_imu && req.has_imu_yaw;
     const bool hist = params_.use_history && req.history != nullptr && !req.history->empty();
@@ -346,6 +399,20 @@ class Relocalizer {
   }
 
  private:
+  /// Checks a request and prepares its points; false (res says why) when it cannot be searched.
+  bool start_request(const Request& req, Result& res) {
+    if (!built_) return fail(res, RelocStatus::not_built, "call build() with a map first"), false;
+    if (req.scan == nullptr) return fail(res, RelocStatus::invalid_request, "no scan"), false;
+    if (!req.scan->validate().ok()) return fail(res, RelocStatus::invalid_request, "invalid LaserScan metadata"), false;
+    if (!req.T_base_laser.is_finite()) return fail(res, RelocStatus::invalid_request, "non-finite laser mount"), false;
+    if (req.has_imu_yaw && !std::isfinite(double(req.imu_yaw)))
+      return fail(res, RelocStatus::invalid_request, "non-finite IMU yaw"), false;
+    prepare_points(req, res);
+    if (res.static_points < params_.min_points)
+      return fail(res, RelocStatus::too_few_points, "too few static end points"), false;
+    return true;
+  }
+
   static Result& fail(Result& r, RelocStatus s, const char* why) {
     r.status = s;
     r.reason = why;
@@ -545,7 +612,7 @@ class Relocalizer {
   bool try_global(const Request& req, double ylo, double yhi, Result& res) {
     BranchAndBoundParams bp = params_.search;
     bp.min_score = params_.global_search_min_score;
-    bp.max_results = params_.global_candidates;
+    bp.max_results = req.global_candidates > 0 ? std::min(req.global_candidates, 32) : params_.global_candidates;
     bp.min_separation_cells = std::max(2, int(std::lround(1.0 / coarse_.resolution())));
     SearchRegion all;
     all.window = full_window(coarse_);
