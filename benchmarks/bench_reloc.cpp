@@ -8,8 +8,15 @@
 // wall time of relocalize() (manual time), and the counters give success, wrong and not-found
 // rates, the mean error of the successes, median / p95 thread-CPU time and the stage counts.
 // A markdown summary is printed at the end (docs/benchmarks.md).
+// BM_KidnapDrive/<map>: the Tracker (reloc/tracker.hpp) over drives with a kidnapping
+// (sim::KidnapDriveScenario, seeds 1…N: the drives of `simulate_kidnap --mode drive --sensor hokuyo
+// --laser-pose 0.135,0,0 --count 200` and scripts/reloc_track_eval.py), one scan per iteration:
+// thread-CPU time per scan (median / p95, overall and while tracking / relocalizing), and the
+// figures of the issue — re-localized (10 consecutive scans within 0.2 m / 3°) within 20 scans,
+// confidently wrong post-kidnap scans, pre-kidnap scans within tolerance.
 //
 //   bench_reloc [--benchmark_filter=...]          LIDARLOC_RELOC_TRIALS=N (default 40)
+//   LIDARLOC_RELOC_DRIVES=N (default 20)          drives per map of BM_KidnapDrive
 //   LIDARLOC_DATA_DIR=... for the lgfloor map (skipped when absent)
 #include <algorithm>
 #include <chrono>
@@ -26,7 +33,9 @@
 
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
+#include "lidarloc/reloc/tracker.hpp"
 #include "lidarloc/sim/grid_worlds.hpp"
+#include "lidarloc/sim/kidnap_drive.hpp"
 #include "lidarloc/sim/kidnap_scenario.hpp"
 
 using namespace lidarloc;
@@ -268,7 +277,127 @@ void BM_DynamicFilter(benchmark::State& state) {
   state.counters["dynamic"] = double(r.dynamic_count);
 }
 
+constexpr std::size_t kDriveScans = 200;
+
+int drives_per_map() {
+  const char* v = std::getenv("LIDARLOC_RELOC_DRIVES");
+  return v ? std::max(1, std::atoi(v)) : 20;
+}
+
+/// The drives of one map (seeds 1…N), generated once.
+const std::vector<sim::KidnapDrive>& drives(std::size_t map_index) {
+  static std::map<std::size_t, std::vector<sim::KidnapDrive>> cache;
+  auto it = cache.find(map_index);
+  if (it != cache.end()) return it->second;
+  sim::KidnapDriveParams p;  // Hokuyo-like at 5 Hz, kidnapped before scan 80
+  p.scan_count = kDriveScans;
+  p.T_base_laser = Pose2d(0.135, 0.0, 0.0);
+  sim::KidnapDriveScenario sc(maps()[map_index].grid, p);
+  std::vector<sim::KidnapDrive> v(static_cast<std::size_t>(drives_per_map()));
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    Rng rng(i + 1);
+    if (!sc.generate(rng, v[i])) std::fprintf(stderr, "bench_reloc: drive generation failed\n");
+  }
+  return cache[map_index] = std::move(v);
+}
+
+struct DriveSummary {
+  std::string map;
+  int runs = 0, relocalized = 0, pre = 0, pre_ok = 0, pre_wrong = 0, post = 0, post_ok = 0, post_wrong = 0;
+  double median_ms = 0, p95_ms = 0, track_median_ms = 0, reloc_median_ms = 0, reloc_p95_ms = 0;
+};
+std::vector<DriveSummary>& drive_summaries() {
+  static std::vector<DriveSummary> s;
+  return s;
+}
+
+void BM_KidnapDrive(benchmark::State& state, std::size_t map_index) {
+  const std::vector<sim::KidnapDrive>& ds = drives(map_index);
+  Relocalizer<double> rel;
+  RelocalizerParams rp;
+  rp.field.sigma_hit_m = std::max(0.1, 2.0 * maps()[map_index].grid.resolution());  // relocalize's default
+  if (!rel.build(maps()[map_index].grid, rp).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
+  Tracker<double> tr;
+  DriveSummary s;
+  s.map = maps()[map_index].name;
+  std::vector<double> cpu, tracking_cpu, reloc_cpu;
+  std::size_t run = 0, k = 0;
+  int streak = 0;
+  bool relocalized = false;
+  PoseHistory<double> start;
+  for (auto _ : state) {
+    const sim::KidnapDrive& d = ds[run];
+    if (k == 0) {
+      if (!tr.init(rel).ok()) std::fprintf(stderr, "bench_reloc: tracker init failed\n");
+      start.clear();
+      start.add(d.scans[0].truth);
+      streak = 0;
+      relocalized = false;
+    }
+    const sim::DriveScan& sc = d.scans[k];
+    TrackerRequest<double> q;
+    q.scan = &sc.scan;
+    q.T_base_laser = d.T_base_laser;
+    q.has_odom = true;
+    q.T_odom_base = sc.odom;
+    q.history = k == 0 ? &start : nullptr;
+    const bool was_tracking = tr.has_pose();
+    const double c0 = thread_cpu_ms();
+    const auto w0 = std::chrono::steady_clock::now();
+    const TrackerResult<double> r = tr.track(q);
+    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double c = thread_cpu_ms() - c0;
+    state.SetIterationTime(w);
+    benchmark::DoNotOptimize(r.score);
+    cpu.push_back(c);
+    (was_tracking ? tracking_cpu : reloc_cpu).push_back(c);
+    const bool good = r.ok() && (r.T_map_base.translation() - sc.truth.translation()).norm() <= 0.2 &&
+                      std::abs(angle_diff(r.T_map_base.yaw, sc.truth.yaw)) <= deg_to_rad(3.0);
+    const bool wrong = r.ok() && !good;
+    if (sc.after_kidnap) {
+      ++s.post;
+      s.post_ok += good;
+      s.post_wrong += wrong;
+      streak = good ? streak + 1 : 0;
+      if (streak == 10 && !relocalized) {
+        relocalized = true;
+        s.relocalized += int(k) - 9 - int(d.kidnap_scan) <= 20 ? 1 : 0;
+      }
+    } else {
+      ++s.pre;
+      s.pre_ok += good;
+      s.pre_wrong += wrong;
+    }
+    if (++k == d.scans.size()) {
+      k = 0;
+      ++s.runs;
+      run = (run + 1) % ds.size();
+    }
+  }
+  s.median_ms = quantile(cpu, 0.5);
+  s.p95_ms = quantile(cpu, 0.95);
+  s.track_median_ms = quantile(tracking_cpu, 0.5);
+  s.reloc_median_ms = quantile(reloc_cpu, 0.5);
+  s.reloc_p95_ms = quantile(reloc_cpu, 0.95);
+  state.counters["median_cpu_ms"] = s.median_ms;
+  state.counters["p95_cpu_ms"] = s.p95_ms;
+  state.counters["relocalized"] = s.relocalized;
+  state.counters["post_wrong_pct"] = 100.0 * s.post_wrong / std::max(1, s.post);
+  state.counters["pre_ok_pct"] = 100.0 * s.pre_ok / std::max(1, s.pre);
+  drive_summaries().push_back(s);
+}
+
 void print_summary() {
+  if (!drive_summaries().empty()) {
+    std::printf("\n| map | runs | re-localized <= 20 scans | post-kidnap within tol. | confidently wrong (post) | pre-kidnap within tol. | wrong (pre) | median / p95 CPU ms per scan | tracking median | relocalizing median / p95 |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const DriveSummary& d : drive_summaries())
+      std::printf("| %s | %d | %d | %.1f %% | %.2f %% | %.2f %% | %.2f %% | %.2f / %.1f | %.2f | %.0f / %.0f |\n", d.map.c_str(),
+                  d.runs, d.relocalized, 100.0 * d.post_ok / std::max(1, d.post), 100.0 * d.post_wrong / std::max(1, d.post),
+                  100.0 * d.pre_ok / std::max(1, d.pre), 100.0 * d.pre_wrong / std::max(1, d.pre), d.median_ms, d.p95_ms,
+                  d.track_median_ms, d.reloc_median_ms, d.reloc_p95_ms);
+  }
+  if (summaries().empty()) return;
   std::printf("\n| map | scenario | ablation | trials | success | wrong | not found | mean error (succ.) | median / p95 CPU ms | median wall ms | stages prior/spiral/global (success) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Summary& s : summaries()) {
@@ -305,6 +434,14 @@ int main(int argc, char** argv) {
             ->UseManualTime()
             ->Unit(benchmark::kMillisecond);
       }
+  for (std::size_t m = 0; m < maps().size(); ++m) {
+    if (maps()[m].name == "corridor") continue;  // the issue's maps: lgfloor and the generated office
+    const std::string name = "BM_KidnapDrive/" + maps()[m].name;
+    benchmark::RegisterBenchmark(name.c_str(), BM_KidnapDrive, m)
+        ->Iterations(std::int64_t(drives_per_map()) * std::int64_t(kDriveScans))
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+  }
   benchmark::RunSpecifiedBenchmarks();
   print_summary();
   benchmark::Shutdown();

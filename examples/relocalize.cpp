@@ -8,7 +8,9 @@
 // the robot pose then in the current base frame, from odometry)} — all but "scan" optional; a bare
 // LaserScan object is taken as {"scan": it}. One JSON result per line, in order:
 // {"found", "x", "y", "yaw", "score", "stage", "ms", ...} — the robot base pose in the map frame.
-// A malformed line gives {"found": false, "error": "..."} and processing continues.
+// A malformed line gives {"found": false, "error": "..."} and processing continues. With --track
+// the lines are one robot's consecutive scans, followed by the library Tracker (with "odom") or the
+// paper's loop (without): lines without a pose then carry "candidates", every line "tracker".
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -25,6 +27,7 @@
 #include "common/laser_scan_json.hpp"
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
+#include "lidarloc/reloc/tracker.hpp"
 
 using namespace lidarloc;
 
@@ -132,11 +135,11 @@ bool parse_request(const std::string& line, const Pose2d& default_laser, Request
   return true;
 }
 
-void write_overlay(const std::string& path, const Relocalizer<double>& rel, const Pose2d& T, double crop_m) {
-  const OccupancyGrid& g = rel.grid();
+void write_overlay(const std::string& path, const OccupancyGrid& g, const std::vector<Eigen::Vector2d>& points_base,
+                   const Pose2d& T, double crop_m) {
   const int scale = crop_m > 0 ? 3 : 1;
   cli::RgbImage img = cli::draw_grid(g, scale);
-  for (const auto& p : rel.static_points()) {
+  for (const auto& p : points_base) {
     int px, py;
     cli::to_pixel(g, scale, T * p, px, py);
     img.dot(px, py, {230, 30, 30}, scale > 1 ? 1 : 0);
@@ -159,6 +162,64 @@ void write_overlay(const std::string& path, const Relocalizer<double>& rel, cons
   if (!cli::write_png(img, path)) std::fprintf(stderr, "relocalize: cannot write %s\n", path.c_str());
 }
 
+/// The end points of a request's scan in the robot base frame (valid beams through the mount).
+std::vector<Eigen::Vector2d> scan_points_base(const Request& r) {
+  std::vector<Eigen::Vector2d> pts;
+  scan_to_points(r.scan, r.laser_pose, pts);
+  return pts;
+}
+
+/// --track: one scan of a stream through the library Tracker (docs/algorithms/reloc.md, "Tracking").
+TrackerResult<double> track_request(Tracker<double>& tracker, const Request& r) {
+  TrackerRequest<double> tq;
+  tq.scan = &r.scan;
+  tq.T_base_laser = r.laser_pose;
+  tq.has_odom = r.has_odom;
+  tq.T_odom_base = r.odom;
+  tq.history = r.has_history ? &r.history : nullptr;
+  tq.previous_scans = Span<const LaserScan>(r.previous.data(), r.previous.size());
+  tq.extra_points_base = Span<const Eigen::Vector2d>(r.extra.data(), r.extra.size());
+  tq.has_imu_yaw = r.has_imu;
+  tq.imu_yaw = r.imu_yaw;
+  return tracker.track(tq);
+}
+
+/// The output line of a tracked scan: relocalize's keys, plus "tracker" and, without a pose,
+/// "candidates" (the hypotheses, best first).
+void add_track_result(cli::JsonLine& out, const TrackerResult<double>& t, const Relocalizer<double>& rel,
+                      const std::vector<Eigen::Vector2d>& scan_base, double ms) {
+  out.add("found", t.ok());
+  if (t.ok()) {
+    out.add("x", t.T_map_base.x).add("y", t.T_map_base.y).add("yaw", t.T_map_base.yaw).add("score", t.score);
+    out.add("stage", to_string(t.stage));
+  } else {
+    out.add("reason", std::string(to_string(t.status)) + ": " + t.reason);
+  }
+  out.add("ms", ms);
+  if (t.ok()) {
+    out.add("free_space", t.free_space_consistency).add("runner_up", t.runner_up_score);
+    std::vector<Eigen::Vector2d> ends(scan_base.size());
+    for (std::size_t i = 0; i < ends.size(); ++i) ends[i] = t.T_map_base * scan_base[i];
+    out.add("aligned_fraction", rel.grid().fraction_near_occupied(ends, 0.1));
+    out.add("cov", std::vector<double>{t.covariance(0, 0), t.covariance(1, 1), t.covariance(2, 2)});
+  } else {
+    std::string c = "[";
+    for (std::size_t i = 0; i < t.candidate_count; ++i) {
+      const RelocCandidate<double>& k = t.candidates[i];
+      cli::JsonLine e;
+      e.add("x", k.T_map_base.x).add("y", k.T_map_base.y).add("yaw", k.T_map_base.yaw).add("score", k.score);
+      e.add("free_space", k.free_space_consistency);
+      c += (i ? ", " : "") + e.str();
+    }
+    out.add_raw("candidates", c + "]");
+  }
+  out.add("points", t.static_points).add("dynamic_removed", t.dynamic_removed);
+  out.add("reduction_ratio", t.reduction_ratio).add("spiral_rings", t.spiral_rings);
+  out.add("nodes", t.nodes_scored);
+  out.add("tracker", to_string(t.status)).add("unfit_scans", t.unfit_scans).add("mahalanobis", t.mahalanobis);
+  out.add("submap_points", t.submap_points).add("global_searches", t.global_searches);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -177,7 +238,7 @@ int main(int argc, char** argv) {
                   {"--no-global", "", "never fall back to the global search"},
                   {"--beesoft-transpose", "", "BeeSoft maps: each line of values is a row of constant y"},
                   {"--beesoft-occupancy", "", "BeeSoft maps: values are occupancy probabilities (instruct.txt's polarity)"},
-                  {"--track", "", "requests without history get the last accepted poses (moved by \"odom\" when given)"},
+                  {"--track", "", "the requests are consecutive scans of one robot (with \"odom\"): the library Tracker follows them, notices a kidnapping and relocalizes"},
                   {"--overlay-all", "FILE", "write one PNG with every found pose and its scan"},
                   {"--overlay-dir", "DIR", "write DIR/reloc_NNNN.png: the scan on the map at each found pose"},
                   {"--overlay-crop", "M", "crop the overlay to +-M metres around the pose (0 = whole map)"}});
@@ -254,9 +315,17 @@ int main(int argc, char** argv) {
   std::string line;
   long line_no = 0, index = 0;
   Request r;
-  // --track: the accepted poses so far (with the odometry pose at that time), newest last.
-  std::vector<std::pair<Pose2d, Pose2d>> accepted;
-  PoseHistory<double> tracked;
+  Tracker<double> tracker;
+  if (track) {
+    TrackerParams tp;
+    // The relocalizer's score and free-space options hold for the tracked scans too.
+    if (args.has("--min-score")) tp.track_min_score = params.accept_score;
+    tp.min_free_space_consistency = params.min_free_space_consistency;
+    if (Status s = tracker.init(rel, tp); !s.ok()) {
+      std::fprintf(stderr, "relocalize: %s\n", s.message().c_str());
+      return 2;
+    }
+  }
   cli::RgbImage all_img;
   if (!overlay_all.empty()) all_img = cli::draw_grid(grid.value());
   std::vector<Pose2d> all_poses;
@@ -271,6 +340,30 @@ int main(int argc, char** argv) {
       ++index;
       continue;
     }
+    if (track) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const TrackerResult<double> t = track_request(tracker, r);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const std::vector<Eigen::Vector2d> scan_base = scan_points_base(r);
+      add_track_result(out, t, rel, scan_base, ms);
+      std::puts(out.str().c_str());
+      std::fflush(stdout);
+      if (t.ok() && !overlay_all.empty()) {
+        for (const auto& p : scan_base) {
+          int px, py;
+          cli::to_pixel(rel.grid(), 1, t.T_map_base * p, px, py);
+          all_img.set(px, py, {230, 30, 30});
+        }
+        all_poses.push_back(t.T_map_base);
+      }
+      if (t.ok() && !overlay_dir.empty()) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/reloc_%04ld.png", index);
+        write_overlay(overlay_dir + name, rel.grid(), scan_base, t.T_map_base, crop);
+      }
+      ++index;
+      continue;
+    }
     RelocalizationRequest<double> req;
     req.scan = &r.scan;
     req.T_base_laser = r.laser_pose;
@@ -279,19 +372,6 @@ int main(int argc, char** argv) {
     req.history = r.has_history ? &r.history : nullptr;
     req.has_imu_yaw = r.has_imu;
     req.imu_yaw = r.imu_yaw;
-    if (track && !r.has_history && !accepted.empty()) {
-      // The paper's loop: the last accepted poses form the Gaussian prior; with odometry, each is
-      // moved by the odometry increment since it was accepted, and the newest gives the yaw prior.
-      tracked.clear();
-      const std::size_t first = accepted.size() > 10 ? accepted.size() - 10 : 0;
-      for (std::size_t i = first; i < accepted.size(); ++i)
-        tracked.add(r.has_odom ? accepted[i].first * accepted[i].second.between(r.odom) : accepted[i].first);
-      req.history = &tracked;
-      if (!r.has_imu && r.has_odom) {
-        req.has_imu_yaw = true;
-        req.imu_yaw = tracked.latest().yaw;
-      }
-    }
     const auto t0 = std::chrono::steady_clock::now();
     const RelocalizationResult<double> res = rel.relocalize(req);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -316,7 +396,6 @@ int main(int argc, char** argv) {
     out.add("nodes", res.nodes_scored);
     std::puts(out.str().c_str());
     std::fflush(stdout);
-    if (res.ok() && track) accepted.emplace_back(res.T_map_base, r.has_odom ? r.odom : Pose2d());
     if (res.ok() && !overlay_all.empty()) {
       for (const auto& p : rel.static_points()) {
         int px, py;
@@ -328,7 +407,7 @@ int main(int argc, char** argv) {
     if (res.ok() && !overlay_dir.empty()) {
       char name[64];
       std::snprintf(name, sizeof name, "/reloc_%04ld.png", index);
-      write_overlay(overlay_dir + name, rel, res.T_map_base, crop);
+      write_overlay(overlay_dir + name, rel.grid(), rel.static_points(), res.T_map_base, crop);
     }
     ++index;
   }

@@ -17,6 +17,7 @@
 #include "common/cli.hpp"
 #include "common/laser_scan_json.hpp"
 #include "lidarloc/io/map.hpp"
+#include "lidarloc/sim/grid_worlds.hpp"
 #include "lidarloc/sim/kidnap_drive.hpp"
 #include "lidarloc/sim/kidnap_scenario.hpp"
 
@@ -27,8 +28,13 @@ namespace {
 /// --mode drive: the scans of one drive with a kidnapping, one request per scan.
 int drive(cli::Args& args, const sim::KidnapScenarioParams& kp, const OccupancyGrid& grid, const std::string& map_path,
           std::uint64_t seed, long long count) {
-  sim::KidnapDriveParams dp;
-  dp.sensor = kp.sensor;
+  sim::KidnapDriveParams dp;  // the drive's own sensor defaults (people kept 1 m away, no glass)
+  dp.sensor.angle_min = kp.sensor.angle_min;
+  dp.sensor.angle_increment = kp.sensor.angle_increment;
+  dp.sensor.beams = kp.sensor.beams;
+  dp.sensor.range_min = kp.sensor.range_min;
+  dp.sensor.range_max = kp.sensor.range_max;
+  dp.sensor.range_noise_sigma_m = kp.sensor.range_noise_sigma_m;
   dp.sensor.people_beam_fraction = args.get_double("--people", 0.12);
   dp.sensor.glass_panels = int(std::clamp<long long>(args.get_int("--glass", 0), -1, 1000));
   dp.T_base_laser = kp.T_base_laser;
@@ -94,8 +100,17 @@ int main(int argc, char** argv) {
                   {"--kidnap-at", "I", "drive: index of the first scan after the carrying (default 0.4 K; >= K: none)"},
                   {"--speed", "V", "drive: cruise speed (m/s, default 0.5)"},
                   {"--rate", "HZ", "drive: scans per second (default 5)"},
-                  {"--odom-noise", "F", "drive: scale of every odometry error term (default 1; 0 = exact odometry)"}});
+                  {"--odom-noise", "F", "drive: scale of every odometry error term (default 1; 0 = exact odometry)"},
+                  {"--write-office-map", "FILE", "write the generated 50 m x 50 m office map (bench_reloc's office50) as FILE.yaml + .pgm and exit"}});
   if (!args.ok()) return args.fail();
+  if (args.has("--write-office-map")) {
+    const std::string out = args.get_string("--write-office-map");
+    if (Status s = save_map_yaml(sim::make_office_map(), out); !s.ok()) {
+      std::fprintf(stderr, "simulate_kidnap: %s\n", s.message().c_str());
+      return 1;
+    }
+    return 0;
+  }
   const std::string map_path = args.get_string("--map");
   const long long seed = args.get_int("--seed", -1), count = args.get_int("--count", -1);
   if (map_path.empty() || seed < 0 || count < 0) {

@@ -1,7 +1,7 @@
 #pragma once
 /// @file Umbrella header of lidarloc/reloc: occupancy grids, likelihood field and pyramid,
-/// branch-and-bound search, pose history, IMU pre-integration, dynamic filter, scan features and
-/// the relocalizer (paper 001, DESIGN.md §3).
+/// branch-and-bound search, pose history, IMU pre-integration, dynamic filter, scan features, the
+/// relocalizer (paper 001, DESIGN.md §3) and the tracker that relocalizes after a kidnap while driving.
 #include "lidarloc/reloc/branch_and_bound.hpp"
 #include "lidarloc/reloc/distance_transform.hpp"
 #include "lidarloc/reloc/dynamic_filter.hpp"
@@ -13,3 +13,4 @@
 #include "lidarloc/reloc/pose_history.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
 #include "lidarloc/reloc/scan_features.hpp"
+#include "lidarloc/reloc/tracker.hpp"

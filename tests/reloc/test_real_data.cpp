@@ -16,6 +16,7 @@
 #include "lidarloc/io/detail/gzip.hpp"
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
+#include "lidarloc/reloc/tracker.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc;
@@ -116,6 +117,30 @@ std::vector<LoggedScan> read_lgfloor(const std::string& scans, const std::string
 struct TrackStats {
   int requests = 0, found = 0, consistent = 0, pairs = 0;
   double mean_aligned = 0;
+  // Accumulation over the found answers.
+  double aligned_sum = 0;
+  bool have_last = false;
+  Pose2d last_pose, last_odom;
+
+  /// A found pose with its odometry and its end points (base frame): aligned fraction, and
+  /// agreement with the previous found pose moved by the odometry (< 0.5 m, < 10°).
+  void add_found(const OccupancyGrid& grid, const Pose2d& T, const Pose2d& odom, std::vector<Eigen::Vector2d> ends) {
+    ++found;
+    for (auto& p : ends) p = T * p;
+    aligned_sum += grid.fraction_near_occupied(ends, 0.1);
+    if (have_last) {
+      const Pose2d predicted = last_pose * last_odom.between(odom);
+      ++pairs;
+      consistent += (predicted.translation() - T.translation()).norm() < 0.5 &&
+                            std::abs(angle_diff(predicted.yaw, T.yaw)) < deg_to_rad(10.0)
+                        ? 1
+                        : 0;
+    }
+    have_last = true;
+    last_pose = T;
+    last_odom = odom;
+    mean_aligned = aligned_sum / found;
+  }
 };
 
 // The relocalizer's loop over a log (see the file comment).
@@ -123,7 +148,6 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
   TrackStats st;
   std::vector<std::pair<Pose2d, Pose2d>> accepted;  // (pose, odometry then)
   PoseHistory<double> h;
-  double aligned = 0;
   for (const LoggedScan& s : log) {
     RelocalizationRequest<double> req;
     req.scan = &s.scan;
@@ -139,21 +163,32 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
     const auto r = rel.relocalize(req);
     ++st.requests;
     if (!r.ok()) continue;
-    ++st.found;
-    std::vector<Eigen::Vector2d> ends;
-    for (const auto& p : rel.static_points()) ends.push_back(r.T_map_base * p);
-    aligned += rel.grid().fraction_near_occupied(ends, 0.1);
-    if (!accepted.empty()) {
-      const Pose2d predicted = accepted.back().first * accepted.back().second.between(s.odom);
-      ++st.pairs;
-      st.consistent += (predicted.translation() - r.T_map_base.translation()).norm() < 0.5 &&
-                               std::abs(angle_diff(predicted.yaw, r.T_map_base.yaw)) < deg_to_rad(10.0)
-                           ? 1
-                           : 0;
-    }
+    st.add_found(rel.grid(), r.T_map_base, s.odom, rel.static_points());
     accepted.emplace_back(r.T_map_base, s.odom);
   }
-  st.mean_aligned = st.found ? aligned / st.found : 0.0;
+  return st;
+}
+
+// The same log through the library Tracker (odometry in every request): found answers are
+// counted, aligned and checked against the odometry like the loop's.
+TrackStats track_with_tracker(Relocalizer<double>& rel, const TrackerParams& params, const std::vector<LoggedScan>& log,
+                              const Pose2d& T_base_laser) {
+  TrackStats st;
+  Tracker<double> tr;
+  REQUIRE(tr.init(rel, params).ok());
+  for (const LoggedScan& s : log) {
+    TrackerRequest<double> q;
+    q.scan = &s.scan;
+    q.T_base_laser = T_base_laser;
+    q.has_odom = true;
+    q.T_odom_base = s.odom;
+    const TrackerResult<double> r = tr.track(q);
+    ++st.requests;
+    if (!r.ok()) continue;
+    std::vector<Eigen::Vector2d> ends;
+    scan_to_points(s.scan, T_base_laser, ends);
+    st.add_found(rel.grid(), r.T_map_base, s.odom, std::move(ends));
+  }
   return st;
 }
 
@@ -196,4 +231,41 @@ TEST_CASE("Real data: socspioneer lgfloor Hokuyo scans line up with the map_serv
   CHECK(st.found >= 27);
   CHECK(st.consistent >= 0.8 * st.pairs);
   CHECK(st.mean_aligned > 0.75);
+}
+
+TEST_CASE("Real data: the Tracker follows lgfloor and Wean Hall with odometry, never jumping", "[reloc][data][tracker]") {
+  LIDARLOC_REQUIRE_DATA(yaml, "socspioneer-lgfloor/lgfloor.yaml");
+  LIDARLOC_REQUIRE_DATA(scans, "socspioneer-lgfloor/scans.jsonl");
+  LIDARLOC_REQUIRE_DATA(odom, "socspioneer-lgfloor/odom.txt");
+  LIDARLOC_REQUIRE_DATA(map_path, "cmu-wean/map/wean.dat.gz");
+  LIDARLOC_REQUIRE_DATA(log_path, "cmu-wean/log/robotdata1.log.gz");
+  {
+    Result<OccupancyGrid> grid = load_map_yaml(yaml);
+    REQUIRE(grid.ok());
+    Relocalizer<double> rel;
+    REQUIRE(rel.build(grid.value(), RelocalizerParams{}).ok());
+    const TrackStats st = track_with_tracker(rel, TrackerParams{}, read_lgfloor(scans, odom, 10, 30), Pose2d(0.135, 0.0, 0.0));
+    INFO("lgfloor: found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
+    CHECK(st.found >= 26);
+    CHECK(st.consistent == st.pairs);  // the loop of relocalize() has 0.8 · pairs here
+    CHECK(st.mean_aligned > 0.8);
+  }
+  {
+    Result<OccupancyGrid> grid = load_beesoft_map(map_path);
+    REQUIRE(grid.ok());
+    RelocalizerParams p;  // as in the Wean test above
+    p.field.sigma_hit_m = 0.2;
+    p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
+    p.min_free_space_consistency = 0.0;
+    Relocalizer<double> rel;
+    REQUIRE(rel.build(grid.value(), p).ok());
+    TrackerParams tp;
+    tp.track_min_score = 0.5;
+    tp.min_free_space_consistency = 0.0;
+    const TrackStats st = track_with_tracker(rel, tp, read_wean_log(log_path, 10, 25), Pose2d(0.25, 0.0, 0.0));
+    INFO("Wean: found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
+    CHECK(st.found >= 22);
+    CHECK(st.consistent == st.pairs);
+    CHECK(st.mean_aligned > 0.8);
+  }
 }

@@ -146,6 +146,75 @@ TEST_CASE("relocalize on real lgfloor Hokuyo scans (bare LaserScan lines, --trac
   CHECK(aligned / std::max(1, found) > 0.75);
 }
 
+TEST_CASE("simulate_kidnap --mode drive -> relocalize --track: one line per scan, candidates while lost",
+          "[tools][relocalize][track]") {
+  LIDARLOC_REQUIRE_TOOL("relocalize");
+  LIDARLOC_REQUIRE_TOOL("simulate_kidnap");
+  const std::string map = small_map(), req = temp_file("drive.jsonl"), out = temp_file("drive_out.jsonl");
+  const std::string sim_args = "--map '" + map + "' --mode drive --seed 2 --count 40 --kidnap-at 15";
+  REQUIRE(run_tool("simulate_kidnap", sim_args + " > '" + req + "'").exit_code == 0);
+  const std::string request_text = read_text(req);
+  CHECK(run_tool("simulate_kidnap", sim_args).out == request_text);  // same seed, same drive
+  const std::vector<std::string> requests = lines_of(request_text);
+  REQUIRE(requests.size() == 40);
+  CHECK(contains(requests[0], "\"history\": [["));
+  CHECK_FALSE(contains(requests[1], "\"history\""));
+  for (const char* key : {"\"odom\": [", "\"truth\": [", "\"scan_index\": ", "\"kidnap_scan\": 15", "\"after_kidnap\": ",
+                          "\"mode\": \"drive\"", "\"people_fraction\": "})
+    CHECK(contains(requests[3], key));
+  CHECK(contains(requests[15], "\"kidnapped\": true"));
+  CHECK(contains(requests[14], "\"kidnapped\": false"));
+  CHECK(contains(requests[14], "\"after_kidnap\": false"));
+  CHECK(contains(requests[16], "\"after_kidnap\": true"));
+  CHECK_FALSE(contains(requests[3], "previous_scans"));
+
+  REQUIRE(run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' --track > '" + out + "'").exit_code == 0);
+  LIDARLOC_CHECK_CONTRACT("relocalize", out);
+  const std::vector<std::string> results = lines_of(read_text(out));
+  REQUIRE(results.size() == 40);
+  int wrong = 0, found_before = 0, lost_lines = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const std::string& l = results[i];
+    INFO(l.substr(0, 200));
+    CHECK(contains(l, "\"tracker\": \""));
+    CHECK(contains(l, "\"ms\": "));
+    CHECK(contains(l, "\"points\": "));
+    if (contains(l, "\"found\": true")) {
+      for (const char* key : {"\"x\": ", "\"score\": ", "\"stage\": ", "\"aligned_fraction\": ", "\"cov\": ["})
+        CHECK(contains(l, key));
+      CHECK_FALSE(contains(l, "\"candidates\""));
+      const std::vector<double> t = json_triple(requests[i], "truth");
+      REQUIRE(t.size() == 3);
+      const bool good = std::hypot(json_number(l, "x") - t[0], json_number(l, "y") - t[1]) <= 0.2 &&
+                        std::abs(lidarloc::angle_diff(json_number(l, "yaw"), t[2])) <= lidarloc::deg_to_rad(3.0);
+      wrong += good ? 0 : 1;
+      found_before += i < 15 ? 1 : 0;
+    } else {
+      CHECK(contains(l, "\"candidates\": ["));
+      CHECK(contains(l, "\"reason\": \""));
+      const bool known = contains(l, "\"reason\": \"suspect: ") || contains(l, "\"reason\": \"relocalizing: ") ||
+                         contains(l, "\"reason\": \"ambiguous: ") || contains(l, "\"reason\": \"lost: ");
+      CHECK(known);
+      if (contains(l, "\"candidates\": [{")) {
+        for (const char* key : {"\"x\": ", "\"y\": ", "\"yaw\": ", "\"score\": "}) CHECK(contains(l, key));
+      }
+      lost_lines += i >= 15 ? 1 : 0;
+    }
+  }
+  CHECK(wrong == 0);
+  CHECK(found_before == 15);
+  CHECK(lost_lines >= 3);                               // the kidnapping is noticed, not answered
+  CHECK(contains(results[15], "\"found\": false"));   // already on the first scan after it
+  CHECK(contains(results.back(), "\"found\": true"));  // and re-localized by the end
+
+  CHECK(run_tool("simulate_kidnap", "--map '" + map + "' --mode drive --seed 1 --count 5 --speed -1").exit_code == 2);
+  CHECK(run_tool("simulate_kidnap", "--map '" + map + "' --mode drive --seed 1 --count 5 --odom-noise -1").exit_code == 2);
+  CHECK(run_tool("simulate_kidnap", "--map '" + map + "' --mode drive --seed 1 --count 5 --rate 0").exit_code == 2);
+  const std::string office = temp_file("office50.yaml");
+  CHECK(run_tool("simulate_kidnap", "--write-office-map '" + office + "'").exit_code == 0);
+  CHECK(lidarloc::load_map_yaml(office).ok());
+}
+
 TEST_CASE("relocalize / simulate_kidnap: --help, bad arguments, wrongly typed optional fields", "[tools][relocalize]") {
   LIDARLOC_REQUIRE_TOOL("relocalize");
   LIDARLOC_REQUIRE_TOOL("simulate_kidnap");
