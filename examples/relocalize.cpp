@@ -7,8 +7,10 @@
 // dynamic filter), "odometry_scans": [{"scan": {...}, "pose": [x, y, yaw]}, ...] (earlier scans with
 // the robot pose then in the current base frame, from odometry)} — all but "scan" optional; a bare
 // LaserScan object is taken as {"scan": it}. One JSON result per line, in order:
-// {"found", "x", "y", "yaw", "score", "stage", "ms", ...} — the robot base pose in the map frame.
-// A malformed line gives {"found": false, "error": "..."} and processing continues.
+// {"found", "x", "y", "yaw", "score", "stage", "ms", ...} — the robot base pose in the map frame —
+// or {"found": false, "reason": "ambiguous", "detail", "candidates": [...], ...} when distinct
+// places explain the scan about equally well. A malformed line gives {"found": false, "error":
+// "..."} and processing continues.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -33,7 +35,8 @@ namespace {
 struct Request {
   LaserScan scan;
   std::vector<LaserScan> previous;
-  std::vector<Eigen::Vector2d> extra;  // end points of "odometry_scans", current base frame
+  std::vector<Eigen::Vector2d> extra;    // end points of "odometry_scans", current base frame
+  std::vector<Eigen::Vector2d> origins;  // the laser origin of each of them, current base frame
   PoseHistory<double> history;
   bool has_history = false;
   bool has_imu = false;
@@ -94,6 +97,7 @@ bool parse_request(const std::string& line, const Pose2d& default_laser, Request
     r.has_odom = true;
   }
   r.extra.clear();
+  r.origins.clear();
   if (j.contains("odometry_scans") && !j["odometry_scans"].is_null() && !j["odometry_scans"].is_array()) {
     error = "\"odometry_scans\" must be an array";
     return false;
@@ -109,8 +113,10 @@ bool parse_request(const std::string& line, const Pose2d& default_laser, Request
         return false;
       }
       std::vector<Eigen::Vector2d> pts;
-      scan_to_points(p, T_now_then * r.laser_pose, pts);
+      const Pose2d T_now_laser = T_now_then * r.laser_pose;
+      scan_to_points(p, T_now_laser, pts);
       r.extra.insert(r.extra.end(), pts.begin(), pts.end());
+      r.origins.insert(r.origins.end(), pts.size(), T_now_laser.translation());
     }
   }
   r.previous.clear();
@@ -130,6 +136,19 @@ bool parse_request(const std::string& line, const Pose2d& default_laser, Request
     }
   }
   return true;
+}
+
+/// [{"x", "y", "yaw", "score", "free_space"}, ...] of candidates [first, count).
+std::string candidates_json(const RelocalizationResult<double>& res, std::size_t first) {
+  std::string s = "[";
+  for (std::size_t i = first; i < res.candidate_count; ++i) {
+    const RelocCandidate<double>& c = res.candidates[i];
+    cli::JsonLine o;
+    o.add("x", c.T_map_base.x).add("y", c.T_map_base.y).add("yaw", c.T_map_base.yaw).add("score", c.score);
+    o.add("free_space", c.free_space_consistency);
+    s += (i > first ? ", " : "") + o.str();
+  }
+  return s + "]";
 }
 
 void write_overlay(const std::string& path, const Relocalizer<double>& rel, const Pose2d& T, double crop_m) {
@@ -169,7 +188,8 @@ int main(int argc, char** argv) {
                   {"--min-score", "S", "final score needed in every stage (default: per stage 0.6/0.85/0.5)"},
                   {"--sigma-hit", "M", "likelihood-field fall-off sigma_hit (m; default max(0.1, 2 map cells))"},
                   {"--min-free-space", "F", "fraction of beams that must not cross occupied cells (0.6)"},
-                  {"--global-candidates", "N", "coarse optima re-searched in the global stage (6)"},
+                  {"--global-candidates", "N", "coarse optima re-searched in the global stage (12)"},
+                  {"--ambiguity-margin", "M", "rank gap below which distinct places are ambiguous (0.01; 0 = never ambiguous)"},
                   {"--no-imu", "", "ignore imu_yaw (ablation)"},
                   {"--no-history", "", "ignore history (ablation: global search only)"},
                   {"--no-dynamic", "", "no dynamic-obstacle filter (ablation)"},
@@ -210,6 +230,10 @@ int main(int argc, char** argv) {
   const double sigma_arg = args.get_double("--sigma-hit", 0.0);  // 0: max(0.1 m, 2 map cells)
   params.min_free_space_consistency = args.get_double("--min-free-space", params.min_free_space_consistency);
   params.global_candidates = int(std::clamp<long long>(args.get_int("--global-candidates", params.global_candidates), 0, 1000));
+  if (args.has("--ambiguity-margin")) {
+    params.ambiguity_margin = args.get_double("--ambiguity-margin", params.ambiguity_margin);
+    if (params.ambiguity_margin == 0) params.ambiguity_misfit_fraction = 0;
+  }
   params.use_imu = !args.has("--no-imu");
   params.use_history = !args.has("--no-history");
   params.use_dynamic_filter = !args.has("--no-dynamic");
@@ -218,6 +242,13 @@ int main(int argc, char** argv) {
   const std::string overlay_dir = args.get_string("--overlay-dir");
   const std::string overlay_all = args.get_string("--overlay-all");
   const bool track = args.has("--track");
+  if (track) {
+    // The paper's loop: the history is the loop's own last answers, so the answers of its stages
+    // (prior, spiral) are not cross-checked by the whole-map search, which guards a relocalization
+    // request against a stale history; the global stage still answers ambiguous when it is.
+    params.prior_global_check = params.spiral_global_check = false;
+    params.prior_trust_score = params.accept_score;
+  }
   const double crop = args.get_double("--overlay-crop", 0.0);
   if (!args.ok()) return args.fail();
   if (Status s = params.validate(); !s.ok()) {
@@ -276,6 +307,7 @@ int main(int argc, char** argv) {
     req.T_base_laser = r.laser_pose;
     req.previous_scans = Span<const LaserScan>(r.previous.data(), r.previous.size());
     req.extra_points_base = Span<const Eigen::Vector2d>(r.extra.data(), r.extra.size());
+    req.extra_origins_base = Span<const Eigen::Vector2d>(r.origins.data(), r.origins.size());
     req.history = r.has_history ? &r.history : nullptr;
     req.has_imu_yaw = r.has_imu;
     req.imu_yaw = r.imu_yaw;
@@ -299,6 +331,8 @@ int main(int argc, char** argv) {
     if (res.ok()) {
       out.add("x", res.T_map_base.x).add("y", res.T_map_base.y).add("yaw", res.T_map_base.yaw).add("score", res.score);
       out.add("stage", to_string(res.stage));
+    } else if (res.status == RelocStatus::ambiguous) {
+      out.add("reason", "ambiguous").add("detail", res.reason).add_raw("candidates", candidates_json(res, 0));
     } else {
       out.add("reason", std::string(to_string(res.status)) + ": " + res.reason);
     }
@@ -310,6 +344,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < ends.size(); ++i) ends[i] = res.T_map_base * rel.static_points()[i];
       out.add("aligned_fraction", rel.grid().fraction_near_occupied(ends, 0.1));
       out.add("cov", std::vector<double>{res.covariance(0, 0), res.covariance(1, 1), res.covariance(2, 2)});
+      if (res.candidate_count > 1) out.add_raw("candidates", candidates_json(res, 1));  // the runner-ups
     }
     out.add("points", res.static_points).add("dynamic_removed", res.dynamic_removed);
     out.add("reduction_ratio", res.reduction_ratio).add("spiral_rings", res.spiral_rings);

@@ -3,10 +3,10 @@
 //
 //   simulate_kidnap --map MAP.yaml --seed N --count K [options] > requests.jsonl
 //
-// Each line is a relocalize request ({"scan", "history", "imu_yaw", "laser_pose", "previous_scans"})
-// plus the ground truth: "truth": [x, y, yaw] (robot base in the map frame), "mode", "prior_valid"
-// (truth inside the history's 3σ region), "history_end" and "people_fraction". relocalize ignores
-// the extra keys.
+// Each line is a relocalize request ({"scan", "history", "imu_yaw", "laser_pose", "previous_scans",
+// and with --odometry-scans N "odometry_scans"}) plus the ground truth: "truth": [x, y, yaw] (robot
+// base in the map frame), "mode", "prior_valid" (truth inside the history's 3σ region),
+// "history_end" and "people_fraction". relocalize ignores the extra keys.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
                   {"--sensor", "S", "360 (720 beams, 12 m; default) or hokuyo (512 beams over 180 deg, 5.6 m)"},
                   {"--laser-pose", "X,Y,YAW", "laser mount on the robot (default 0,0,0)"},
                   {"--no-imu", "", "omit imu_yaw"},
+                  {"--odometry-scans", "N", "N earlier scans of the drive to the pose, with noisy odometry poses (default 0)"},
                   {"--min-kidnap-distance", "M", "kidnapped: pre-kidnap pose at least M away (default 5)"}});
   if (!args.ok()) return args.fail();
   const std::string map_path = args.get_string("--map");
@@ -49,6 +50,7 @@ int main(int argc, char** argv) {
   kp.sensor.range_noise_sigma_m = args.get_double("--noise", 0.02);
   kp.previous_scans = std::size_t(std::clamp<long long>(args.get_int("--previous-scans", 3), 0, 100));
   kp.with_imu = !args.has("--no-imu");
+  kp.odometry_scans = std::size_t(std::clamp<long long>(args.get_int("--odometry-scans", 0), 0, 100));
   kp.min_kidnap_distance_m = args.get_double("--min-kidnap-distance", 5.0);
   const std::string sensor = args.get_string("--sensor", "360");
   if (sensor == "hokuyo") {
@@ -106,7 +108,15 @@ int main(int argc, char** argv) {
     s += ", \"laser_pose\": " + cli::pose_to_json(t.T_base_laser);
     s += ", \"previous_scans\": [";
     for (std::size_t i = 0; i < t.previous_scans.size(); ++i) s += (i ? ", " : "") + cli::scan_to_json(t.previous_scans[i]);
-    s += "], \"truth\": " + cli::pose_to_json(t.truth);
+    s += "]";
+    if (!t.odometry_scans.empty()) {
+      s += ", \"odometry_scans\": [";
+      for (std::size_t i = 0; i < t.odometry_scans.size(); ++i)
+        s += std::string(i ? ", " : "") + "{\"scan\": " + cli::scan_to_json(t.odometry_scans[i].scan) +
+             ", \"pose\": " + cli::pose_to_json(t.odometry_scans[i].T_now_then) + "}";
+      s += "]";
+    }
+    s += ", \"truth\": " + cli::pose_to_json(t.truth);
     s += ", \"history_end\": " + cli::pose_to_json(t.history_end);
     s += std::string(", \"mode\": \"") + sim::to_string(p.mode) + "\"";
     s += std::string(", \"prior_valid\": ") + (t.prior_valid ? "true" : "false");

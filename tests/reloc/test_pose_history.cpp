@@ -40,7 +40,7 @@ TEMPLATE_TEST_CASE("PoseHistory mean and 1/(n-1) covariance equal the closed for
   CHECK_FALSE(h.needs_relocalization(mu));
 }
 
-TEST_CASE("PoseHistory clamps to 0.25 m^2 / 0.09 rad^2, keeps correlation and PSD", "[reloc][history]") {
+TEST_CASE("PoseHistory clamps to 0.25 m^2 / 0.09 rad^2, keeps correlation (up to 0.99) and PSD", "[reloc][history]") {
   PoseHistory<double> h;
   // Strongly correlated, large spread in x and y: clamping only the diagonal would be indefinite.
   for (int i = 0; i < 10; ++i) h.add(Pose2d(3.0 * i, 3.0 * i + 0.01 * (i % 2), 0.3 * (i % 3)));
@@ -52,7 +52,7 @@ TEST_CASE("PoseHistory clamps to 0.25 m^2 / 0.09 rad^2, keeps correlation and PS
   CHECK(c(2, 2) <= 0.09 + 1e-12);
   const double rho_raw = raw(0, 1) / std::sqrt(raw(0, 0) * raw(1, 1));
   const double rho = c(0, 1) / std::sqrt(c(0, 0) * c(1, 1));
-  CHECK(rho == Approx(rho_raw).epsilon(1e-9));
+  CHECK(rho == Approx(std::min(rho_raw, PoseHistory<double>::kMaxCorrelation)).epsilon(1e-9));
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
   CHECK(es.eigenvalues().minCoeff() > 0);
   // A capacity-10 ring drops the oldest.
@@ -105,4 +105,16 @@ TEST_CASE("PoseHistory degenerate cases: one pose, identical poses, 3-sigma regi
   PoseHistoryParams bad;
   bad.capacity = 0;
   CHECK_FALSE(bad.validate().ok());
+}
+
+TEST_CASE("PoseHistory: a drive along a straight diagonal line keeps a usable Mahalanobis distance", "[reloc][history]") {
+  PoseHistory<double> h;
+  for (int i = 0; i < 10; ++i) h.add(Pose2d(1.0 + 0.08 * i, 2.0 + 0.08 * i, 0.785 + 0.01 * (i % 3 - 1)));
+  const Eigen::Matrix3d c = h.covariance();
+  CHECK(c.determinant() > 0);
+  CHECK(std::abs(c(0, 1)) <= PoseHistory<double>::kMaxCorrelation * std::sqrt(c(0, 0) * c(1, 1)) + 1e-15);
+  // 1 m across the line is far outside the history; on the line's centre it is inside.
+  CHECK(h.mahalanobis(Pose2d(1.36 + 0.707, 2.36 - 0.707, 0.785)) > 10.0);
+  CHECK(h.mahalanobis(Pose2d(1.36, 2.36, 0.785)) < 1.0);
+  CHECK(h.needs_relocalization(Pose2d(9.0, 2.0, 0.785)));
 }

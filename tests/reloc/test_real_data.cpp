@@ -4,7 +4,9 @@
 //    as the Gaussian prior and the odometry heading as the yaw prior;
 //  - socspioneer lgfloor (ROS map_server map, 5 cm; real Hokuyo scans): the same loop.
 // No ground truth exists: success means the scans' end points lie on occupied cells (fraction
-// within 0.1 m) and consecutive poses agree with the wheel odometry. Skips when the data are absent.
+// within 0.1 m) and consecutive poses agree with the wheel odometry. Until the loop has a pose, each
+// request also carries the last scans placed by odometry (odometry_scans). Skips when the data are
+// absent.
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -115,8 +117,21 @@ std::vector<LoggedScan> read_lgfloor(const std::string& scans, const std::string
 
 struct TrackStats {
   int requests = 0, found = 0, consistent = 0, pairs = 0;
+  int first_found = -1;           ///< request of the first answer
+  bool first_used_extra = false;  ///< it carried earlier scans placed by odometry
   double mean_aligned = 0;
 };
+
+// The paper's loop trusts its own history (as `relocalize --track` does): the answers of the
+// history's stages are not cross-checked against the whole map, which guards a relocalization
+// request against a stale history.
+RelocalizerParams tracking(RelocalizerParams p) {
+  p.prior_global_check = p.spiral_global_check = false;
+  p.prior_trust_score = p.accept_score;
+  return p;
+}
+
+constexpr std::size_t kOdometryScans = 5;
 
 // The relocalizer's loop over a log (see the file comment).
 TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, const Pose2d& T_base_laser) {
@@ -124,7 +139,9 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
   std::vector<std::pair<Pose2d, Pose2d>> accepted;  // (pose, odometry then)
   PoseHistory<double> h;
   double aligned = 0;
-  for (const LoggedScan& s : log) {
+  std::vector<Eigen::Vector2d> extra, origins, pts;
+  for (std::size_t n = 0; n < log.size(); ++n) {
+    const LoggedScan& s = log[n];
     RelocalizationRequest<double> req;
     req.scan = &s.scan;
     req.T_base_laser = T_base_laser;
@@ -135,11 +152,27 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
       req.history = &h;
       req.has_imu_yaw = true;
       req.imu_yaw = h.latest().yaw;
+    } else {
+      // No track yet: the last scans placed by odometry widen the view (a single 180° scan of a
+      // corridor fits many places).
+      extra.clear();
+      origins.clear();
+      for (std::size_t k = n > kOdometryScans ? n - kOdometryScans : 0; k < n; ++k) {
+        const Pose2d T_now_laser = s.odom.between(log[k].odom) * T_base_laser;
+        scan_to_points(log[k].scan, T_now_laser, pts);
+        extra.insert(extra.end(), pts.begin(), pts.end());
+        origins.insert(origins.end(), pts.size(), T_now_laser.translation());
+      }
+      req.extra_points_base = Span<const Eigen::Vector2d>(extra.data(), extra.size());
+      req.extra_origins_base = Span<const Eigen::Vector2d>(origins.data(), origins.size());
     }
     const auto r = rel.relocalize(req);
     ++st.requests;
     if (!r.ok()) continue;
-    ++st.found;
+    if (st.found++ == 0) {
+      st.first_found = int(n);
+      st.first_used_extra = r.extra_points > 0;
+    }
     std::vector<Eigen::Vector2d> ends;
     for (const auto& p : rel.static_points()) ends.push_back(r.T_map_base * p);
     aligned += rel.grid().fraction_near_occupied(ends, 0.1);
@@ -169,12 +202,17 @@ TEST_CASE("Real data: CMU Wean Hall scans line up with the BeeSoft map along rob
   p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
   p.min_free_space_consistency = 0.0;  // the map's walls are blurred bands: beams graze them
   Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), p).ok());
+  REQUIRE(rel.build(grid.value(), tracking(p)).ok());
   const std::vector<LoggedScan> log = read_wean_log(log_path, 10, 25);
   REQUIRE(log.size() == 25);
   const TrackStats st = track(rel, log, Pose2d(0.25, 0.0, 0.0));
-  INFO("found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
-  CHECK(st.found >= 23);
+  INFO("found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned
+                 << " first found " << st.first_found);
+  // A single 180° scan of a Wean corridor fits many places: the first requests are ambiguous until
+  // the earlier scans placed by odometry give a wider view; from then on the loop tracks.
+  CHECK(st.first_used_extra);
+  CHECK(st.first_found <= 5);
+  CHECK(st.found >= 20);
   CHECK(st.consistent >= st.pairs - 2);
   CHECK(st.mean_aligned > 0.8);
 }
@@ -186,7 +224,7 @@ TEST_CASE("Real data: socspioneer lgfloor Hokuyo scans line up with the map_serv
   Result<OccupancyGrid> grid = load_map_yaml(yaml);
   REQUIRE(grid.ok());
   Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), RelocalizerParams{}).ok());
+  REQUIRE(rel.build(grid.value(), tracking(RelocalizerParams{})).ok());
   const std::vector<LoggedScan> log = read_lgfloor(scans, odom, 10, 30);
   REQUIRE(log.size() == 30);
   REQUIRE(log[0].scan.validate().ok());

@@ -198,6 +198,19 @@ TEST_CASE("Relocalizer is deterministic and allocates nothing after warm-up", "[
   RelocalizationResult<double> c;
   CHECK(lidarloc::test::count_allocations([&] { c = rel.relocalize(g); }) == 0);
   CHECK(c.stage == RelocStage::global);
+  // With extra points and their origins (earlier scans placed by odometry): the candidates, the
+  // ranking over the previous scans and the free-space check of the extra beams reuse buffers.
+  std::vector<Eigen::Vector2d> extra, origins;
+  scan_to_points(t.previous_scans[0], Pose2d(-0.3, 0.0, 0.1) * t.T_base_laser, extra);
+  origins.assign(extra.size(), (Pose2d(-0.3, 0.0, 0.1) * t.T_base_laser).translation());
+  RelocalizationRequest<double> x = g;
+  x.extra_points_base = Span<const Eigen::Vector2d>(extra.data(), extra.size());
+  x.extra_origins_base = Span<const Eigen::Vector2d>(origins.data(), origins.size());
+  rel.relocalize(x);
+  RelocalizationResult<double> d;
+  CHECK(lidarloc::test::count_allocations([&] { d = rel.relocalize(x); }) == 0);
+  CHECK(d.extra_points == extra.size());
+  CHECK(d.candidate_count >= 1);
 }
 
 TEST_CASE("Relocalizer: absurd but finite input (history 1e20 m away, ranges of 1e29 m) gives an answer or a reason",

@@ -136,13 +136,20 @@ TEST_CASE("relocalize on real lgfloor Hokuyo scans (bare LaserScan lines, --trac
   const std::vector<std::string> res = lines_of(read_text(out));
   REQUIRE(res.size() == 10);
   int found = 0;
-  double aligned = 0;
+  double aligned = 0, max_step = 0, px = 0, py = 0;
   for (const std::string& l : res) {
     if (!contains(l, "\"found\": true")) continue;
-    ++found;
+    const double x = json_number(l, "x"), y = json_number(l, "y");
+    if (found++ > 0) max_step = std::max(max_step, std::hypot(x - px, y - py));
+    px = x;
+    py = y;
     aligned += json_number(l, "aligned_fraction");
   }
-  CHECK(found >= 9);
+  // Two of the ten scans (2 s apart, no odometry) fit places metres apart equally well: ambiguous,
+  // where the answers used to jump 3.5 and 7 m away; the found poses follow the robot (without
+  // odometry the tiny prior region of two equal poses can lag behind it by a metre or two).
+  CHECK(found >= 8);
+  CHECK(max_step < 2.5);
   CHECK(aligned / std::max(1, found) > 0.75);
 }
 
@@ -184,4 +191,106 @@ TEST_CASE("relocalize / simulate_kidnap: --help, bad arguments, wrongly typed op
   CHECK(contains(res[1], "history"));
   CHECK(contains(res[2], "laser_pose"));
   CHECK(contains(res[3], "JSON object"));
+}
+
+namespace {
+/// A room symmetric under the half turn about its centre (two boxes and their twins).
+std::string symmetric_room_map() {
+  using lidarloc::CellState;
+  const double W = 8.0, H = 5.0;
+  lidarloc::OccupancyGrid m(int(W / 0.05), int(H / 0.05), 0.05, lidarloc::Pose2d(), CellState::unknown);
+  lidarloc::sim::fill_rect(m, 0.5, 0.5, W - 0.5, H - 0.5, CellState::free);
+  lidarloc::sim::wall(m, 0.5, 0.5, W - 0.5, 0.5);
+  lidarloc::sim::wall(m, 0.5, H - 0.5, W - 0.5, H - 0.5);
+  lidarloc::sim::wall(m, 0.5, 0.5, 0.5, H - 0.5);
+  lidarloc::sim::wall(m, W - 0.5, 0.5, W - 0.5, H - 0.5);
+  lidarloc::sim::fill_rect(m, 2.0, 1.0, 2.6, 1.4, CellState::occupied);
+  lidarloc::sim::fill_rect(m, W - 2.6, H - 1.4, W - 2.0, H - 1.0, CellState::occupied);
+  lidarloc::sim::fill_rect(m, 5.0, 3.2, 5.3, 4.5, CellState::occupied);
+  lidarloc::sim::fill_rect(m, W - 5.3, H - 4.5, W - 5.0, H - 3.2, CellState::occupied);
+  const std::string yaml = temp_file("room.yaml");
+  REQUIRE(lidarloc::save_map_yaml(m, yaml).ok());
+  return yaml;
+}
+}  // namespace
+
+TEST_CASE("relocalize: an ambiguous place is one not-found line with reason \"ambiguous\" and the candidates",
+          "[tools][relocalize]") {
+  LIDARLOC_REQUIRE_TOOL("relocalize");
+  LIDARLOC_REQUIRE_TOOL("simulate_kidnap");
+  const std::string map = symmetric_room_map(), req = temp_file("room_req.jsonl"), out = temp_file("room_out.jsonl");
+  REQUIRE(run_tool("simulate_kidnap", "--map '" + map + "' --seed 4 --count 3 --mode no_prior --no-imu > '" + req + "'")
+              .exit_code == 0);
+  const ToolRun r = run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' > '" + out + "'");
+  REQUIRE(r.exit_code == 0);
+  LIDARLOC_CHECK_CONTRACT("relocalize", out);
+  const std::vector<std::string> requests = lines_of(read_text(req)), res = lines_of(read_text(out));
+  REQUIRE(res.size() == 3);
+  for (std::size_t i = 0; i < res.size(); ++i) {
+    const std::string& l = res[i];
+    INFO(l);
+    CHECK(contains(l, "\"found\": false, \"reason\": \"ambiguous\", \"detail\": \""));
+    for (const char* key : {"\"candidates\": [{\"x\": ", "\"y\": ", "\"yaw\": ", "\"score\": ", "\"free_space\": ",
+                            "\"ms\": ", "\"points\": ", "\"dynamic_removed\": ", "\"reduction_ratio\": ",
+                            "\"spiral_rings\": ", "\"nodes\": "})
+      CHECK(contains(l, key));
+    // The true pose and its twin (half a turn about the room's centre) are both candidates.
+    const std::vector<double> t = json_triple(requests[i], "truth");
+    REQUIRE(t.size() == 3);
+    int near_truth = 0, near_twin = 0;
+    for (std::size_t p = l.find("{\"x\": "); p != std::string::npos; p = l.find("{\"x\": ", p + 1)) {
+      double x, y, yaw;
+      REQUIRE(std::sscanf(l.c_str() + p, "{\"x\": %lf, \"y\": %lf, \"yaw\": %lf", &x, &y, &yaw) == 3);
+      near_truth += std::hypot(x - t[0], y - t[1]) < 0.2 && std::abs(lidarloc::angle_diff(yaw, t[2])) < 0.05 ? 1 : 0;
+      near_twin += std::hypot(x - (8.0 - t[0]), y - (5.0 - t[1])) < 0.2 &&
+                           std::abs(lidarloc::angle_diff(yaw, t[2] + M_PI)) < 0.05
+                       ? 1
+                       : 0;
+    }
+    CHECK(near_truth == 1);
+    CHECK(near_twin == 1);
+  }
+  // --ambiguity-margin 0: every line is answered (one of the twins), with the other as a runner-up.
+  const ToolRun any = run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' --ambiguity-margin 0");
+  REQUIRE(any.exit_code == 0);
+  for (const std::string& l : lines_of(any.out)) {
+    CHECK(contains(l, "\"found\": true"));
+    CHECK(contains(l, "\"candidates\": [{"));
+  }
+  CHECK(run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' --ambiguity-margin abc").exit_code == 2);
+  CHECK(run_tool("relocalize", "--map '" + map + "' --requests '" + req + "' --ambiguity-margin 2").exit_code == 2);
+}
+
+TEST_CASE("simulate_kidnap --odometry-scans: earlier scans with odometry poses, used by relocalize", "[tools][relocalize]") {
+  LIDARLOC_REQUIRE_TOOL("relocalize");
+  LIDARLOC_REQUIRE_TOOL("simulate_kidnap");
+  const std::string map = small_map(), req = temp_file("odo_req.jsonl");
+  const ToolRun plain = run_tool("simulate_kidnap", "--map '" + map + "' --seed 8 --count 3 --mode no_prior");
+  const ToolRun odo = run_tool("simulate_kidnap", "--map '" + map + "' --seed 8 --count 3 --mode no_prior --odometry-scans 4");
+  REQUIRE(plain.exit_code == 0);
+  REQUIRE(odo.exit_code == 0);
+  CHECK_FALSE(contains(plain.out, "odometry_scans"));
+  const std::vector<std::string> a = lines_of(plain.out), b = lines_of(odo.out);
+  REQUIRE(a.size() == 3);
+  REQUIRE(b.size() == 3);
+  int with = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(json_triple(a[i], "truth") == json_triple(b[i], "truth"));  // the same trials, more evidence
+    std::size_t n = 0;
+    for (std::size_t p = b[i].find("\"pose\": ["); p != std::string::npos; p = b[i].find("\"pose\": [", p + 1)) ++n;
+    CHECK(n <= 4);  // (fewer where the way back is blocked)
+    with += contains(b[i], "\"odometry_scans\": [{\"scan\": {") && n >= 1 ? 1 : 0;
+  }
+  CHECK(with >= 2);
+  { std::ofstream(req) << odo.out; }
+  const ToolRun r = run_tool("relocalize", "--map '" + map + "' --requests '" + req + "'");
+  REQUIRE(r.exit_code == 0);
+  int ok = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string l = lines_of(r.out).at(i);
+    const std::vector<double> t = json_triple(b[i], "truth");
+    if (contains(l, "\"found\": true") && std::hypot(json_number(l, "x") - t[0], json_number(l, "y") - t[1]) < 0.2) ++ok;
+  }
+  CHECK(ok >= 2);
+  CHECK(run_tool("simulate_kidnap", "--map '" + map + "' --seed 8 --count 1 --odometry-scans x").exit_code == 2);
 }

@@ -7,6 +7,16 @@
 /// 001 its "iterative optimization [that] maximizes the likelihood"). The covariance estimate is
 /// s²·(JᵀWJ)⁻¹ with s² the residual variance.
 ///
+/// polish_on_distance — the final polish after it: Gauss–Newton on the point-to-surface distance,
+/// minimising Σ_k min(d(T p_k), c)² with d the bilinearly interpolated distance field
+/// (LikelihoodField::interpolate_distance) and c the truncation (points farther are outliers and
+/// drop out). Why a second objective: near the optimum the hit field is flat, 1 − H ≈ d²/2σ², so
+/// Σ (1 − H)² grows like d⁴ and its minimum is decided by the points that fit worst (people,
+/// clutter, the map's staircase edges); a short-range partial scan then comes out a few degrees
+/// off in yaw although its position is right. The truncated squared distance has a proper
+/// quadratic bowl in every inlier, so every wall point pulls the yaw back. Its covariance is
+/// s²·(JᵀJ)⁻¹ over the inliers, s² = Σ d²/(n − 3).
+///
 /// Frames: points in the robot base frame, T_map_base. Heap: none. Thread safety: pure function.
 
 #include <cmath>
@@ -36,6 +46,23 @@ struct FieldRefinementParams {
     if (!(initial_lambda >= 0)) return {ErrorCode::invalid_argument, "FieldRefinementParams.initial_lambda must be >= 0"};
     if (!(max_correction_m > 0) || !(max_correction_rad > 0))
       return {ErrorCode::invalid_argument, "FieldRefinementParams.max_correction_* must be > 0"};
+    return {};
+  }
+};
+
+struct DistancePolishParams {
+  int max_iterations = 20;          ///< 0 = no polish
+  double truncation_m = 0.1;        ///< c, m: end points farther from a surface are outliers (≈ σ_hit)
+  double max_correction_m = 0.1;    ///< the polish may move the pose this far …
+  double max_correction_rad = 0.1;  ///< … and turn it this much (else the refined pose is kept)
+  std::size_t min_inliers = 10;     ///< fewer inliers: no polish
+
+  Status validate() const {
+    if (max_iterations < 0) return {ErrorCode::invalid_argument, "DistancePolishParams.max_iterations must be >= 0"};
+    if (!(truncation_m > 0) || !std::isfinite(truncation_m))
+      return {ErrorCode::invalid_argument, "DistancePolishParams.truncation_m must be > 0"};
+    if (!(max_correction_m > 0) || !(max_correction_rad > 0))
+      return {ErrorCode::invalid_argument, "DistancePolishParams.max_correction_* must be > 0"};
     return {};
   }
 };
@@ -129,6 +156,87 @@ FieldRefinementResult<Scalar> refine_on_field(const LikelihoodField& field,
   const double dof = double(points_base.size()) > 3 ? double(points_base.size()) - 3 : 1.0;
   const Eigen::Matrix3d Hr = H + 1e-9 * Eigen::Matrix3d::Identity();
   res.covariance = (Hr.inverse() * (res.cost / dof)).template cast<Scalar>();
+  return res;
+}
+
+template <typename Scalar>
+double truncated_distance_cost(const LikelihoodField& field, const std::vector<Eigen::Matrix<Scalar, 2, 1>>& pts,
+                               const Pose2<Scalar>& T, double c) {
+  double cost = 0;
+  for (const auto& p : pts) {
+    const double d = std::min(double(field.interpolate_distance<Scalar>(T * p, nullptr)), c);
+    cost += d * d;
+  }
+  return cost;
+}
+
+/// The final polish (see the file comment); returns `initial` unchanged (converged = false) when
+/// there are too few inliers or the polish would move beyond the allowed correction.
+template <typename Scalar>
+FieldRefinementResult<Scalar> polish_on_distance(const LikelihoodField& field,
+                                                 const std::vector<Eigen::Matrix<Scalar, 2, 1>>& points_base,
+                                                 const Pose2<Scalar>& initial, const DistancePolishParams& params = {}) {
+  using V2 = Eigen::Matrix<Scalar, 2, 1>;
+  FieldRefinementResult<Scalar> res;
+  res.T_map_base = initial;
+  if (points_base.empty() || field.empty() || params.max_iterations == 0) return res;
+  const double c = params.truncation_m;
+  Pose2<Scalar> T = initial;
+  double cost = truncated_distance_cost(field, points_base, T, c);
+  res.initial_cost = cost;
+  double lambda = 1e-3;
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  std::size_t inliers = 0;
+  double inlier_sq = 0;  // Σ d² of the inliers at the last linearisation point
+  for (int it = 0; it < params.max_iterations; ++it) {
+    res.iterations = it + 1;
+    H.setZero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    inliers = 0;
+    inlier_sq = 0;
+    const Scalar cs = std::cos(T.yaw), sn = std::sin(T.yaw);
+    for (const V2& p : points_base) {
+      const V2 rp(cs * p.x() - sn * p.y(), sn * p.x() + cs * p.y());
+      V2 grad;
+      const double d = double(field.interpolate_distance<Scalar>(V2(rp + T.translation()), &grad));
+      if (d >= c) continue;  // outlier: the truncated cost is flat there
+      ++inliers;
+      inlier_sq += d * d;
+      const Eigen::Vector3d J(double(grad.x()), double(grad.y()),
+                              double(grad.x()) * -double(rp.y()) + double(grad.y()) * double(rp.x()));
+      H += J * J.transpose();
+      g += J * d;
+    }
+    if (inliers < params.min_inliers) return res;
+    Eigen::Matrix3d A = H;
+    A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
+    Eigen::Vector3d step;
+    if (!cholesky_solve<double, 3>(A, -g, step)) break;
+    const Pose2<Scalar> cand(T.x + Scalar(step(0)), T.y + Scalar(step(1)), T.yaw + Scalar(step(2)));
+    const bool too_far = (cand.translation() - initial.translation()).norm() > Scalar(params.max_correction_m) ||
+                         std::abs(angle_diff(cand.yaw, initial.yaw)) > Scalar(params.max_correction_rad);
+    const double new_cost = too_far ? cost + 1 : truncated_distance_cost(field, points_base, cand, c);
+    if (new_cost < cost) {
+      T = cand;
+      cost = new_cost;
+      lambda = std::max(1e-9, lambda * 0.3);
+      if (step.head<2>().norm() < 1e-5 && std::abs(step(2)) < 1e-6) {
+        res.converged = true;
+        break;
+      }
+    } else {
+      lambda *= 10;
+      if (lambda > 1e6) {
+        res.converged = true;
+        break;
+      }
+    }
+  }
+  res.T_map_base = T;
+  res.cost = cost;
+  const double dof = inliers > 3 ? double(inliers) - 3 : 1.0;
+  const Eigen::Matrix3d Hr = H + 1e-9 * Eigen::Matrix3d::Identity();
+  res.covariance = (Hr.inverse() * (inlier_sq / dof)).template cast<Scalar>();
   return res;
 }
 

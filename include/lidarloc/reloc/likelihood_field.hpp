@@ -153,6 +153,28 @@ class LikelihoodField {
     return Scalar(val);
   }
 
+  /// Bilinear interpolation of the (capped) distance to the nearest surface between cell centres
+  /// at a map-frame point (m), and its gradient (dimensionless, map frame) — the point-to-surface
+  /// residual of the final polish (field_refinement.hpp). Outside the grid: the cap, zero gradient.
+  template <typename Scalar>
+  Scalar interpolate_distance(const Eigen::Matrix<Scalar, 2, 1>& p_map, Eigen::Matrix<Scalar, 2, 1>* grad_map) const {
+    const Eigen::Vector2d g = T_grid_map_ * p_map.template cast<double>();
+    const double u = g.x() / resolution_ - 0.5, v = g.y() / resolution_ - 0.5;
+    const double fu = std::floor(u), fv = std::floor(v);
+    const int x0 = floor_index<int>(u), y0 = floor_index<int>(v);
+    const double a = u - fu, b = v - fv;
+    const double d00 = distance_m(x0, y0), d10 = distance_m(x0 + 1, y0), d01 = distance_m(x0, y0 + 1),
+                 d11 = distance_m(x0 + 1, y0 + 1);
+    const double val = (1 - a) * (1 - b) * d00 + a * (1 - b) * d10 + (1 - a) * b * d01 + a * b * d11;
+    if (grad_map) {
+      const double du = ((1 - b) * (d10 - d00) + b * (d11 - d01)) / resolution_;
+      const double dv = ((1 - a) * (d01 - d00) + a * (d11 - d10)) / resolution_;
+      const Eigen::Vector2d gm = T_map_grid_.rotation() * Eigen::Vector2d(du, dv);
+      *grad_map = gm.cast<Scalar>();
+    }
+    return Scalar(val);
+  }
+
   /// Weighted mean hit value of base-frame points at pose T_map_base (0 for no points).
   /// `weights` is empty (all 1) or one per point.
   template <typename Scalar>

@@ -11,7 +11,8 @@
 /// Clamping: Σ' = D Σ D with D = diag(√min(1, clamp_j / Σ_jj)), so the diagonal is clamped exactly as
 /// in the paper while the correlations are kept and Σ' stays positive semi-definite (clamping the
 /// diagonal alone can make Σ indefinite). A variance floor keeps Σ invertible when the robot stood
-/// still. With one pose the covariance is the clamp itself (nothing is known about the spread).
+/// still, and correlations bounded at 0.99 when it drove along a straight line. With one pose the
+/// covariance is the clamp itself (nothing is known about the spread).
 ///
 /// Frames: poses T_map_base (map frame). Heap: the ring buffer, sized at construction; add() never
 /// allocates. Thread safety: const member functions are safe concurrently.
@@ -81,6 +82,8 @@ struct SearchEllipse {
 template <typename Scalar>
 class PoseHistory {
  public:
+  static constexpr double kMaxCorrelation = 0.99;  ///< bound of |ρ| in covariance()
+
   using Pose = Pose2<Scalar>;
   using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
@@ -155,6 +158,13 @@ class PoseHistory {
                              Scalar(params_.min_yaw_variance_rad2)};
     for (int j = 0; j < 3; ++j)
       if (c(j, j) < floor[j]) c(j, j) = floor[j];
+    // A drive along a straight diagonal line correlates x and y perfectly: Σ would be singular and
+    // the Mahalanobis distance meaningless. Correlations are bounded at kMaxCorrelation.
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j) {
+        const Scalar lim = Scalar(kMaxCorrelation) * std::sqrt(c(i, i) * c(j, j));
+        c(i, j) = c(j, i) = std::clamp(c(i, j), -lim, lim);
+      }
     return c;
   }
 

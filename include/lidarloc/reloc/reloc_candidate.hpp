@@ -45,17 +45,26 @@ bool same_place(const RelocCandidate<Scalar>& a, const RelocCandidate<Scalar>& b
   return d <= separation_m && std::abs(angle_diff(double(a.T_map_base.yaw), double(b.T_map_base.yaw))) <= separation_rad;
 }
 
+namespace detail {
+struct NoPayload {};
+}  // namespace detail
+
 /// Inserts `c` into the best-first list [0, count) of distinct places: replaces the entry of the
 /// same place when `c` ranks higher (dropped otherwise), else inserts it at its rank; the worst
-/// entry falls off a full list. Returns whether `c` was kept.
-template <typename Scalar>
+/// entry falls off a full list. Returns whether `c` was kept. `payload`, when given, is a parallel
+/// array of per-entry data that moves with the entries (`p` is the new entry's).
+template <typename Scalar, typename Payload = detail::NoPayload>
 bool insert_candidate(RelocCandidateArray<Scalar>& list, std::size_t& count, const RelocCandidate<Scalar>& c,
-                      double separation_m, double separation_rad) {
+                      double separation_m, double separation_rad,
+                      std::array<Payload, kMaxRelocCandidates>* payload = nullptr, const Payload& p = Payload{}) {
   const double r = c.rank();
   for (std::size_t i = 0; i < count; ++i) {
     if (!same_place(list[i], c, separation_m, separation_rad)) continue;
     if (!(r > list[i].rank())) return false;
-    for (std::size_t j = i; j + 1 < count; ++j) list[j] = list[j + 1];  // remove the old entry
+    for (std::size_t j = i; j + 1 < count; ++j) {  // remove the old entry
+      list[j] = list[j + 1];
+      if (payload) (*payload)[j] = (*payload)[j + 1];
+    }
     --count;
     break;
   }
@@ -63,8 +72,12 @@ bool insert_candidate(RelocCandidateArray<Scalar>& list, std::size_t& count, con
   while (pos < count && list[pos].rank() >= r) ++pos;
   if (pos >= list.size()) return false;
   const std::size_t last = count < list.size() ? count : list.size() - 1;
-  for (std::size_t j = last; j > pos; --j) list[j] = list[j - 1];
+  for (std::size_t j = last; j > pos; --j) {
+    list[j] = list[j - 1];
+    if (payload) (*payload)[j] = (*payload)[j - 1];
+  }
   list[pos] = c;
+  if (payload) (*payload)[pos] = p;
   if (count < list.size()) ++count;
   return true;
 }

@@ -9,17 +9,24 @@
 ///  2. stage "prior": the 3σ ellipse of the pose history × the yaw window — IMU yaw ± 30° when an
 ///     IMU yaw is given (§2.2), else the history's 3σ yaw interval — searched exhaustively and
 ///     coarse-to-fine on the likelihood field (branch_and_bound.hpp), then refined by Gauss–Newton
-///     on the smoothed field (field_refinement.hpp);
+///     on the smoothed field and polished on the point-to-surface distance (field_refinement.hpp);
 ///  3. stage "spiral": if the best score is below threshold, the region grows ring by ring with the
 ///     adaptive step L_k = L_0·r^−k (L_0 = 0.5 m, r = 0.8), each ring searched the same way
 ///     (excluding what was already searched) until a pose scores enough;
-///  4. stage "global": without a prior, or when the spiral fails, a branch-and-bound search of the
-///     whole map (all yaws, or the IMU window) on a coarser field, its best distinct optima
-///     re-searched locally on the fine field and refined;
-///  5. validation: inside the map, on a free cell clear of obstacles by robot_radius_m, and
-///     consistent with the IMU yaw (§2.2, "validated twice").
+///  4. stage "global" (beyond the paper): a branch-and-bound search of the whole map (all yaws, or
+///     the IMU window) on a coarser field, its best distinct optima re-searched locally on the fine
+///     field and refined — without a prior, when the spiral fails, and as the cross-check of a
+///     prior or spiral answer (a stale history holds look-alikes; only places that could compete
+///     with that answer are searched for, which prunes the search);
+///  5. validation: inside the map, on a free cell clear of obstacles by robot_radius_m, consistent
+///     with the IMU yaw (§2.2, "validated twice"), and beams not through walls (free space);
+///  6. decision (beyond the paper): every validated pose is a candidate place; the neighbourhood of
+///     the best is probed for a local rival, the places are ranked over all frames of the request
+///     (the scan and the previous scans), and a distinct place within the ambiguity margin of the
+///     best makes the answer `ambiguous` (the candidates are returned) — unless the history's own
+///     trusted answer is among the tied places and the history tells them apart.
 /// The score is the mean hit value exp(−d²/2σ²) of all static end points at the pose (1 = every
-/// end point on an occupied cell).
+/// end point on an occupied cell); candidates rank by score × free-space consistency.
 ///
 /// Frames: T_map_base (map frame, REP-103); the scan in the laser frame; T_base_laser the mount.
 /// Heap: build() allocates the fields and pyramids (≈ 10 bytes per cell per level); relocalize()
@@ -27,6 +34,7 @@
 /// Thread safety: one Relocalizer per thread (requests mutate its workspace); build once per map.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -67,7 +75,7 @@ struct RelocalizerParams {
   double spiral_accept_score = 0.85;
   double global_search_min_score = 0.35;     ///< coarse-field lattice score a global candidate needs
   double global_accept_score = 0.50;         ///< final score needed by the global stage
-  int global_candidates = 6;                 ///< distinct coarse optima re-searched on the fine field
+  int global_candidates = 12;                ///< distinct coarse optima re-searched on the fine field
   bool use_history = true;                   ///< ablation switch: ignore the pose history
   bool use_imu = true;                       ///< ablation switch: ignore the IMU yaw
   double imu_yaw_window_rad = 0.5235987755982988;  ///< ±30° around the IMU yaw (paper §2.2)
@@ -76,13 +84,55 @@ struct RelocalizerParams {
   double spiral_initial_step_m = 0.5;        ///< L_0
   double spiral_decay = 0.8;                 ///< r of L_k = L_0·r^−k
   int spiral_max_rings = 8;
-  /// Beyond the paper: a pose the spiral accepts is checked against the global search, which
-  /// replaces it (stage "global") when it finds a better score × free-space consistency more than
-  /// 1 m away. Costs one global search per spiral success; measured in docs/benchmarks.md.
+  /// Beyond the paper: a pose the spiral accepts is checked against the global search (see
+  /// prior_global_check); off = the spiral's pose is returned as the paper does.
   bool spiral_global_check = true;
+  /// Beyond the paper: a pose the prior stage accepts is checked against the global search too, and
+  /// the whole map decides (the better place, or `ambiguous`). A stale history (the robot was
+  /// carried off) often holds a look-alike that reaches accept_score, so the prior cannot win by
+  /// default. Only a *trusted* prior answer breaks a tie within ambiguity_margin: consistent with
+  /// the history — found in its 3σ region (the prior stage) with a yaw inside its 3σ yaw interval
+  /// (with an IMU the prior stage searches the IMU window instead: a look-alike in a stale region
+  /// comes with the robot's new heading, not the history's) — and scoring at least
+  /// prior_trust_score (on the scan's own points). Off: the prior stage's answer is returned as
+  /// the paper does (for a tracking loop, whose history is its own last answers). Cost in
+  /// docs/benchmarks.md.
+  bool prior_global_check = true;
+  double prior_trust_score = 0.80;
+  /// How far below a stage answer's rank (less twice the ambiguity margin) the coarse lattice score
+  /// of a competing place may lie when the global search checks that answer (measured: a validated
+  /// place's coarse score is a median 0.10–0.17 above its final rank, more than 0.2 below it for
+  /// 0.6–2 % of them; docs/algorithms/reloc.md). 1 = search as without a stage answer.
+  double cross_check_allowance = 0.2;
+  /// Two distinct places (RelocCandidate, see candidate_separation_*) whose ranks (score ×
+  /// free-space consistency) differ by less than max(ambiguity_margin, ambiguity_misfit_fraction ×
+  /// (1 − best rank)) make the answer `ambiguous` (no pose; the candidates are returned). The
+  /// relative term: the spread of a rank grows with the fraction of the scan that the map does not
+  /// explain (people, clutter), so a weak best needs a wider gap. Both chosen from the measured
+  /// gaps between the best and the runner-up of right and wrong answers (docs/algorithms/reloc.md).
+  /// 0 and 0 = never ambiguous.
+  double ambiguity_margin = 0.01;
+  double ambiguity_misfit_fraction = 0.25;
+  /// Before deciding, the neighbourhood of the best pose (± local_probe_radius_m, yaw ±
+  /// candidate_separation_rad, beyond candidate_separation_m) is searched for a distinct local
+  /// optimum: along a corridor a pose 0.3–0.7 m off can explain a short scan as well as the true
+  /// one, and a whole-map search keeps only optima ≥ 1 m apart. 0 = no probe.
+  double local_probe_radius_m = 1.0;
+  /// Rank the validated places over every frame of the request — the scan and each previous scan
+  /// (same place, other people), each filtered against the others — instead of the scan alone.
+  bool rank_with_previous_scans = true;
   bool enable_global = true;
   bool use_dynamic_filter = true;            ///< ablation switch
-  DynamicFilterParams dynamic;
+  /// The dynamic filter's revealed-background exception without the stabilisation frames: a beam
+  /// whose range never shrank against any previous scan (an obstacle only ever shortens a beam)
+  /// sees the background and is kept. Requiring the newest frame to agree as well dropped the
+  /// background behind every person of the newest frame — 30–45 % of a 180° scan's beams at 15 %
+  /// people (docs/algorithms/reloc.md).
+  DynamicFilterParams dynamic = [] {
+    DynamicFilterParams d;
+    d.stable_frames = 0;
+    return d;
+  }();
   bool use_features = true;                  ///< ablation switch (prior and spiral stages)
   /// Features in the global stage too. Off by default: measured, corner-heavy point sets make the
   /// whole-map optimum ambiguous (docs/algorithms/reloc.md); evenly thinned points are used.
@@ -92,6 +142,9 @@ struct RelocalizerParams {
   std::size_t global_max_points = 100;       ///< points of the coarse global search
   std::size_t min_points = 10;               ///< fewer static end points: too_few_points
   FieldRefinementParams refinement;
+  /// Final point-to-surface polish of every refined pose (field_refinement.hpp): the yaw of a
+  /// short-range partial scan, which the smoothed field leaves a few degrees off.
+  DistancePolishParams polish;
   /// Free-space check (beyond the paper; the likelihood field alone ignores it): a beam that
   /// crosses an occupied cell more than free_space_tolerance_m before its end point contradicts
   /// the pose. Candidates are ranked by score × consistency and need min_free_space_consistency.
@@ -100,8 +153,10 @@ struct RelocalizerParams {
   std::size_t free_space_beams = 180;        ///< beams checked per candidate (evenly chosen)
   double robot_radius_m = 0.10;              ///< m, clearance from occupied cells at the pose
   /// Validated poses closer than this (m) and with yaws closer than candidate_separation_rad are
-  /// one place in RelocalizationResult::candidates (and for runner_up_score).
-  double candidate_separation_m = 1.0;
+  /// one place in RelocalizationResult::candidates (and for runner_up_score). Just above the
+  /// 0.2 m an answer is meant to be good to: a rival farther off that scores as well means the
+  /// scan cannot place the robot that precisely.
+  double candidate_separation_m = 0.25;
   double candidate_separation_rad = 0.3490658503988659;  ///< 20°
   bool allow_unknown_cells = false;          ///< may the robot stand on an unknown cell?
 
@@ -111,6 +166,15 @@ struct RelocalizerParams {
     if (Status s = dynamic.validate(); !s.ok()) return s;
     if (Status s = features.validate(); !s.ok()) return s;
     if (Status s = refinement.validate(); !s.ok()) return s;
+    if (Status s = polish.validate(); !s.ok()) return s;
+    if (!(ambiguity_margin >= 0 && ambiguity_margin <= 1) || !(ambiguity_misfit_fraction >= 0 && ambiguity_misfit_fraction <= 1) ||
+        !(prior_trust_score >= 0 && prior_trust_score <= 1))
+      return {ErrorCode::invalid_argument,
+              "RelocalizerParams.ambiguity_margin / ambiguity_misfit_fraction / prior_trust_score must be in [0, 1]"};
+    if (!(cross_check_allowance >= 0 && cross_check_allowance <= 1))
+      return {ErrorCode::invalid_argument, "RelocalizerParams.cross_check_allowance must be in [0, 1]"};
+    if (!(local_probe_radius_m >= 0) || !std::isfinite(local_probe_radius_m))
+      return {ErrorCode::invalid_argument, "RelocalizerParams.local_probe_radius_m must be >= 0"};
     if (!(coarse_resolution_m > 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.coarse_resolution_m must be > 0"};
     if (!(coarse_sigma_hit_m > 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.coarse_sigma_hit_m must be > 0"};
     if (pyramid_levels < 1 || pyramid_levels > 12)
@@ -167,9 +231,13 @@ struct RelocalizationRequest {
   Pose2<Scalar> T_base_laser;             ///< laser mount on the robot base
   Span<const LaserScan> previous_scans;   ///< oldest first, same sensor standing still (dynamic filter)
   /// Extra end points in the current base frame, e.g. earlier scans placed by odometry (a local
-  /// submap: a wider view makes a place less ambiguous). Matched with the scan's points but not
-  /// used by the dynamic filter, the features or the free-space check.
+  /// submap: a wider view makes a place less ambiguous). Searched and scored with the scan's
+  /// points; not used by the dynamic filter or the features. Non-finite points are skipped.
   Span<const Eigen::Matrix<Scalar, 2, 1>> extra_points_base;
+  /// Optional, parallel to extra_points_base (same size, or empty = unknown): the sensor origin of
+  /// each extra point in the current base frame. With it, the extra beams join the free-space
+  /// check (a wider view also sees through more of a look-alike's walls).
+  Span<const Eigen::Matrix<Scalar, 2, 1>> extra_origins_base;
   const PoseHistory<Scalar>* history = nullptr;  ///< accepted poses before the kidnapping (optional)
   bool has_imu_yaw = false;
   Scalar imu_yaw = 0;                     ///< rad, map frame (e.g. imu_yaw_prior(last yaw, pre-integration))
@@ -196,6 +264,8 @@ struct RelocalizationResult {
   std::size_t candidate_count = 0;
   // Work done.
   std::size_t beams = 0, valid_points = 0, dynamic_removed = 0, static_points = 0, feature_points = 0;
+  std::size_t extra_points = 0;          ///< finite extra points used
+  bool prior_trusted = false;            ///< the prior stage's answer was consistent and high-scoring
   std::size_t points_searched = 0;
   double reduction_ratio = 0.0;           ///< of the feature step
   bool used_history = false, used_imu = false, used_dynamic_filter = false;
@@ -242,6 +312,9 @@ class Relocalizer {
         if (ok[i]) cok[coarse.index(ix / factor_, iy / factor_)] = 1;
       }
     fine_ok_.build_from_bytes(std::move(ok), grid.width(), grid.height(), levels);
+    const Eigen::Vector2d extent(grid.width() * grid.resolution(), grid.height() * grid.resolution());
+    grid_centre_ = grid.T_map_grid() * Eigen::Vector2d(0.5 * extent);
+    grid_radius_ = 0.5 * extent.norm();
     coarse_ok_.build_from_bytes(std::move(cok), coarse.width(), coarse.height(), levels);
     dynamic_filter_ = DynamicFilter(params.dynamic);
     features_ = ScanFeatureExtractor<Scalar>(params.features);
@@ -273,6 +346,8 @@ class Relocalizer {
     if (!req.T_base_laser.is_finite()) return fail(res, RelocStatus::invalid_request, "non-finite laser mount");
     if (req.has_imu_yaw && !std::isfinite(double(req.imu_yaw)))
       return fail(res, RelocStatus::invalid_request, "non-finite IMU yaw");
+    if (!req.extra_origins_base.empty() && req.extra_origins_base.size() != req.extra_points_base.size())
+      return fail(res, RelocStatus::invalid_request, "extra_origins_base must be empty or parallel to extra_points_base");
     prepare_points(req, res);
     if (res.static_points < params_.min_points) return fail(res, RelocStatus::too_few_points, "too few static end points");
 
@@ -283,69 +358,53 @@ class Relocalizer {
     const double imu_lo = double(req.imu_yaw) - params_.imu_yaw_window_rad;
     const double imu_hi = double(req.imu_yaw) + params_.imu_yaw_window_rad;
 
-    if (hist) {
-      const SearchEllipse<Scalar> e = req.history->search_region();
-      double ylo = double(e.yaw_center - e.yaw_half_width), yhi = double(e.yaw_center + e.yaw_half_width);
-      if (imu) {
-        ylo = imu_lo;
-        yhi = imu_hi;
-      }
-      // Stage prior: the 3σ ellipse.
-      const CellEllipse ell = ellipse_in_cells(e);
-      SearchRegion region;
-      region.window = ell.bounding_box().intersect(full_window(fine_));
-      region.use_include_ellipse = true;
-      region.include_ellipse = ell;
-      if (try_region(req, region, ylo, yhi, params_.accept_score, res, res.best_prior_score))
-        return finish(res, RelocStage::prior);
-      // Stage spiral: square rings around the prior mean, L_k = L0 · r^−k wide.
-      if (params_.enable_spiral) {
-        double hx = ell.half_x + 0.5, hy = ell.half_y + 0.5;  // cells
-        CellBox inner = ell.bounding_box();
-        const double res_m = fine_.resolution();
-        for (int k = 0; k < params_.spiral_max_rings; ++k) {
-          const double Lk = params_.spiral_initial_step_m * std::pow(params_.spiral_decay, -double(k));
-          hx += Lk / res_m;
-          hy += Lk / res_m;
-          SearchRegion ring;
-          const CellBox outer{floor_index<int>(ell.cx - hx), floor_index<int>(ell.cy - hy), ceil_index<int>(ell.cx + hx),
-                              ceil_index<int>(ell.cy + hy)};
-          ring.window = outer.intersect(full_window(fine_));
-          if (k == 0) {
-            ring.use_exclude_ellipse = true;
-            ring.exclude_ellipse = ell;
-          } else {
-            ring.use_exclude_box = true;
-            ring.exclude_box = inner;
-          }
-          inner = outer;
-          res.spiral_rings = k + 1;
-          if (ring.window.empty()) break;
-          double best = 0;
-          const bool hit = try_region(req, ring, ylo, yhi, params_.spiral_accept_score, res, best);
-          res.best_spiral_score = std::max(res.best_spiral_score, best);
-          if (hit) {
-            if (!params_.enable_global || !params_.spiral_global_check) return finish(res, RelocStage::spiral);
-            // A pose the spiral accepts may be a look-alike of the true place (the rings reach
-            // ever farther); the whole-map search replaces it only with a better-scoring pose.
-            const Pose spiral_pose = res.T_map_base;
-            try_global(req, imu ? imu_lo : -pi_v<double>, imu ? imu_hi : pi_v<double>, res);
-            const bool moved = (res.T_map_base.translation() - spiral_pose.translation()).norm() > 1.0;
-            return finish(res, moved ? RelocStage::global : RelocStage::spiral);
-          }
-          if (outer.contains_box(0, 0, fine_.width() - 1, fine_.height() - 1)) break;  // the map is covered
-        }
+    // Stages prior and spiral: the history's region and the rings around it.
+    const RelocStage stage = hist ? search_history(req, imu, imu_lo, imu_hi, res) : RelocStage::none;
+    if (stage != RelocStage::none) {
+      stage_answer_ = answer_of(res);
+      // Found in the history's region (the prior stage), with the history's heading, and scoring well.
+      res.prior_trusted = stage == RelocStage::prior && scan_score(res.T_map_base) >= params_.prior_trust_score &&
+                          req.history->search_region().yaw_contains(res.T_map_base.yaw);
+      const bool check = params_.enable_global &&
+                         (stage == RelocStage::prior ? params_.prior_global_check : params_.spiral_global_check);
+      if (!check) {
+        rank_with_previous_scans(req, res);
+        res.runner_up_score = runner_up(res);
+        return finish(res, stage);
       }
     }
-    if (params_.enable_global) {
-      const double ylo = imu ? imu_lo : -pi_v<double>;
-      const double yhi = imu ? imu_hi : pi_v<double>;
-      if (try_global(req, ylo, yhi, res)) return finish(res, RelocStage::global);
+    // Stage global: the whole map (all yaws, or the IMU window) decides. Checking a stage's answer,
+    // only places that could come within twice the ambiguity margin of it matter (decide()), and a
+    // place's coarse lattice score seldom falls more than cross_check_allowance below its final
+    // rank: the coarse search may start pruning there, which is what makes the check cheap.
+    double min_coarse = params_.global_search_min_score;
+    if (stage != RelocStage::none) {
+      const RelocCandidate<Scalar> staged{res.T_map_base, res.score, res.free_space_consistency};
+      min_coarse = std::max(min_coarse, staged.rank() - 2 * ambiguity_margin(staged) - params_.cross_check_allowance);
     }
-    return fail(res, RelocStatus::not_found, "no pose reached the acceptance score");
+    if (params_.enable_global)
+      try_global(req, imu ? imu_lo : -pi_v<double>, imu ? imu_hi : pi_v<double>, min_coarse, res);
+    return decide(req, res, stage);
   }
 
  private:
+  /// The fields of a result that describe its pose.
+  struct Answer {
+    Pose T;
+    double score = 0, consistency = 0, lattice = 0;
+    Eigen::Matrix<Scalar, 3, 3> covariance = Eigen::Matrix<Scalar, 3, 3>::Zero();
+  };
+  static Answer answer_of(const Result& r) {
+    return {r.T_map_base, r.score, r.free_space_consistency, r.lattice_score, r.covariance};
+  }
+  static void restore(Result& r, const Answer& a) {
+    r.T_map_base = a.T;
+    r.score = a.score;
+    r.free_space_consistency = a.consistency;
+    r.lattice_score = a.lattice;
+    r.covariance = a.covariance;
+  }
+
   static Result& fail(Result& r, RelocStatus s, const char* why) {
     r.status = s;
     r.reason = why;
@@ -356,6 +415,231 @@ class Relocalizer {
     r.stage = stage;
     r.reason = "";
     return r;
+  }
+  bool same_place(const RelocCandidate<Scalar>& a, const RelocCandidate<Scalar>& b) const {
+    return lidarloc::same_place(a, b, params_.candidate_separation_m, params_.candidate_separation_rad);
+  }
+  /// Best rank among the candidates after the first (the answer).
+  static double runner_up(const Result& r) {
+    double best = 0;
+    for (std::size_t i = 1; i < r.candidate_count; ++i) best = std::max(best, r.candidates[i].rank());
+    return best;
+  }
+
+  /// The prior stage (3σ ellipse) and, when it fails, the spiral rings; the stage that accepted
+  /// a pose (res holds it), or none.
+  RelocStage search_history(const Request& req, bool imu, double imu_lo, double imu_hi, Result& res) {
+    const SearchEllipse<Scalar> e = req.history->search_region();
+    double ylo = double(e.yaw_center - e.yaw_half_width), yhi = double(e.yaw_center + e.yaw_half_width);
+    if (imu) {
+      ylo = imu_lo;
+      yhi = imu_hi;
+    }
+    const CellEllipse ell = ellipse_in_cells(e);
+    SearchRegion region;
+    region.window = ell.bounding_box().intersect(full_window(fine_));
+    region.use_include_ellipse = true;
+    region.include_ellipse = ell;
+    if (try_region(req, region, ylo, yhi, params_.accept_score, res, res.best_prior_score)) return RelocStage::prior;
+    if (!params_.enable_spiral) return RelocStage::none;
+    // Square rings around the prior mean, L_k = L0 · r^−k wide.
+    double hx = ell.half_x + 0.5, hy = ell.half_y + 0.5;  // cells
+    CellBox inner = ell.bounding_box();
+    const double res_m = fine_.resolution();
+    for (int k = 0; k < params_.spiral_max_rings; ++k) {
+      const double Lk = params_.spiral_initial_step_m * std::pow(params_.spiral_decay, -double(k));
+      hx += Lk / res_m;
+      hy += Lk / res_m;
+      SearchRegion ring;
+      const CellBox outer{floor_index<int>(ell.cx - hx), floor_index<int>(ell.cy - hy), ceil_index<int>(ell.cx + hx),
+                          ceil_index<int>(ell.cy + hy)};
+      ring.window = outer.intersect(full_window(fine_));
+      if (k == 0) {
+        ring.use_exclude_ellipse = true;
+        ring.exclude_ellipse = ell;
+      } else {
+        ring.use_exclude_box = true;
+        ring.exclude_box = inner;
+      }
+      inner = outer;
+      res.spiral_rings = k + 1;
+      if (ring.window.empty()) break;
+      double best = 0;
+      const bool hit = try_region(req, ring, ylo, yhi, params_.spiral_accept_score, res, best);
+      res.best_spiral_score = std::max(res.best_spiral_score, best);
+      if (hit) return RelocStage::spiral;
+      if (outer.contains_box(0, 0, fine_.width() - 1, fine_.height() - 1)) break;  // the map is covered
+    }
+    return RelocStage::none;
+  }
+
+  /// The whole map has been searched: res holds the best-ranked validated pose (candidates[0]).
+  /// After a probe of its neighbourhood and the ranking over all frames, a distinct place within
+  /// the ambiguity margin of the best makes the answer ambiguous. A trusted answer of the history
+  /// (prior_trusted) counts as evidence for its place when the history tells that place from every
+  /// rival that matters (they fail its Mahalanobis test): within the margin of the best it wins,
+  /// and a rival must beat it by more than twice the margin to be the answer (in between:
+  /// ambiguous). The history's stage keeps the credit when the answer is its place.
+  Result& decide(const Request& req, Result& res, RelocStage stage) {
+    if (res.candidate_count == 0) return fail(res, RelocStatus::not_found, "no pose reached the acceptance score");
+    probe_neighbourhood(req, res);
+    rank_with_previous_scans(req, res);
+    const double best = res.candidates[0].rank();
+    const double margin = ambiguity_margin(res.candidates[0]);
+    const auto within = [&](const RelocCandidate<Scalar>& c, double m) { return m > 0 && c.rank() >= best - m; };
+    const bool tie = res.candidate_count >= 2 && within(res.candidates[1], margin);
+    RelocCandidate<Scalar> staged{stage_answer_.T, stage_answer_.score, stage_answer_.consistency};
+    if (stage != RelocStage::none) evaluate_frames(staged);
+    const bool stage_is_best = stage != RelocStage::none && same_place(res.candidates[0], staged);
+    res.runner_up_score = runner_up(res);
+    if (res.prior_trusted && !stage_is_best && within(staged, 2 * margin)) {
+      // The places that rank near or above the history's own: can the history tell them apart?
+      bool history_decides = true;
+      std::size_t at = res.candidate_count;  // the staged place's entry
+      for (std::size_t i = 0; i < res.candidate_count; ++i) {
+        if (same_place(res.candidates[i], staged)) {
+          if (at == res.candidate_count) at = i;
+        } else if (res.candidates[i].rank() >= staged.rank() - margin &&
+                   !req.history->needs_relocalization(res.candidates[i].T_map_base)) {
+          history_decides = false;
+        }
+      }
+      if (history_decides && !within(staged, margin))
+        return fail(res, RelocStatus::ambiguous, "a place elsewhere scores better than the history's, but not clearly");
+      if (history_decides) {
+        if (at == res.candidate_count) at = res.candidate_count - 1;  // (its entry fell off a full list)
+        for (std::size_t j = at; j > 0; --j) {
+          res.candidates[j] = res.candidates[j - 1];
+          details_[j] = details_[j - 1];
+        }
+        res.candidates[0] = staged;
+        details_[0] = Detail{stage_answer_.lattice, stage_answer_.covariance};
+        restore(res, stage_answer_);
+        res.score = staged.score;
+        res.free_space_consistency = staged.free_space_consistency;
+        res.runner_up_score = runner_up(res);
+        return finish(res, RelocStage::prior);
+      }
+    }
+    if (tie) {
+      // The history's own place, best but tied: the history decides if it tells the rivals apart.
+      bool history_decides = res.prior_trusted && stage_is_best;
+      for (std::size_t i = 1; i < res.candidate_count && history_decides; ++i)
+        if (within(res.candidates[i], margin) && !same_place(res.candidates[i], staged) &&
+            !req.history->needs_relocalization(res.candidates[i].T_map_base))
+          history_decides = false;
+      if (!history_decides)
+        return fail(res, RelocStatus::ambiguous, "distinct places explain the scan within the ambiguity margin");
+    }
+    return finish(res, stage_is_best ? stage : RelocStage::global);
+  }
+
+  /// Mean hit of the scan's own static end points at T (without the extra points, whose unfiltered
+  /// people and odometry error say nothing about how well the scan fits).
+  double scan_score(const Pose& T) const {
+    double sum = 0;
+    for (std::size_t i = 0; i < scan_points_; ++i) sum += fine_.hit_at<Scalar>(T * static_base_[i]);
+    return scan_points_ > 0 ? sum / double(scan_points_) : 0.0;
+  }
+  /// 1 − the rank of a candidate on the scan's own end points: the noise scale of the ranks.
+  double scan_misfit(const RelocCandidate<Scalar>& c) const {
+    if (scan_points_ == static_base_.size()) return 1.0 - c.rank();
+    return 1.0 - scan_score(c.T_map_base) * c.free_space_consistency;
+  }
+  /// The rank gap that a distinct place must exceed to be told from the best one c.
+  double ambiguity_margin(const RelocCandidate<Scalar>& c) const {
+    return std::max(params_.ambiguity_margin, params_.ambiguity_misfit_fraction * scan_misfit(c));
+  }
+
+  /// Score and free-space consistency of a candidate as the means over the request's frames: the
+  /// scan (with the extra points) and each previous scan (the robot stood still; people differ
+  /// from frame to frame, so a rival that happens to explain this frame's people or clutter does
+  /// not in the others).
+  void evaluate_frames(RelocCandidate<Scalar>& c) const {
+    if (frames_ == 0) return;
+    double s = c.score, f = c.free_space_consistency;
+    const Eigen::Vector2d o = (c.T_map_base * laser_origin_base_).template cast<double>();
+    for (std::size_t m = 0; m < frames_; ++m) {
+      const std::vector<Vec2>& pts = prev_pts_[m];
+      s += fine_.mean_hit(pts, c.T_map_base);
+      const std::size_t n = pts.size(), k = std::min(n, params_.free_space_beams);
+      std::size_t ok = 0;
+      for (std::size_t j = 0; j < k; ++j) ok += beam_clear(o, (c.T_map_base * pts[(j * n) / k]).template cast<double>()) ? 1u : 0u;
+      f += k > 0 ? double(ok) / double(k) : 1.0;
+    }
+    c.score = s / double(frames_ + 1);
+    c.free_space_consistency = f / double(frames_ + 1);
+  }
+
+  /// The candidates ranked over all frames of the request (evaluate_frames), best first; res's
+  /// pose fields follow the new first.
+  void rank_with_previous_scans(const Request& req, Result& res) {
+    prepare_previous_frames(req, res);
+    if (frames_ == 0 || res.candidate_count == 0) return;
+    for (std::size_t i = 0; i < res.candidate_count; ++i) evaluate_frames(res.candidates[i]);
+    for (std::size_t i = 1; i < res.candidate_count; ++i)  // insertion sort, stable
+      for (std::size_t j = i; j > 0 && res.candidates[j].rank() > res.candidates[j - 1].rank(); --j) {
+        std::swap(res.candidates[j], res.candidates[j - 1]);
+        std::swap(details_[j], details_[j - 1]);
+      }
+    res.T_map_base = res.candidates[0].T_map_base;
+    res.score = res.candidates[0].score;
+    res.free_space_consistency = res.candidates[0].free_space_consistency;
+    res.lattice_score = details_[0].lattice;
+    res.covariance = details_[0].covariance;
+  }
+
+  /// Static end points (base frame) of each previous scan the dynamic filter compared with, each
+  /// filtered against the other frames (the scan included); frames_ = how many.
+  void prepare_previous_frames(const Request& req, Result& res) {
+    frames_ = 0;
+    if (!params_.rank_with_previous_scans || !res.used_dynamic_filter) return;
+    const std::size_t M = std::min(req.previous_scans.size(), params_.dynamic.max_history);
+    const std::size_t first = req.previous_scans.size() - M;
+    if (prev_pts_.size() < M) prev_pts_.resize(M);
+    others_.resize(M);
+    for (std::size_t m = 0; m < M; ++m) {
+      std::size_t o = 0;
+      for (std::size_t q = 0; q < M; ++q)
+        if (q != m) others_[o++] = req.previous_scans[first + q];
+      others_[o++] = *req.scan;
+      const LaserScan& scan = req.previous_scans[first + m];
+      dynamic_filter_.filter(scan, Span<const LaserScan>(others_.data(), o), prev_dyn_);
+      std::vector<Vec2>& pts = prev_pts_[m];
+      pts.clear();
+      if (prev_dyn_.status != DynamicFilterStatus::ok) return;  // (cannot happen: the scan's own filter passed)
+      for (std::size_t k = 0; k < scan.size(); ++k) {
+        const float r = scan.ranges[k];
+        if (!scan.is_valid_range(r) || prev_dyn_.dynamic[k]) continue;
+        const double a = double(scan.angle_min) + double(k) * double(scan.angle_increment);
+        pts.push_back(req.T_base_laser * Vec2(Scalar(r * std::cos(a)), Scalar(r * std::sin(a))));
+      }
+    }
+    frames_ = M;
+  }
+
+  /// A fine search of the best candidate's neighbourhood (± local_probe_radius_m, yaw ±
+  /// candidate_separation_rad) outside the box of its own place; the refined optimum joins the
+  /// candidates (or merges into the best when it converges back).
+  void probe_neighbourhood(const Request& req, Result& res) {
+    if (!(params_.local_probe_radius_m > 0)) return;
+    const Pose c = res.candidates[0].T_map_base;
+    const Eigen::Vector2i cc = fine_.cell_of(c.translation());
+    const int r = ceil_index<int>(params_.local_probe_radius_m / fine_.resolution());
+    const int s = floor_index<int>(params_.candidate_separation_m / fine_.resolution());
+    SearchRegion region;
+    region.window = CellBox{cc.x() - r, cc.y() - r, cc.x() + r, cc.y() + r}.intersect(full_window(fine_));
+    region.use_exclude_box = true;
+    region.exclude_box = CellBox{cc.x() - s, cc.y() - s, cc.x() + s, cc.y() + s};
+    BranchAndBoundParams bp = params_.search;
+    bp.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
+    bp.max_results = 1;
+    bp.max_rotations = std::min(bp.max_rotations, kProbeMaxRotations);  // (absurd ranges make the step tiny)
+    const double yaw = double(c.yaw), dy = params_.candidate_separation_rad;
+    matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_, yaw - dy, yaw + dy, region,
+                   bp, bb_);
+    add_work(res, bb_);
+    if (bb_.found) refine_and_check(req, bb_.T_map_base, bb_.score, params_.global_accept_score, res);
   }
 
   bool cell_valid(int ix, int iy) const {
@@ -403,9 +687,17 @@ class Relocalizer {
     }
     laser_origin_base_ = req.T_base_laser.translation();
     scan_points_ = laser_pts_.size();
-    static_base_.resize(scan_points_ + req.extra_points_base.size());
-    for (std::size_t i = 0; i < laser_pts_.size(); ++i) static_base_[i] = req.T_base_laser * laser_pts_[i];
-    for (std::size_t i = 0; i < req.extra_points_base.size(); ++i) static_base_[scan_points_ + i] = req.extra_points_base[i];
+    static_base_.clear();
+    for (const Vec2& p : laser_pts_) static_base_.push_back(req.T_base_laser * p);
+    extra_origins_.clear();
+    extra_have_origins_ = !req.extra_origins_base.empty();
+    for (std::size_t i = 0; i < req.extra_points_base.size(); ++i) {
+      const Vec2& p = req.extra_points_base[i];
+      if (!p.allFinite() || (extra_have_origins_ && !req.extra_origins_base[i].allFinite())) continue;
+      static_base_.push_back(p);
+      if (extra_have_origins_) extra_origins_.push_back(req.extra_origins_base[i]);
+    }
+    res.extra_points = static_base_.size() - scan_points_;
     res.static_points = static_base_.size();
     // Feature selection (in the laser frame, where ranges are the beams' own).
     sel_.clear();
@@ -429,14 +721,14 @@ class Relocalizer {
     }
     res.feature_points = sel_.size();
     thin(sel_, sel_w_, params_.max_points, pts_, w_, wq_);
-    if (params_.global_use_features || !params_.use_features) {
+    all_.resize(static_base_.size());
+    all_w_.assign(static_base_.size(), 1.f);
+    for (std::size_t i = 0; i < all_.size(); ++i) all_[i] = std::uint32_t(i);
+    if (params_.global_use_features || !params_.use_features)
       thin(sel_, sel_w_, params_.global_max_points, gpts_, gw_, gwq_);
-    } else {
-      all_.resize(static_base_.size());
-      all_w_.assign(static_base_.size(), 1.f);
-      for (std::size_t i = 0; i < all_.size(); ++i) all_[i] = std::uint32_t(i);
+    else
       thin(all_, all_w_, params_.global_max_points, gpts_, gw_, gwq_);
-    }
+    thin(all_, all_w_, params_.max_points, polish_pts_, polish_w_, polish_wq_);  // every static point counts
     res.points_searched = pts_.size();
   }
 
@@ -463,12 +755,15 @@ class Relocalizer {
     res.rotations += b.rotations;
   }
 
-  /// Refines a lattice pose and validates it; true (with res filled) if it is accepted.
+  /// Refines a lattice pose (smoothed field, then the point-to-surface polish) and validates it;
+  /// a valid pose joins the candidates, and becomes res's pose when it ranks best. True if valid.
   bool refine_and_check(const Request& req, const Pose2d& lattice, double lattice_score, double accept, Result& res) {
     ++res.refinements;
     const Pose start = lattice.template cast<Scalar>();
     const FieldRefinementResult<Scalar> r = refine_on_field(fine_, pts_, w_, start, params_.refinement);
-    Pose T = r.T_map_base;
+    const FieldRefinementResult<Scalar> p = polish_on_distance(fine_, polish_pts_, r.T_map_base, params_.polish);
+    const bool polished = pose_valid(p.T_map_base) && p.iterations > 0;
+    Pose T = polished ? p.T_map_base : r.T_map_base;
     if (!pose_valid(T)) T = start;  // refinement moved it off the valid cells: keep the lattice pose
     if (!pose_valid(T)) return false;
     if (params_.use_imu && req.has_imu_yaw) {
@@ -480,52 +775,56 @@ class Relocalizer {
     if (score < accept) return false;
     const double consistency = free_space_consistency(T);
     if (consistency < params_.min_free_space_consistency) return false;
-    const double combined = score * consistency;
+    const Detail detail{lattice_score, polished ? p.covariance : r.covariance};
     insert_candidate(res.candidates, res.candidate_count, RelocCandidate<Scalar>{T, score, consistency},
-                     params_.candidate_separation_m, params_.candidate_separation_rad);
-    const double best = res.score * res.free_space_consistency;
-    if (!(combined > best)) {
-      if ((T.translation() - res.T_map_base.translation()).norm() > 1.0)
-        res.runner_up_score = std::max(res.runner_up_score, combined);
-      return false;  // keep the best
-    }
-    if (best > 0 && (T.translation() - res.T_map_base.translation()).norm() > 1.0)
-      res.runner_up_score = std::max(res.runner_up_score, best);
+                     params_.candidate_separation_m, params_.candidate_separation_rad, &details_, detail);
+    if (!(score * consistency > res.score * res.free_space_consistency)) return true;
     res.T_map_base = T;
     res.score = score;
     res.free_space_consistency = consistency;
     res.lattice_score = lattice_score;
-    res.covariance = r.covariance;
+    res.covariance = detail.covariance;
+    return true;
+  }
+
+  /// Whether the beam from o to its end point e crosses no occupied cell more than
+  /// free_space_tolerance_m before e (steps of half a cell).
+  bool beam_clear(const Eigen::Vector2d& o, const Eigen::Vector2d& e) const {
+    const Eigen::Vector2d d = e - o;
+    const double norm = d.norm();
+    // Beyond the grid nothing is occupied: the walk ends where the beam has left it for good.
+    const double leave = (o - grid_centre_).norm() + grid_radius_;
+    const double len = std::min(norm - params_.free_space_tolerance_m, leave);
+    if (!(len > 0)) return true;
+    const Eigen::Vector2d u = d / norm;
+    const double step = 0.5 * grid_.resolution();
+    for (double t = step; t < len; t += step) {
+      const Eigen::Vector2i c = grid_.cell_of(Eigen::Vector2d(o + t * u));
+      if (grid_.is_occupied(c.x(), c.y())) return false;
+    }
     return true;
   }
 
   /// Fraction of (evenly chosen) static beams that do not cross an occupied cell more than
-  /// free_space_tolerance_m before their end point, at pose T (steps of half a cell).
+  /// free_space_tolerance_m before their end point, at pose T: up to free_space_beams of the
+  /// scan's, and as many of the extra points' when their origins are known.
   double free_space_consistency(const Pose& T) const {
-    const std::size_t n = scan_points_;  // beams of the current scan only: their origin is known
-    if (n == 0) return 0.0;
-    const std::size_t m = std::min(n, params_.free_space_beams);
+    const std::size_t n = scan_points_;
+    const std::size_t n_extra = extra_have_origins_ ? extra_origins_.size() : 0;
+    const std::size_t m = std::min(n, params_.free_space_beams), m_extra = std::min(n_extra, params_.free_space_beams);
+    if (m + m_extra == 0) return 0.0;
     const Eigen::Vector2d o = (T * laser_origin_base_).template cast<double>();
-    const double step = 0.5 * grid_.resolution();
     std::size_t ok = 0;
-    for (std::size_t j = 0; j < m; ++j) {
-      const Eigen::Vector2d e = (T * static_base_[(j * n) / m]).template cast<double>();
-      const Eigen::Vector2d d = e - o;
-      const double len = d.norm() - params_.free_space_tolerance_m;
-      bool crossed = false;
-      if (len > 0) {
-        const Eigen::Vector2d u = d / d.norm();
-        for (double t = step; t < len; t += step) {
-          const Eigen::Vector2i c = grid_.cell_of(Eigen::Vector2d(o + t * u));
-          if (grid_.is_occupied(c.x(), c.y())) {
-            crossed = true;
-            break;
-          }
-        }
-      }
-      ok += crossed ? 0u : 1u;
+    for (std::size_t j = 0; j < m; ++j)
+      ok += beam_clear(o, (T * static_base_[(j * n) / m]).template cast<double>()) ? 1u : 0u;
+    for (std::size_t j = 0; j < m_extra; ++j) {
+      const std::size_t i = (j * n_extra) / m_extra;
+      ok += beam_clear((T * extra_origins_[i]).template cast<double>(),
+                       (T * static_base_[scan_points_ + i]).template cast<double>())
+                ? 1u
+                : 0u;
     }
-    return double(ok) / double(m);
+    return double(ok) / double(m + m_extra);
   }
 
   /// Searches a region of the fine field; accepts its best pose if it validates.
@@ -542,9 +841,9 @@ class Relocalizer {
   }
 
   /// Whole-map search on the coarse field, then a local fine search and refinement per optimum.
-  bool try_global(const Request& req, double ylo, double yhi, Result& res) {
+  bool try_global(const Request& req, double ylo, double yhi, double min_coarse_score, Result& res) {
     BranchAndBoundParams bp = params_.search;
-    bp.min_score = params_.global_search_min_score;
+    bp.min_score = std::min(1.0, min_coarse_score);
     bp.max_results = params_.global_candidates;
     bp.min_separation_cells = std::max(2, int(std::lround(1.0 / coarse_.resolution())));
     SearchRegion all;
@@ -576,6 +875,10 @@ class Relocalizer {
     return accepted;
   }
 
+  /// Rotations of the neighbourhood probe at most: ±20° at the automatic step of a 5 m scan on a
+  /// 5 cm grid is ≈ 70.
+  static constexpr int kProbeMaxRotations = 128;
+
   RelocalizerParams params_;
   bool built_ = false;
   OccupancyGrid grid_;
@@ -587,16 +890,32 @@ class Relocalizer {
   DynamicFilterResult dyn_result_;
   ScanFeatureExtractor<Scalar> features_;
   ScanFeatures<Scalar> feats_;
-  std::vector<Vec2> laser_pts_, static_base_, pts_, gpts_;
+  std::vector<Vec2> laser_pts_, static_base_, pts_, gpts_, polish_pts_;
+  std::vector<Vec2> extra_origins_;  // sensor origin of static_base_[scan_points_ + i], when known
+  bool extra_have_origins_ = false;
   Vec2 laser_origin_base_ = Vec2::Zero();
   std::size_t scan_points_ = 0;  // static_base_[0, scan_points_) come from the scan, the rest are extra
   std::vector<int> beam_idx_;
   std::vector<std::uint32_t> sel_, all_;
-  std::vector<float> sel_w_, all_w_, w_, gw_;
-  std::vector<std::uint16_t> wq_, gwq_;
+  std::vector<float> sel_w_, all_w_, w_, gw_, polish_w_;
+  std::vector<std::uint16_t> wq_, gwq_, polish_wq_;
   BranchAndBoundMatcher matcher_;
   BranchAndBoundResult bb_;
   std::vector<BranchAndBoundCandidate> coarse_hits_;
+  Eigen::Vector2d grid_centre_ = Eigen::Vector2d::Zero();  // map frame
+  double grid_radius_ = 0;                                 // m, half the grid's diagonal
+  Answer stage_answer_;  // the prior or spiral stage's pose, before the global search
+  /// Per candidate (parallel to RelocalizationResult::candidates): what only the answer reports.
+  struct Detail {
+    double lattice = 0;
+    Eigen::Matrix<Scalar, 3, 3> covariance = Eigen::Matrix<Scalar, 3, 3>::Zero();
+  };
+  std::array<Detail, kMaxRelocCandidates> details_{};
+  // The previous scans' static points (rank_with_previous_scans).
+  std::vector<LaserScan> others_;
+  DynamicFilterResult prev_dyn_;
+  std::vector<std::vector<Vec2>> prev_pts_;
+  std::size_t frames_ = 0;
 };
 
 }  // namespace lidarloc
