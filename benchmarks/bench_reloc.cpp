@@ -1,12 +1,15 @@
-// Relocalization benchmark (issue 5): kidnapping trials on three maps — a generated 50 m × 50 m
+// Relocalization benchmark (issues 5, 17): kidnapping trials on three maps — a generated 50 m × 50 m
 // office at 5 cm, a corridor with repetitive structure, and the real socspioneer lgfloor map with
 // simulated Hokuyo scans — in three scenarios (valid 3σ prior, kidnapped with a stale pre-kidnap
-// history, no prior at all), each with ablations (no IMU yaw, no dynamic filter, no features; and,
-// kidnapped only, the spiral's pose without the global cross-check).
-// Success = position error ≤ 0.2 m and yaw error ≤ 3°. Every configuration runs the same
-// pre-generated trials (fixed seed), one trial per benchmark iteration; the reported time is the
-// wall time of relocalize() (manual time), and the counters give success, wrong and not-found
-// rates, the mean error of the successes, median / p95 thread-CPU time and the stage counts.
+// history, no prior at all), each with ablations (no IMU yaw, no dynamic filter, no features; the
+// history's answers without the global cross-check, or with it for trusted prior answers too;
+// and the same trials with 5 earlier scans placed by noisy odometry as extra evidence).
+// Success = position error ≤ 0.2 m and yaw error ≤ 3°; found-but-wrong = a pose returned that is
+// farther off; ambiguous = no pose, distinct places tied (RelocStatus::ambiguous). Every
+// configuration runs the same pre-generated trials (fixed seed), one trial per benchmark
+// iteration; the reported time is the wall time of relocalize() (manual time), and the counters
+// give success, found-but-wrong, ambiguous and not-found rates, the mean error of the successes,
+// median / p95 thread-CPU time and the stage counts.
 // A markdown summary is printed at the end (docs/benchmarks.md).
 //
 //   bench_reloc [--benchmark_filter=...]          LIDARLOC_RELOC_TRIALS=N (default 40)
@@ -20,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -89,25 +93,30 @@ std::vector<MapCase>& maps() {
 
 struct Ablation {
   const char* name;
-  bool imu, dynamic, features, spiral_check;
+  bool imu, dynamic, features, history_check, check_trusted;
+  std::size_t odometry_scans;  ///< earlier scans placed by odometry in every request
 };
-const Ablation kAblations[] = {{"full", true, true, true, true},
-                               {"no_imu", false, true, true, true},
-                               {"no_dynamic", true, false, true, true},
-                               {"no_features", true, true, false, true},
-                               {"no_spiral_check", true, true, true, false}};
+const Ablation kAblations[] = {{"full", true, true, true, true, false, 0},
+                               {"no_imu", false, true, true, true, false, 0},
+                               {"no_dynamic", true, false, true, true, false, 0},
+                               {"no_features", true, true, false, true, false, 0},
+                               {"no_history_check", true, true, true, false, false, 0},
+                               {"check_trusted_prior", true, true, true, true, true, 0},
+                               {"odometry_scans", true, true, true, true, false, 5}};
 
 const sim::HistoryMode kModes[] = {sim::HistoryMode::valid_prior, sim::HistoryMode::kidnapped,
                                    sim::HistoryMode::no_prior};
 
-/// Pre-generated trials per (map, scenario), shared by the ablations.
-const std::vector<sim::KidnapTrial>& trials(std::size_t map_index, sim::HistoryMode mode) {
-  static std::map<std::pair<std::size_t, int>, std::vector<sim::KidnapTrial>> cache;
-  auto key = std::make_pair(map_index, int(mode));
+/// Pre-generated trials per (map, scenario, odometry scans), shared by the ablations (the trials
+/// with odometry scans are the same trials, plus the scans).
+const std::vector<sim::KidnapTrial>& trials(std::size_t map_index, sim::HistoryMode mode, std::size_t odometry_scans = 0) {
+  static std::map<std::tuple<std::size_t, int, std::size_t>, std::vector<sim::KidnapTrial>> cache;
+  auto key = std::make_tuple(map_index, int(mode), odometry_scans);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   sim::KidnapScenarioParams p = maps()[map_index].scenario;
   p.mode = mode;
+  p.odometry_scans = odometry_scans;
   sim::KidnapScenario sc(maps()[map_index].grid, p);
   Rng rng(1000 + 17 * map_index + std::uint64_t(mode));
   std::vector<sim::KidnapTrial> v(static_cast<std::size_t>(trials_per_config()));
@@ -126,7 +135,8 @@ Relocalizer<double>& relocalizer(std::size_t map_index, const Ablation& a) {
     p.use_imu = a.imu;
     p.use_dynamic_filter = a.dynamic;
     p.use_features = a.features;
-    p.spiral_global_check = a.spiral_check;
+    p.prior_global_check = p.spiral_global_check = a.history_check;
+    p.check_trusted_prior = a.check_trusted;
     r = std::make_unique<Relocalizer<double>>();
     if (!r->build(maps()[map_index].grid, p).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
   }
@@ -135,7 +145,7 @@ Relocalizer<double>& relocalizer(std::size_t map_index, const Ablation& a) {
 
 struct Summary {
   std::string map, scenario, ablation;
-  int trials = 0, success = 0, wrong = 0, not_found = 0, valid_priors = 0;
+  int trials = 0, success = 0, wrong = 0, ambiguous = 0, ambiguous_with_truth = 0, not_found = 0, valid_priors = 0;
   double median_ms = 0, p95_ms = 0, median_wall_ms = 0, mean_err_m = 0, mean_err_deg = 0;
   int stage[4] = {0, 0, 0, 0};
   int stage_success[4] = {0, 0, 0, 0};
@@ -154,7 +164,7 @@ double quantile(std::vector<double> v, double q) {
 }
 
 void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode mode, Ablation ab) {
-  const auto& ts = trials(map_index, mode);
+  const auto& ts = trials(map_index, mode, ab.odometry_scans);
   Relocalizer<double>& rel = relocalizer(map_index, ab);
   Summary s;
   s.map = maps()[map_index].name;
@@ -163,12 +173,23 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
   std::vector<double> cpu, wall, stage_cpu[4];
   double err_sum = 0, deg_sum = 0;
   PoseHistory<double> h;
+  std::vector<Eigen::Vector2d> extra, origins, pts;
   std::size_t k = 0;
   for (auto _ : state) {
     const sim::KidnapTrial& t = ts[k++ % ts.size()];
     h.clear();
     for (const Pose2d& p : t.history) h.add(p);
+    extra.clear();
+    origins.clear();
+    for (const sim::OdometryScan& o : t.odometry_scans) {
+      const Pose2d T_now_laser = o.T_now_then * t.T_base_laser;
+      scan_to_points(o.scan, T_now_laser, pts);
+      extra.insert(extra.end(), pts.begin(), pts.end());
+      origins.insert(origins.end(), pts.size(), T_now_laser.translation());
+    }
     RelocalizationRequest<double> req;
+    req.extra_points_base = Span<const Eigen::Vector2d>(extra.data(), extra.size());
+    req.extra_origins_base = Span<const Eigen::Vector2d>(origins.data(), origins.size());
     req.scan = &t.scan;
     req.T_base_laser = t.T_base_laser;
     req.previous_scans = Span<const LaserScan>(t.previous_scans.data(), t.previous_scans.size());
@@ -189,6 +210,17 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
     const int st = int(r.stage);
     s.stage[st]++;
     stage_cpu[st].push_back(c);
+    const auto near_truth = [&](const Pose2d& T) {
+      return (T.translation() - t.truth.translation()).norm() <= 0.2 &&
+             rad_to_deg(std::abs(angle_diff(T.yaw, t.truth.yaw))) <= 3.0;
+    };
+    if (r.status == RelocStatus::ambiguous) {
+      ++s.ambiguous;
+      bool with_truth = false;
+      for (std::size_t i = 0; i < r.candidate_count; ++i) with_truth = with_truth || near_truth(r.candidates[i].T_map_base);
+      s.ambiguous_with_truth += with_truth ? 1 : 0;
+      continue;
+    }
     if (!r.ok()) {
       ++s.not_found;
       continue;
@@ -217,6 +249,7 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
   }
   state.counters["success_pct"] = 100.0 * s.success / std::max(1, s.trials);
   state.counters["wrong_pct"] = 100.0 * s.wrong / std::max(1, s.trials);
+  state.counters["ambiguous_pct"] = 100.0 * s.ambiguous / std::max(1, s.trials);
   state.counters["median_cpu_ms"] = s.median_ms;
   state.counters["p95_cpu_ms"] = s.p95_ms;
   state.counters["mean_err_cm"] = 100.0 * s.mean_err_m;
@@ -269,14 +302,14 @@ void BM_DynamicFilter(benchmark::State& state) {
 }
 
 void print_summary() {
-  std::printf("\n| map | scenario | ablation | trials | success | wrong | not found | mean error (succ.) | median / p95 CPU ms | median wall ms | stages prior/spiral/global (success) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\n| map | scenario | ablation | trials | success | found-but-wrong | ambiguous (truth among candidates) | not found | mean error (succ.) | median / p95 CPU ms | median wall ms | stages prior/spiral/global (success) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Summary& s : summaries()) {
-    std::printf("| %s | %s | %s | %d | %.0f %% | %.0f %% | %.0f %% | %.3f m, %.2f° | %.1f / %.1f | %.1f | %d (%d) / %d (%d) / %d (%d) |\n",
+    std::printf("| %s | %s | %s | %d | %.0f %% | %.1f %% | %.0f %% (%d) | %.0f %% | %.3f m, %.2f° | %.1f / %.1f | %.1f | %d (%d) / %d (%d) / %d (%d) |\n",
                 s.map.c_str(), s.scenario.c_str(), s.ablation.c_str(), s.trials, 100.0 * s.success / s.trials,
-                100.0 * s.wrong / s.trials, 100.0 * s.not_found / s.trials, s.mean_err_m, s.mean_err_deg, s.median_ms,
-                s.p95_ms, s.median_wall_ms, s.stage[1], s.stage_success[1], s.stage[2], s.stage_success[2], s.stage[3],
-                s.stage_success[3]);
+                100.0 * s.wrong / s.trials, 100.0 * s.ambiguous / s.trials, s.ambiguous_with_truth,
+                100.0 * s.not_found / s.trials, s.mean_err_m, s.mean_err_deg, s.median_ms, s.p95_ms, s.median_wall_ms,
+                s.stage[1], s.stage_success[1], s.stage[2], s.stage_success[2], s.stage[3], s.stage_success[3]);
   }
   std::printf("\nper-stage median / p95 CPU ms (full pipeline; the stage that ended the request):\n");
   for (const Summary& s : summaries())
@@ -298,7 +331,7 @@ int main(int argc, char** argv) {
   for (std::size_t m = 0; m < maps().size(); ++m)
     for (sim::HistoryMode mode : kModes)
       for (const Ablation& a : kAblations) {
-        if (!a.spiral_check && mode != sim::HistoryMode::kidnapped) continue;  // only the spiral stage differs
+        if ((!a.history_check || a.check_trusted) && mode == sim::HistoryMode::no_prior) continue;  // no history
         const std::string name = "BM_Kidnap/" + maps()[m].name + "/" + sim::to_string(mode) + "/" + a.name;
         benchmark::RegisterBenchmark(name.c_str(), BM_Kidnap, m, mode, a)
             ->Iterations(n)

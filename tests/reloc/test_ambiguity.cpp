@@ -179,7 +179,7 @@ TEST_CASE("A stale history at a look-alike place of the corridor does not win", 
   CHECK((rp.T_map_base.translation() - truth.translation()).norm() > 5.0);
 }
 
-TEST_CASE("A valid history breaks the corridor's tie; the global check is bounded by its answer",
+TEST_CASE("A valid history: trusted without the global check; checked, it breaks the corridor's tie",
           "[reloc][ambiguity]") {
   Relocalizer<double>& rel = reloc_for(corridor());
   const Pose2d truth(21.3, 3.3, 0.3);
@@ -192,27 +192,39 @@ TEST_CASE("A valid history breaks the corridor's tie; the global check is bounde
   req.history = &h;
   req.has_imu_yaw = true;
   req.imu_yaw = truth.yaw;
+  // Trusted (found in the history's region with its heading, scoring well): no global search.
   const RelocalizationResult<double> r = rel.relocalize(req);
   INFO(to_string(r.status) << " " << r.reason);
   REQUIRE(r.ok());
   CHECK(r.prior_trusted);
   CHECK(r.stage == RelocStage::prior);
   CHECK(close_to(r.T_map_base, truth));
-  REQUIRE(r.candidate_count >= 2);  // the look-alikes 8 m away are there, as runner-ups
-  CHECK(r.runner_up_score > r.candidates[0].rank() - 0.05);
+  CHECK(r.best_global_score == 0.0);
   // Without the history the same scan is ambiguous.
   RelocalizationRequest<double> none = req;
   none.history = nullptr;
   CHECK(rel.relocalize(none).status == RelocStatus::ambiguous);
-  // The bounded check scores fewer nodes than a check that searches as without an answer.
+  // Checked anyway, the look-alikes 8 m away tie with it and the history breaks the tie; the
+  // check, bounded by the answer's rank, scores fewer nodes than one that searches as without it.
   RelocalizerParams p;
+  p.check_trusted_prior = true;
+  Relocalizer<double> checked;
+  REQUIRE(checked.build(corridor(), p).ok());
+  const RelocalizationResult<double> rc = checked.relocalize(req);
+  REQUIRE(rc.ok());
+  CHECK(rc.stage == RelocStage::prior);
+  CHECK(close_to(rc.T_map_base, truth));
+  REQUIRE(rc.candidate_count >= 2);
+  CHECK(rc.runner_up_score > rc.candidates[0].rank() - 0.05);
+  CHECK(std::abs(rc.candidates[1].T_map_base.x - truth.x) > 7.0);
   p.cross_check_allowance = 1.0;
   Relocalizer<double> full;
   REQUIRE(full.build(corridor(), p).ok());
   const RelocalizationResult<double> rf = full.relocalize(req);
   REQUIRE(rf.ok());
-  CHECK(close_to(rf.T_map_base, r.T_map_base, 0.01, 0.1));
-  CHECK(r.nodes_scored < rf.nodes_scored);
+  CHECK(close_to(rf.T_map_base, rc.T_map_base, 0.01, 0.1));
+  CHECK(rc.nodes_scored < rf.nodes_scored);
+  CHECK(r.nodes_scored < rc.nodes_scored);
 }
 
 TEST_CASE("Yaw of a short-range partial scan: the distance polish", "[reloc][ambiguity][refinement]") {

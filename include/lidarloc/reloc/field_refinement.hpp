@@ -19,6 +19,7 @@
 ///
 /// Frames: points in the robot base frame, T_map_base. Heap: none. Thread safety: pure function.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -26,6 +27,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>
 
+#include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/geometry/small_linalg.hpp"
@@ -93,6 +95,38 @@ double field_cost(const LikelihoodField& f, const std::vector<Eigen::Matrix<Scal
   if (mean_hit) *mean_hit = wsum > 0 ? hsum / wsum : 0.0;
   return cost;
 }
+/// One Levenberg–Marquardt step of pose T from the normal equations (H, g): the damped solve, the
+/// correction bound around `initial`, then acceptance when cost_of(candidate) is lower (λ shrinks)
+/// or rejection (λ grows). False when the iteration should stop; `converged` says whether it did.
+template <typename Scalar, typename Cost>
+bool lm_step(const Eigen::Matrix3d& H, const Eigen::Vector3d& g, const Pose2<Scalar>& initial, double max_m,
+             double max_rad, double min_step_m, double min_step_rad, const Cost& cost_of, Pose2<Scalar>& T,
+             double& cost, double& lambda, bool& converged) {
+  Eigen::Matrix3d A = H;
+  A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
+  Eigen::Vector3d step;
+  if (!cholesky_solve<double, 3>(A, -g, step)) return false;
+  const Pose2<Scalar> cand(T.x + Scalar(step(0)), T.y + Scalar(step(1)), T.yaw + Scalar(step(2)));
+  const bool too_far = (cand.translation() - initial.translation()).norm() > Scalar(max_m) ||
+                       std::abs(angle_diff(cand.yaw, initial.yaw)) > Scalar(max_rad);
+  const double new_cost = too_far ? cost + 1 : cost_of(cand);
+  if (new_cost < cost) {
+    T = cand;
+    cost = new_cost;
+    lambda = std::max(1e-9, lambda * 0.3);
+    if (step.head<2>().norm() < min_step_m && std::abs(step(2)) < min_step_rad) {
+      converged = true;
+      return false;
+    }
+  } else {
+    lambda *= 10;
+    if (lambda > 1e6) {
+      converged = true;  // no descent direction left: at a (local) minimum
+      return false;
+    }
+  }
+  return true;
+}
 }  // namespace detail
 
 template <typename Scalar>
@@ -127,29 +161,10 @@ FieldRefinementResult<Scalar> refine_on_field(const LikelihoodField& field,
       H += wk * J * J.transpose();
       g += wk * J * r;
     }
-    Eigen::Matrix3d A = H;
-    A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
-    Eigen::Vector3d step;
-    if (!cholesky_solve<double, 3>(A, -g, step)) break;
-    const Pose2<Scalar> cand(T.x + Scalar(step(0)), T.y + Scalar(step(1)), T.yaw + Scalar(step(2)));
-    const bool too_far = (cand.translation() - initial.translation()).norm() > Scalar(params.max_correction_m) ||
-                         std::abs(angle_diff(cand.yaw, initial.yaw)) > Scalar(params.max_correction_rad);
-    const double new_cost = too_far ? cost + 1 : detail::field_cost(field, points_base, weights, cand);
-    if (new_cost < cost) {
-      T = cand;
-      cost = new_cost;
-      lambda = std::max(1e-9, lambda * 0.3);
-      if (step.head<2>().norm() < params.min_step_m && std::abs(step(2)) < params.min_step_rad) {
-        res.converged = true;
-        break;
-      }
-    } else {
-      lambda *= 10;
-      if (lambda > 1e6) {
-        res.converged = true;  // no descent direction left: at a (local) minimum
-        break;
-      }
-    }
+    const auto cost_of = [&](const Pose2<Scalar>& P) { return detail::field_cost(field, points_base, weights, P); };
+    if (!detail::lm_step(H, g, initial, params.max_correction_m, params.max_correction_rad, params.min_step_m,
+                         params.min_step_rad, cost_of, T, cost, lambda, res.converged))
+      break;
   }
   res.T_map_base = T;
   res.cost = detail::field_cost(field, points_base, weights, T, &res.mean_hit);
@@ -207,30 +222,14 @@ FieldRefinementResult<Scalar> polish_on_distance(const LikelihoodField& field,
       H += J * J.transpose();
       g += J * d;
     }
-    if (inliers < params.min_inliers) return res;
-    Eigen::Matrix3d A = H;
-    A.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
-    Eigen::Vector3d step;
-    if (!cholesky_solve<double, 3>(A, -g, step)) break;
-    const Pose2<Scalar> cand(T.x + Scalar(step(0)), T.y + Scalar(step(1)), T.yaw + Scalar(step(2)));
-    const bool too_far = (cand.translation() - initial.translation()).norm() > Scalar(params.max_correction_m) ||
-                         std::abs(angle_diff(cand.yaw, initial.yaw)) > Scalar(params.max_correction_rad);
-    const double new_cost = too_far ? cost + 1 : truncated_distance_cost(field, points_base, cand, c);
-    if (new_cost < cost) {
-      T = cand;
-      cost = new_cost;
-      lambda = std::max(1e-9, lambda * 0.3);
-      if (step.head<2>().norm() < 1e-5 && std::abs(step(2)) < 1e-6) {
-        res.converged = true;
-        break;
-      }
-    } else {
-      lambda *= 10;
-      if (lambda > 1e6) {
-        res.converged = true;
-        break;
-      }
+    if (inliers < params.min_inliers) {
+      res.iterations = 0;  // not polished: `initial` unchanged
+      return res;
     }
+    const auto cost_of = [&](const Pose2<Scalar>& P) { return truncated_distance_cost(field, points_base, P, c); };
+    if (!detail::lm_step(H, g, initial, params.max_correction_m, params.max_correction_rad, 1e-5, 1e-6, cost_of, T,
+                         cost, lambda, res.converged))
+      break;
   }
   res.T_map_base = T;
   res.cost = cost;

@@ -90,14 +90,15 @@ struct RelocalizerParams {
   /// Beyond the paper: a pose the prior stage accepts is checked against the global search too, and
   /// the whole map decides (the better place, or `ambiguous`). A stale history (the robot was
   /// carried off) often holds a look-alike that reaches accept_score, so the prior cannot win by
-  /// default. Only a *trusted* prior answer breaks a tie within ambiguity_margin: consistent with
-  /// the history — found in its 3σ region (the prior stage) with a yaw inside its 3σ yaw interval
-  /// (with an IMU the prior stage searches the IMU window instead: a look-alike in a stale region
-  /// comes with the robot's new heading, not the history's) — and scoring at least
-  /// prior_trust_score (on the scan's own points). Off: the prior stage's answer is returned as
-  /// the paper does (for a tracking loop, whose history is its own last answers). Cost in
-  /// docs/benchmarks.md.
+  /// default. Unless it is *trusted*: consistent with the history — found in its 3σ region (the
+  /// prior stage) with a yaw inside its 3σ yaw interval (with an IMU the prior stage searches the
+  /// IMU window instead: a look-alike in a stale region comes with the robot's new heading, not the
+  /// history's) — and scoring at least prior_trust_score on the scan's own points. A trusted answer
+  /// is returned without the check (check_trusted_prior = false) or, checked, breaks ties that the
+  /// history can tell apart. Off: the prior stage's answer is returned as the paper does (for a
+  /// tracking loop, whose history is its own last answers). Costs in docs/benchmarks.md.
   bool prior_global_check = true;
+  bool check_trusted_prior = false;
   double prior_trust_score = 0.80;
   /// How far below a stage answer's rank (less twice the ambiguity margin) the coarse lattice score
   /// of a competing place may lie when the global search checks that answer (measured: a validated
@@ -366,7 +367,8 @@ class Relocalizer {
       res.prior_trusted = stage == RelocStage::prior && scan_score(res.T_map_base) >= params_.prior_trust_score &&
                           req.history->search_region().yaw_contains(res.T_map_base.yaw);
       const bool check = params_.enable_global &&
-                         (stage == RelocStage::prior ? params_.prior_global_check : params_.spiral_global_check);
+                         (stage == RelocStage::prior ? params_.prior_global_check && (params_.check_trusted_prior || !res.prior_trusted)
+                                                     : params_.spiral_global_check);
       if (!check) {
         rank_with_previous_scans(req, res);
         res.runner_up_score = runner_up(res);
