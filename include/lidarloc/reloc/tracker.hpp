@@ -129,7 +129,7 @@ struct TrackerParams {
   int prune_after = 2;                  ///< consecutive strikes that drop a hypothesis
   double commit_rank = 0.55;            ///< rank the winner needs
   double commit_margin = 0.05;          ///< its lead over every other hypothesis
-  int commit_scans = 4;                 ///< consecutive scans it must lead to be committed
+  int commit_scans = 3;                 ///< consecutive scans it must lead to be committed
   /// Or: accumulated evidence. Each scan, a hypothesis's deficit grows by the best scan-only rank
   /// of that scan minus its own (the scan alone: the submap's scans were counted before); one
   /// alive for commit_scans scans whose deficit is at least commit_evidence below every other's
@@ -339,13 +339,9 @@ class Tracker {
     return r;
   }
 
-  /// The rank of a fit: score × free-space consistency, the relocalizer's — or the score alone when
-  /// the free-space check is off (min_free_space_consistency 0: e.g. a map whose walls are blurred
-  /// bands that true beams cross).
-  double rank_of(double score, double free_space) const {
-    return params_.min_free_space_consistency > 0 ? score * free_space : score;
-  }
-  double rank_of(const LocalMatch<Scalar>& m) const { return rank_of(m.score, m.free_space_consistency); }
+  /// The rank of a fit: score × free-space consistency, the relocalizer's.
+  static double rank_of(double score, double free_space) { return score * free_space; }
+  static double rank_of(const LocalMatch<Scalar>& m) { return rank_of(m.score, m.free_space_consistency); }
 
   static void answer(Result& out, RelocStage stage, const Pose& T, double score, double free_space,
                      const Eigen::Matrix<Scalar, 3, 3>& covariance) {
@@ -438,7 +434,7 @@ class Tracker {
   /// the hypotheses.
   void paper_step(const Request& req, Result& out) {
     RelocalizationRequest<Scalar> rq = base_request(req);
-    if (mode_ == Mode::tracking) {
+    if (accepted_count_ > 0) {  // the loop's prior outlives its not-found answers
       moved_history(req);
       rq.history = &history_;
     }
@@ -446,7 +442,11 @@ class Tracker {
     add_work(out, r);
     if (request_failed(r, out)) return;
     if (r.ok()) {
-      if (mode_ == Mode::tracking) {
+      if (accepted_count_ > 0) {
+        if (mode_ != Mode::tracking) P_ = match_covariance();
+        mode_ = Mode::tracking;
+        hyp_count_ = 0;
+        unfit_ = doubt_ = 0;
         pose_ = r.T_map_base;
         add_accepted(r.T_map_base, req);
       } else {
