@@ -4,7 +4,9 @@
 //    as the Gaussian prior and the odometry heading as the yaw prior;
 //  - socspioneer lgfloor (ROS map_server map, 5 cm; real Hokuyo scans): the same loop.
 // No ground truth exists: success means the scans' end points lie on occupied cells (fraction
-// within 0.1 m) and consecutive poses agree with the wheel odometry. Skips when the data are absent.
+// within 0.1 m) and consecutive poses agree with the wheel odometry. Until the loop has a pose, each
+// request also carries the last scans placed by odometry (odometry_scans). Skips when the data are
+// absent.
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -16,6 +18,7 @@
 #include "lidarloc/io/detail/gzip.hpp"
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
+#include "lidarloc/reloc/tracker.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc;
@@ -115,16 +118,54 @@ std::vector<LoggedScan> read_lgfloor(const std::string& scans, const std::string
 
 struct TrackStats {
   int requests = 0, found = 0, consistent = 0, pairs = 0;
+  int first_found = -1;           ///< request of the first answer
+  bool first_used_extra = false;  ///< it carried earlier scans placed by odometry
   double mean_aligned = 0;
+  // Accumulation over the found answers.
+  double aligned_sum = 0;
+  bool have_last = false;
+  Pose2d last_pose, last_odom;
+
+  /// A found pose with its odometry and its end points (base frame): aligned fraction, and
+  /// agreement with the previous found pose moved by the odometry (< 0.5 m, < 10°).
+  void add_found(const OccupancyGrid& grid, const Pose2d& T, const Pose2d& odom, std::vector<Eigen::Vector2d> ends) {
+    ++found;
+    for (auto& p : ends) p = T * p;
+    aligned_sum += grid.fraction_near_occupied(ends, 0.1);
+    if (have_last) {
+      const Pose2d predicted = last_pose * last_odom.between(odom);
+      ++pairs;
+      consistent += (predicted.translation() - T.translation()).norm() < 0.5 &&
+                            std::abs(angle_diff(predicted.yaw, T.yaw)) < deg_to_rad(10.0)
+                        ? 1
+                        : 0;
+    }
+    have_last = true;
+    last_pose = T;
+    last_odom = odom;
+    mean_aligned = aligned_sum / found;
+  }
 };
+
+// The paper's loop trusts its own history (as `relocalize --track` does): the answers of the
+// history's stages are not cross-checked against the whole map, which guards a relocalization
+// request against a stale history.
+RelocalizerParams tracking(RelocalizerParams p) {
+  p.prior_global_check = p.spiral_global_check = false;
+  p.prior_trust_score = p.accept_score;
+  return p;
+}
+
+constexpr std::size_t kOdometryScans = 5;
 
 // The relocalizer's loop over a log (see the file comment).
 TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, const Pose2d& T_base_laser) {
   TrackStats st;
   std::vector<std::pair<Pose2d, Pose2d>> accepted;  // (pose, odometry then)
   PoseHistory<double> h;
-  double aligned = 0;
-  for (const LoggedScan& s : log) {
+  std::vector<Eigen::Vector2d> extra, origins, pts;
+  for (std::size_t n = 0; n < log.size(); ++n) {
+    const LoggedScan& s = log[n];
     RelocalizationRequest<double> req;
     req.scan = &s.scan;
     req.T_base_laser = T_base_laser;
@@ -135,25 +176,53 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
       req.history = &h;
       req.has_imu_yaw = true;
       req.imu_yaw = h.latest().yaw;
+    } else {
+      // No track yet: the last scans placed by odometry widen the view (a single 180° scan of a
+      // corridor fits many places).
+      extra.clear();
+      origins.clear();
+      for (std::size_t k = n > kOdometryScans ? n - kOdometryScans : 0; k < n; ++k) {
+        const Pose2d T_now_laser = s.odom.between(log[k].odom) * T_base_laser;
+        scan_to_points(log[k].scan, T_now_laser, pts);
+        extra.insert(extra.end(), pts.begin(), pts.end());
+        origins.insert(origins.end(), pts.size(), T_now_laser.translation());
+      }
+      req.extra_points_base = Span<const Eigen::Vector2d>(extra.data(), extra.size());
+      req.extra_origins_base = Span<const Eigen::Vector2d>(origins.data(), origins.size());
     }
     const auto r = rel.relocalize(req);
     ++st.requests;
     if (!r.ok()) continue;
-    ++st.found;
-    std::vector<Eigen::Vector2d> ends;
-    for (const auto& p : rel.static_points()) ends.push_back(r.T_map_base * p);
-    aligned += rel.grid().fraction_near_occupied(ends, 0.1);
-    if (!accepted.empty()) {
-      const Pose2d predicted = accepted.back().first * accepted.back().second.between(s.odom);
-      ++st.pairs;
-      st.consistent += (predicted.translation() - r.T_map_base.translation()).norm() < 0.5 &&
-                               std::abs(angle_diff(predicted.yaw, r.T_map_base.yaw)) < deg_to_rad(10.0)
-                           ? 1
-                           : 0;
+    if (st.found == 0) {
+      st.first_found = int(n);
+      st.first_used_extra = r.extra_points > 0;
     }
+    st.add_found(rel.grid(), r.T_map_base, s.odom, rel.static_points());
     accepted.emplace_back(r.T_map_base, s.odom);
   }
-  st.mean_aligned = st.found ? aligned / st.found : 0.0;
+  return st;
+}
+
+// The same log through the library Tracker (odometry in every request): found answers are
+// counted, aligned and checked against the odometry like the loop's.
+TrackStats track_with_tracker(Relocalizer<double>& rel, const TrackerParams& params, const std::vector<LoggedScan>& log,
+                              const Pose2d& T_base_laser) {
+  TrackStats st;
+  Tracker<double> tr;
+  REQUIRE(tr.init(rel, params).ok());
+  for (const LoggedScan& s : log) {
+    TrackerRequest<double> q;
+    q.scan = &s.scan;
+    q.T_base_laser = T_base_laser;
+    q.has_odom = true;
+    q.T_odom_base = s.odom;
+    const TrackerResult<double> r = tr.track(q);
+    ++st.requests;
+    if (!r.ok()) continue;
+    std::vector<Eigen::Vector2d> ends;
+    scan_to_points(s.scan, T_base_laser, ends);
+    st.add_found(rel.grid(), r.T_map_base, s.odom, std::move(ends));
+  }
   return st;
 }
 
@@ -169,12 +238,17 @@ TEST_CASE("Real data: CMU Wean Hall scans line up with the BeeSoft map along rob
   p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
   p.min_free_space_consistency = 0.0;  // the map's walls are blurred bands: beams graze them
   Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), p).ok());
+  REQUIRE(rel.build(grid.value(), tracking(p)).ok());
   const std::vector<LoggedScan> log = read_wean_log(log_path, 10, 25);
   REQUIRE(log.size() == 25);
   const TrackStats st = track(rel, log, Pose2d(0.25, 0.0, 0.0));
-  INFO("found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
-  CHECK(st.found >= 23);
+  INFO("found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned
+                 << " first found " << st.first_found);
+  // A single 180° scan of a Wean corridor fits many places: the first requests are ambiguous until
+  // the earlier scans placed by odometry give a wider view; from then on the loop tracks.
+  CHECK(st.first_used_extra);
+  CHECK(st.first_found <= 5);
+  CHECK(st.found >= 20);
   CHECK(st.consistent >= st.pairs - 2);
   CHECK(st.mean_aligned > 0.8);
 }
@@ -186,7 +260,7 @@ TEST_CASE("Real data: socspioneer lgfloor Hokuyo scans line up with the map_serv
   Result<OccupancyGrid> grid = load_map_yaml(yaml);
   REQUIRE(grid.ok());
   Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), RelocalizerParams{}).ok());
+  REQUIRE(rel.build(grid.value(), tracking(RelocalizerParams{})).ok());
   const std::vector<LoggedScan> log = read_lgfloor(scans, odom, 10, 30);
   REQUIRE(log.size() == 30);
   REQUIRE(log[0].scan.validate().ok());
@@ -196,4 +270,43 @@ TEST_CASE("Real data: socspioneer lgfloor Hokuyo scans line up with the map_serv
   CHECK(st.found >= 27);
   CHECK(st.consistent >= 0.8 * st.pairs);
   CHECK(st.mean_aligned > 0.75);
+}
+
+TEST_CASE("Real data: the Tracker follows lgfloor and Wean Hall with odometry, never jumping", "[reloc][data][tracker]") {
+  LIDARLOC_REQUIRE_DATA(yaml, "socspioneer-lgfloor/lgfloor.yaml");
+  LIDARLOC_REQUIRE_DATA(scans, "socspioneer-lgfloor/scans.jsonl");
+  LIDARLOC_REQUIRE_DATA(odom, "socspioneer-lgfloor/odom.txt");
+  LIDARLOC_REQUIRE_DATA(map_path, "cmu-wean/map/wean.dat.gz");
+  LIDARLOC_REQUIRE_DATA(log_path, "cmu-wean/log/robotdata1.log.gz");
+  {
+    Result<OccupancyGrid> grid = load_map_yaml(yaml);
+    REQUIRE(grid.ok());
+    Relocalizer<double> rel;
+    REQUIRE(rel.build(grid.value(), RelocalizerParams{}).ok());
+    const TrackStats st = track_with_tracker(rel, TrackerParams{}, read_lgfloor(scans, odom, 10, 30), Pose2d(0.135, 0.0, 0.0));
+    INFO("lgfloor: found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
+    CHECK(st.found >= 26);
+    CHECK(st.consistent == st.pairs);  // the loop of relocalize() has 0.8 · pairs here
+    CHECK(st.mean_aligned > 0.8);
+  }
+  {
+    Result<OccupancyGrid> grid = load_beesoft_map(map_path);
+    REQUIRE(grid.ok());
+    RelocalizerParams p;  // as in the Wean test above
+    p.field.sigma_hit_m = 0.2;
+    p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
+    p.min_free_space_consistency = 0.0;
+    Relocalizer<double> rel;
+    REQUIRE(rel.build(grid.value(), p).ok());
+    TrackerParams tp;
+    tp.track_min_score = 0.5;
+    tp.min_free_space_consistency = 0.0;
+    const TrackStats st = track_with_tracker(rel, tp, read_wean_log(log_path, 10, 25), Pose2d(0.25, 0.0, 0.0));
+    INFO("Wean: found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
+    // The first scan is ambiguous to relocalize() (its corridors fit several places); the tracker
+    // commits after 3 scans of a clear lead, and the long corridor then stays ambiguous a while.
+    CHECK(st.found >= 16);
+    CHECK(st.consistent == st.pairs);
+    CHECK(st.mean_aligned > 0.8);
+  }
 }
