@@ -5,8 +5,12 @@
 // monocular baseline, next to the Cramér–Rao bound of each frame's own measurements.
 //
 //   bench_flange [google-benchmark flags]
-//   bench_flange --study [--frames N] [--seed S]   (LIDARLOC_FLANGE_STUDY_VERBOSE=1: print the
+//   bench_flange --study [--frames N] [--seed S] [--no-face-test]   (LIDARLOC_FLANGE_STUDY_VERBOSE=1: print the
 //                                                 frames whose fused error exceeds 3 cm)
+//   bench_flange --stray-study [--frames N] [--seed S]   scenes with stray circles of a flange
+//                                                 circle's pixel radius (sim/flange_scenes.hpp):
+//                                                 found / found-but-wrong / ambiguous, the LiDAR
+//                                                 face test off and on (docs/algorithms/flange.md)
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -108,11 +112,12 @@ BENCHMARK(BM_FlangeProjection)->Unit(benchmark::kMicrosecond);
 // Study.
 
 struct Stats {
-  std::size_t n = 0, tried = 0;
+  std::size_t n = 0, tried = 0, wrong = 0;  ///< wrong: found but > 5 cm off (the wrong flange or a wrong centre)
   double abs[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, crb[3] = {0, 0, 0};
   std::size_t crb_n = 0;
   void add(const Eigen::Vector3d& e) {
     ++n;
+    wrong += e.norm() > 0.05;
     for (int i = 0; i < 3; ++i) {
       abs[i] += std::abs(e(i));
       sq[i] += e(i) * e(i);
@@ -136,7 +141,7 @@ struct Cell {
 };
 
 void print_row(const char* label, const Stats& s, bool with_crb) {
-  std::printf("| %s | %zu/%zu | %.1f / %.1f / %.1f | %.1f / %.1f / %.1f |", label, s.n, s.tried, 1e3 * s.mae(0), 1e3 * s.mae(1),
+  std::printf("| %s | %zu/%zu | %zu | %.1f / %.1f / %.1f | %.1f / %.1f / %.1f |", label, s.n, s.tried, s.wrong, 1e3 * s.mae(0), 1e3 * s.mae(1),
               1e3 * s.mae(2), 1e3 * s.rmse(0), 1e3 * s.rmse(1), 1e3 * s.rmse(2));
   if (with_crb) std::printf(" %.1f / %.1f / %.1f |", 1e3 * s.crb_rms(0), 1e3 * s.crb_rms(1), 1e3 * s.crb_rms(2));
   else std::printf(" |");
@@ -145,6 +150,8 @@ void print_row(const char* label, const Stats& s, bool with_crb) {
 
 /// Runs every method on `frames` frames of `sp` at range noise σ; per-method stats into `cell`
 /// (and into the distance × angle bins when given).
+bool g_face_test = true;  ///< --no-face-test: the candidate stage's weight rule alone (the figures before the LiDAR face test)
+
 void run_study(sim::FlangeSceneParams sp, double sigma, int frames, std::uint64_t seed, Cell& cell, Cell (*bins)[3] = nullptr) {
   Rng rng(seed);
   sim::Scene scene;
@@ -155,6 +162,7 @@ void run_study(sim::FlangeSceneParams sp, double sigma, int frames, std::uint64_
     FlangeLocatorParams p;
     p.method = ms[m];
     p.fit.range_sigma_m = sigma;
+    p.candidates.face_test.enabled = g_face_test;
     loc[m].set_params(p);
     loc[m].set_camera(sp.camera, sp.T_cam_lidar);
   }
@@ -201,9 +209,85 @@ void run_study(sim::FlangeSceneParams sp, double sigma, int frames, std::uint64_
   }
 }
 
+/// Outcome counts of the fused locator over scenes with stray circles.
+struct StrayOutcome {
+  std::size_t frames = 0, found = 0, wrong = 0, ambiguous = 0, other = 0, strays = 0, strays_passed = 0;
+  double worst_found_m = 0;
+};
+
+/// Fused locator (defaults, face test `face_test`) over `frames` scenes of `sp`: found within
+/// 5 cm of the right flange, found-but-wrong (> 5 cm: the wrong flange or a wrong centre),
+/// ambiguous, other refusals.
+StrayOutcome run_stray_study(const sim::FlangeSceneParams& sp, bool face_test, int frames, std::uint64_t seed) {
+  StrayOutcome o;
+  Rng rng(seed);
+  sim::Scene scene;
+  Frame f;
+  FlangeLocatorParams p;
+  p.candidates.face_test.enabled = face_test;
+  FlangeLocator<float> loc(p);
+  loc.set_camera(sp.camera, sp.T_cam_lidar);
+  const bool verbose = std::getenv("LIDARLOC_FLANGE_STUDY_VERBOSE") != nullptr;
+  for (int k = 0; k < frames; ++k) {
+    if (!make_frame(sp, 0.02, rng, scene, f)) continue;
+    ++o.frames;
+    o.strays += f.truth.strays.size();
+    const FlangeLocation& r = loc.locate(f.cloud.view(), Span<const CircleCandidate>(f.circles.data(), f.circles.size()));
+    const double err = (r.center_cam - f.truth.flanges[1].center_cam).norm();
+    if (r.found() && err <= 0.05) {
+      ++o.found;
+      o.worst_found_m = std::max(o.worst_found_m, err);
+    } else if (r.found()) {
+      ++o.wrong;
+    } else if (r.status == FlangeStatus::ambiguous) {
+      ++o.ambiguous;
+    } else {
+      ++o.other;
+    }
+    if (verbose && ((r.found() && err > 0.05) || r.status == FlangeStatus::ambiguous)) {
+      std::fprintf(stderr, "face test %d frame %d: %s err %.3f depth %.2f yaw %.1f (%s)\n", int(face_test), k, to_string(r.status), err,
+                   f.truth.flanges[1].center_cam.z(), rad_to_deg(f.truth.yaw_rad), r.reason);
+      for (const sim::StrayCircleTruth& st : f.truth.strays)
+        std::fprintf(stderr, "  stray %s %.1f %.1f r %.1f hole %d ratio %.2f\n", sim::to_string(st.kind), st.pixel.x(), st.pixel.y(),
+                     st.radius_px, int(st.mimics_hole), st.depth_ratio);
+    }
+  }
+  return o;
+}
+
+int stray_study(int frames, std::uint64_t seed) {
+  std::printf("## Stray circles of a flange circle's pixel radius: %d frames per row, seed %llu\n\n", frames,
+              static_cast<unsigned long long>(seed));
+  std::printf("Fused locator, defaults, sigma = 20 mm; the default rig scenes (Poisson(1.5) spurious circles of any radius) plus "
+              "the strays of the row. found = within 5 cm of the right flange; wrong = found but > 5 cm off (the wrong flange or "
+              "a wrong centre). before = the LiDAR face test off (the candidate stage's weight rule alone), after = on.\n\n");
+  std::printf("| strays per scene | frames | found before / after | found-but-wrong before / after | ambiguous before / after | other refusals before / after |\n|---|---|---|---|---|---|\n");
+  struct Row {
+    const char* label;
+    double objects, artefacts;
+  };
+  const Row rows[] = {{"none (default scenes)", 0, 0},
+                      {"bolt heads / pipe ends, Poisson(1)", 1, 0},
+                      {"image artefacts, Poisson(1)", 0, 1},
+                      {"both, Poisson(0.5) each", 0.5, 0.5},
+                      {"both, Poisson(1) each", 1, 1}};
+  for (const Row& row : rows) {
+    sim::FlangeSceneParams sp;
+    sp.stray_object_mean = row.objects;
+    sp.stray_artefact_mean = row.artefacts;
+    const StrayOutcome b = run_stray_study(sp, false, frames, seed), a = run_stray_study(sp, true, frames, seed);
+    auto pct = [&](std::size_t n) { return 100.0 * double(n) / double(std::max<std::size_t>(b.frames, 1)); };
+    std::printf("| %s | %zu | %.1f %% / %.1f %% | %zu / %zu | %.1f %% / %.1f %% | %.1f %% / %.1f %% |\n", row.label, b.frames, pct(b.found),
+                pct(a.found), b.wrong, a.wrong, pct(b.ambiguous), pct(a.ambiguous), pct(b.other), pct(a.other));
+  }
+  std::printf("\n");
+  return 0;
+}
+
 int study(int frames, std::uint64_t seed) {
   sim::FlangeSceneParams sp;
-  std::printf("## Simulation study: %d frames per noise level, seed %llu\n\n", frames, static_cast<unsigned long long>(seed));
+  std::printf("## Simulation study: %d frames per noise level, seed %llu, LiDAR face test %s\n\n", frames,
+              static_cast<unsigned long long>(seed), g_face_test ? "on" : "off");
   std::printf("Errors of the right flange's 3D centre, camera frame (X right, Y down, Z depth), mm. "
               "found = located / frames. CRB = RMS over found frames of the Cramér–Rao σ of the frame's own "
               "measurements (inverse Fisher information of the joint fit).\n\n");
@@ -212,7 +296,7 @@ int study(int frames, std::uint64_t seed) {
     Cell bins[3][3];
     run_study(sp, sigma, sigma == 0.02 ? frames : frames / 2, seed + std::uint64_t(sigma * 1000), cell, sigma == 0.02 ? bins : nullptr);
     std::printf("### σ = %.0f mm, depth 1.0–2.5 m, yaw 0–45°\n\n", sigma * 1e3);
-    std::printf("| method | found | MAE X / Y / Z | RMSE X / Y / Z | CRB X / Y / Z |\n|---|---|---|---|---|\n");
+    std::printf("| method | found | found-but-wrong (> 5 cm) | MAE X / Y / Z | RMSE X / Y / Z | CRB X / Y / Z |\n|---|---|---|---|---|---|\n");
     for (int m = 0; m < methods; ++m) print_row(kNames[m], cell.s[m], m <= rim);
     std::printf("\n");
     if (sigma != 0.02) continue;
@@ -239,14 +323,17 @@ int study(int frames, std::uint64_t seed) {
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--study") != 0) continue;
+    const bool strays = std::strcmp(argv[i], "--stray-study") == 0;
+    if (std::strcmp(argv[i], "--study") != 0 && !strays) continue;
     int frames = 300;
     std::uint64_t seed = 1;
     for (int j = 1; j + 1 < argc; ++j) {
       if (std::strcmp(argv[j], "--frames") == 0) frames = std::max(2, std::atoi(argv[j + 1]));
       if (std::strcmp(argv[j], "--seed") == 0) seed = std::strtoull(argv[j + 1], nullptr, 10);
     }
-    return study(frames, seed);
+    for (int j = 1; j < argc; ++j)
+      if (std::strcmp(argv[j], "--no-face-test") == 0) g_face_test = false;
+    return strays ? stray_study(frames, seed) : study(frames, seed);
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -11,7 +11,8 @@
 // flange_inner_diameter (m). CIRCLES: a JSON array of {"u", "v", "r"} (pixels, the distorted
 // image). Prints one JSON line {"file", "found", "left_px", "right_px", "center" (camera frame,
 // the right flange = larger u), "center_lidar", "normal" (camera frame, toward the camera),
-// "radius", "roi_points", "inliers", "ms"} and, when not found, "reason". Exit 0 when the input was
+// "radius", "roi_points", "inliers", "lidar_rejected" (circle groups the LiDAR face test ruled out),
+// "ms"} and, when not found, "reason". Exit 0 when the input was
 // read (found or not), 1 on an unreadable input, 2 on a usage error.
 #include <chrono>
 #include <cstdio>
@@ -196,7 +197,8 @@ int main(int argc, char** argv) {
   } else {
     j.add_null("center").add_null("center_lidar").add_null("normal").add_null("radius");
   }
-  j.add("roi_points", static_cast<unsigned long>(r.roi_points)).add("inliers", static_cast<unsigned long>(r.inliers)).add("ms", ms);
+  j.add("roi_points", static_cast<unsigned long>(r.roi_points)).add("inliers", static_cast<unsigned long>(r.inliers));
+  j.add("lidar_rejected", static_cast<unsigned long>(locator.candidates().lidar_rejected)).add("ms", ms);
   if (!r.found()) j.add("reason", std::string(to_string(r.status)) + ": " + r.reason);
   std::printf("%s\n", j.str().c_str());
   return 0;

@@ -4,12 +4,15 @@
 //
 //   simulate_flange --seed N --count K --out DIR [--noise-sigma S] [--min-depth M] [--max-depth M]
 //                   [--min-angle-deg A] [--max-angle-deg A] [--center-sigma-px P] [--spurious N]
+//                   [--stray-objects M] [--stray-artefacts M] [--image]
 //
 // Writes DIR/calib.yaml (flange_locate's CALIB), and per frame DIR/frame_0000.pcd (binary PCD,
 // x y z intensity ring time, LiDAR frame), DIR/frame_0000.circles.json (JSON array of
 // {"u", "v", "r", "score"}), and one line of DIR/truth.jsonl: {"file", "circles", "center"
 // (right flange, camera frame), "center_lidar", "normal" (camera frame, toward the camera),
-// "left_center", "depth", "yaw", "pitch", "points"}.
+// "left_center", "depth", "yaw", "pitch", "points", "strays"}. --stray-objects / --stray-artefacts
+// add stray circles of a flange circle's pixel radius (bolt heads and pipe ends at another depth,
+// pure image artefacts; Poisson means per frame).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -81,6 +84,8 @@ int main(int argc, char** argv) {
                   {"--max-angle-deg", "A", "largest |yaw| of the faces (deg, default 45)"},
                   {"--center-sigma-px", "P", "detector centre noise sigma (px, default 1)"},
                   {"--spurious", "N", "mean number of spurious circles per image (default 1.5)"},
+                  {"--stray-objects", "M", "mean number of bolt heads / pipe ends of a flange circle's pixel radius (default 0)"},
+                  {"--stray-artefacts", "M", "mean number of image artefacts of a flange circle's pixel radius (default 0)"},
                   {"--image", "", "also render a grey camera image per frame (frame_NNNN.pgm)"}});
   if (!args.ok()) return args.fail();
   const long long seed = args.get_int("--seed", 1);
@@ -95,6 +100,8 @@ int main(int argc, char** argv) {
   sp.max_yaw_rad = deg_to_rad(args.get_double("--max-angle-deg", rad_to_deg(sp.max_yaw_rad)));
   sp.center_sigma_px = args.get_double("--center-sigma-px", sp.center_sigma_px);
   sp.spurious_mean = args.get_double("--spurious", sp.spurious_mean);
+  sp.stray_object_mean = args.get_double("--stray-objects", sp.stray_object_mean);
+  sp.stray_artefact_mean = args.get_double("--stray-artefacts", sp.stray_artefact_mean);
   if (!args.ok()) return args.fail();
   if (out.empty()) args.set_error("--out DIR is required");
   if (count < 1 || count > 100000) args.set_error("--count must be in [1, 100000]");
@@ -171,7 +178,8 @@ int main(int argc, char** argv) {
         .add("depth", r.center_cam.z())
         .add("yaw", t.yaw_rad)
         .add("pitch", t.pitch_rad)
-        .add("points", static_cast<unsigned long>(frame.cloud.size()));
+        .add("points", static_cast<unsigned long>(frame.cloud.size()))
+        .add("strays", static_cast<unsigned long>(t.strays.size()));
     if (with_image) j.add("image", pgm);
     std::fprintf(truth, "%s\n", j.str().c_str());
   }

@@ -5,6 +5,7 @@
 /// (lidarloc/flange/opencv/) is not included: it needs OpenCV.
 #include "lidarloc/flange/calibration.hpp"
 #include "lidarloc/flange/candidates.hpp"
+#include "lidarloc/flange/face_test.hpp"
 #include "lidarloc/flange/flange_geometry.hpp"
 #include "lidarloc/flange/illumination.hpp"
 #include "lidarloc/flange/joint_fit.hpp"

@@ -177,7 +177,9 @@ TEST_CASE("locator failure reasons", "[flange][locator]") {
 
 TEST_CASE("a flat wall seen through flange-sized circles is not a flange", "[flange][locator]") {
   // The detector's circles fall on a wall (the flanges were missed): the plane goes on beyond the
-  // outer radius, so the annulus gate's rims at exactly R must not make it a flange.
+  // outer radius, so the annulus gate's rims at exactly R must not make it a flange. The LiDAR
+  // face test of the candidate stage rules the circles out; without it, the locator's own check
+  // (the plane must end at the outer radius) does.
   const sim::FlangeSceneParams sp;
   sim::Scene scene;
   scene.add(sim::Plane{Eigen::Vector3d::UnitX(), 2.0}, sim::Surface{50.f});
@@ -199,6 +201,7 @@ TEST_CASE("a flat wall seen through flange-sized circles is not a flange", "[fla
   for (const FlangeFitMethod m : {FlangeFitMethod::fused, FlangeFitMethod::rim, FlangeFitMethod::camera_ray}) {
     FlangeLocatorParams p;
     p.method = m;
+    p.candidates.face_test.enabled = false;
     FlangeLocator<float> loc(p);
     REQUIRE(loc.set_camera(sp.camera, sp.T_cam_lidar).ok());
     const FlangeLocation& r = loc.locate(frame.cloud.view(), span(c));
@@ -206,4 +209,10 @@ TEST_CASE("a flat wall seen through flange-sized circles is not a flange", "[fla
     CHECK(loc.candidates().ok());
     CHECK_FALSE(r.found());
   }
+  FlangeLocator<float> loc;
+  REQUIRE(loc.set_camera(sp.camera, sp.T_cam_lidar).ok());
+  const FlangeLocation& r = loc.locate(frame.cloud.view(), span(c));
+  CHECK(r.status == FlangeStatus::no_flange_circle);
+  CHECK(loc.candidates().lidar_rejected == 2);
+  CHECK(std::string(loc.candidates().lidar_reason).find("continues beyond") != std::string::npos);
 }

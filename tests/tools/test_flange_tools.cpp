@@ -85,6 +85,43 @@ TEST_CASE("simulate_flange → flange_locate: contract and accuracy", "[tools][f
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 
+TEST_CASE("simulate_flange --stray-objects/--stray-artefacts → flange_locate: refused or right, never a wrong flange",
+          "[tools][flange]") {
+  LIDARLOC_REQUIRE_TOOL("simulate_flange");
+  LIDARLOC_REQUIRE_TOOL("flange_locate");
+  const std::string dir = temp_dir();
+  REQUIRE(run_tool("simulate_flange", "--seed 21 --count 8 --stray-objects 1.5 --stray-artefacts 1.5 --out " + dir).exit_code == 0);
+  std::ifstream truth(dir + "/truth.jsonl");
+  std::string line;
+  int k = 0, found = 0, strays = 0, rejected = 0;
+  while (std::getline(truth, line)) {
+    const std::size_t at = line.find("\"strays\": ");
+    REQUIRE(at != std::string::npos);
+    strays += std::atoi(line.c_str() + at + 10);
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%04d", k++);
+    const auto r = run_tool("flange_locate", "--calib " + dir + "/calib.yaml --cloud " + dir + name + ".pcd --circles " + dir + name +
+                                                 ".circles.json");
+    REQUIRE(r.exit_code == 0);
+    INFO(r.out);
+    const std::size_t lr = r.out.find("\"lidar_rejected\": ");
+    REQUIRE(lr != std::string::npos);
+    rejected += std::atoi(r.out.c_str() + lr + 18);
+    if (r.out.find("\"found\": true") == std::string::npos) continue;
+    ++found;
+    const std::vector<double> c = array_of(r.out, "center"), t = array_of(line, "center");
+    REQUIRE(c.size() == 3);
+    REQUIRE(t.size() == 3);
+    CHECK(std::hypot(c[0] - t[0], c[1] - t[1], c[2] - t[2]) < 0.05);
+  }
+  CHECK(k == 8);
+  CHECK(strays >= 8);
+  CHECK(rejected >= 1);
+  CHECK(found >= 4);
+  CHECK(run_tool("simulate_flange", "--seed 1 --count 1 --stray-objects -1 --out " + dir).exit_code == 2);
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
+
 TEST_CASE("flange_locate reports bad input with the file and the cause", "[tools][flange]") {
   LIDARLOC_REQUIRE_TOOL("simulate_flange");
   LIDARLOC_REQUIRE_TOOL("flange_locate");

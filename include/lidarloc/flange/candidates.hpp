@@ -21,6 +21,15 @@
 ///  4. two clusters closer than `min_separation_outer_radii` outer radii are one flange split in
 ///     two: they are merged and the result says `one_flange` (never a made-up second flange).
 ///
+/// Before K-means the kept circles are grouped (single linkage at the consistency radius). With a
+/// LiDAR face test (face_test.hpp; the locator passes one), every group is first judged by what
+/// the LiDAR shows behind it, and groups the LiDAR contradicts (`not_flange`: no face at the depth
+/// the pixel radius implies, a plane that goes on beyond the outer edge, a solid disc) are dropped.
+/// Of the rest, more than two groups keep the two heaviest (Σ eq. (20) weights) — unless a third
+/// is as heavy as the second, or the second is a lone circle: then which two are the flanges is a
+/// guess, and the result is `ambiguous` (the LiDAR could not tell). Once groups were ruled out,
+/// a lone circle stays only when the LiDAR confirmed it precisely (`lone_circle_max_interval`).
+///
 /// Heap: the selector owns its buffers (and a KMeans2); after the largest candidate set and
 /// projected cloud seen, no allocation. Thread safety: one selector per thread.
 
@@ -38,6 +47,7 @@
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/kmeans.hpp"
+#include "lidarloc/flange/face_test.hpp"
 #include "lidarloc/flange/flange_geometry.hpp"
 
 namespace lidarloc {
@@ -76,6 +86,13 @@ struct FlangeCandidateParams {
   KMeansParams kmeans{};                ///< k must be 2 (left / right flange)
   double consistency_outer_radii = 0.35;
   double min_separation_outer_radii = 2.0;
+  FlangeFaceTestParams face_test{};     ///< the LiDAR's verdict on each group (when select() is given a test)
+  /// Once the LiDAR ruled groups out, a lone circle is kept as a flange only when the face test
+  /// confirmed it precisely: its allowed radius interval (radius_max_px − radius_min_px) narrower
+  /// than this share of its radius. Otherwise a stray a little nearer or farther than its radius
+  /// implies — which the LiDAR cannot tell from a flange — could take the place of a flange the
+  /// detector missed or the test ruled out wrongly (`ambiguous` instead).
+  double lone_circle_max_interval = 0.25;
 
   const char* first_invalid_field() const {
     if (const char* bad = geometry.first_invalid_field()) return bad;
@@ -88,6 +105,8 @@ struct FlangeCandidateParams {
     if (kmeans.k != 2) return "FlangeCandidateParams::kmeans.k must be 2 (left and right flange)";
     if (!(consistency_outer_radii > 0.0)) return "FlangeCandidateParams::consistency_outer_radii must be > 0";
     if (!(min_separation_outer_radii >= 0.0)) return "FlangeCandidateParams::min_separation_outer_radii must be >= 0";
+    if (const char* bad = face_test.first_invalid_field()) return bad;
+    if (!(lone_circle_max_interval >= 0.0)) return "FlangeCandidateParams::lone_circle_max_interval must be >= 0";
     return nullptr;
   }
   Status validate() const {
@@ -101,6 +120,8 @@ struct FlangeImageCenter {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  ///< weighted centre, eq. (20) (distorted image)
   double outer_radius_px = 0;     ///< expected outer-edge radius (median of the group)
   double hole_radius_px = 0;      ///< expected hole radius
+  double measured_outer_px = std::numeric_limits<double>::quiet_NaN();  ///< median radius of its outer circles (NaN: none)
+  double measured_hole_px = std::numeric_limits<double>::quiet_NaN();   ///< median radius of its hole circles (NaN: none)
   double depth_m = std::numeric_limits<double>::quiet_NaN();  ///< LiDAR depth (lidar_depth mode)
   double weight = 0;              ///< Σ w of the group
   double outer_weight_share = 0;  ///< Σ w of outer circles / Σ w (for the perspective model)
@@ -137,8 +158,11 @@ struct FlangeCandidateResult {
   std::vector<CircleRole> role;  ///< per input candidate
   std::vector<std::int8_t> side;  ///< per input candidate: 0 left, 1 right, −1 none (rejected / dropped)
   std::vector<double> depth_m;   ///< per candidate: median supporting LiDAR depth (NaN if none)
+  std::vector<FaceVerdict> face; ///< per candidate: the LiDAR face test's verdict on its group (undecided: not tested)
   std::size_t passed = 0;        ///< candidates kept by the radius filter
   std::size_t groups = 0;        ///< groups of mutually close kept circles (> 2: the extra ones dropped)
+  std::size_t lidar_rejected = 0;  ///< groups the LiDAR face test ruled out (not_flange)
+  const char* lidar_reason = "";   ///< why the last of them was ruled out
 
   bool ok() const { return status == CandidateStatus::ok; }
   const FlangeImageCenter& left() const { return flanges[0]; }
@@ -150,18 +174,22 @@ class FlangeCandidateSelector {
  public:
   /// Classifies and groups the candidates. `camera` and `lidar` (points projected into this
   /// camera, any depth window that covers the working range) are needed for lidar_depth.
+  /// `face_test` (set_frame() called on this frame) judges the groups when params.face_test.enabled.
   const FlangeCandidateResult& select(Span<const CircleCandidate> candidates, const FlangeCandidateParams& params,
                                       const PinholeCamera<Scalar>* camera = nullptr,
-                                      const ProjectedPoints<Scalar>* lidar = nullptr) {
+                                      const ProjectedPoints<Scalar>* lidar = nullptr, FlangeFaceTest<Scalar>* face_test = nullptr) {
     FlangeCandidateResult& r = result_;
     const std::size_t n = candidates.size();
     r.count = 0;
     r.passed = 0;
     r.groups = 0;
+    r.lidar_rejected = 0;
+    r.lidar_reason = "";
     r.flanges[0] = r.flanges[1] = FlangeImageCenter{};
     r.role.assign(n, CircleRole::rejected);
     r.side.assign(n, std::int8_t(-1));
     r.depth_m.assign(n, std::numeric_limits<double>::quiet_NaN());
+    r.face.assign(n, FaceVerdict::undecided);
     if (const char* bad = params.first_invalid_field()) return fail(CandidateStatus::invalid_params, bad);
     if (params.radius_filter == RadiusFilter::lidar_depth && (camera == nullptr || lidar == nullptr))
       return fail(CandidateStatus::invalid_params, "lidar_depth radius filter needs the camera and the projected LiDAR points");
@@ -177,8 +205,13 @@ class FlangeCandidateSelector {
     }
     r.passed = kept_.size();
     if (kept_.empty()) return fail(CandidateStatus::none_passed_filter, "no candidate circle has the size of a flange circle");
-    if (!keep_two_heaviest_groups(candidates, params))
-      return fail(CandidateStatus::ambiguous, "more than two flange-like groups of circles: cannot tell which two are the flanges");
+    switch (keep_two_heaviest_groups(candidates, params, params.face_test.enabled ? face_test : nullptr)) {
+      case GroupChoice::kept: break;
+      case GroupChoice::ambiguous:
+        return fail(CandidateStatus::ambiguous, "more than two flange-like groups of circles: cannot tell which two are the flanges");
+      case GroupChoice::none_left:
+        return fail(CandidateStatus::none_passed_filter, "the LiDAR rules out a flange face behind every flange-sized circle");
+    }
 
     std::size_t clusters = 1;
     labels_.assign(kept_.size(), 0u);
@@ -226,12 +259,14 @@ class FlangeCandidateSelector {
     return result_;
   }
 
+  enum class GroupChoice : std::uint8_t { kept, ambiguous, none_left };
+
   /// More than two groups of mutually close circles (single linkage at the consistency radius)
-  /// would make K-means with k = 2 merge a spurious circle into a flange's cluster: keep the two
-  /// heaviest groups (Σ eq. (20) weights) and drop the others — unless the third is as heavy as
-  /// the second, or the second is a lone circle: then which two are the flanges is a guess, and the
-  /// selection fails (false).
-  bool keep_two_heaviest_groups(Span<const CircleCandidate> cands, const FlangeCandidateParams& p) {
+  /// would make K-means with k = 2 merge a spurious circle into a flange's cluster. Groups the
+  /// LiDAR face test rules out are dropped first; of the rest, the two heaviest groups (Σ eq. (20)
+  /// weights) are kept — unless the third is as heavy as the second, or the second is a lone
+  /// circle: then which two are the flanges is a guess (ambiguous).
+  GroupChoice keep_two_heaviest_groups(Span<const CircleCandidate> cands, const FlangeCandidateParams& p, FlangeFaceTest<Scalar>* face) {
     const double ratio = p.geometry.outer_radius_m() / p.geometry.hole_radius_m();
     const std::size_t n = kept_.size();
     group_.resize(n);
@@ -258,35 +293,87 @@ class FlangeCandidateSelector {
       ++gcount_[g];
     }
     result_.groups = groups;
-    if (groups <= 2) return true;
+    std::size_t survivors = groups;
+    gprecise_.assign(n, 0u);
+    if (face) survivors -= judge_groups(cands, p, *face, find);
+    if (survivors == 0) return GroupChoice::none_left;
+    // gcount_ of a dropped group is 0 from here on.
     std::uint32_t best[2] = {std::uint32_t(n), std::uint32_t(n)};
-    auto heavier = [&](std::uint32_t a, std::uint32_t b) { return gweight_[a] > gweight_[b]; };
-    for (std::uint32_t g = 0; g < n; ++g) {
-      if (gcount_[g] == 0) continue;
-      if (best[0] == n || heavier(g, best[0])) {
-        best[1] = best[0];
-        best[0] = g;
-      } else if (best[1] == n || heavier(g, best[1])) {
-        best[1] = g;
+    if (survivors > 2) {
+      auto heavier = [&](std::uint32_t a, std::uint32_t b) { return gweight_[a] > gweight_[b]; };
+      for (std::uint32_t g = 0; g < n; ++g) {
+        if (gcount_[g] == 0) continue;
+        if (best[0] == n || heavier(g, best[0])) {
+          best[1] = best[0];
+          best[0] = g;
+        } else if (best[1] == n || heavier(g, best[1])) {
+          best[1] = g;
+        }
+      }
+      for (std::uint32_t g = 0; g < n; ++g)
+        if (gcount_[g] != 0 && g != best[0] && g != best[1] && !(gweight_[g] < gweight_[best[1]] - 1e-9)) return GroupChoice::ambiguous;
+      // A lone circle as the second flange, with other groups left over: a flange seen only by its
+      // hole (0.6) loses to a lone spurious outer-sized circle (1.0) by weight alone, and the left
+      // flange would then be taken for the right one (a 0.45 m error in the study). Say ambiguous.
+      if (gcount_[best[1]] == 1) return GroupChoice::ambiguous;
+    }
+    if (survivors < groups && survivors >= 2) {
+      for (std::uint32_t g = 0; g < n; ++g) {
+        if (gcount_[g] != 1 || (survivors > 2 && g != best[0] && g != best[1])) continue;
+        if (!(gprecise_[g] != 0)) return GroupChoice::ambiguous;
       }
     }
-    for (std::uint32_t g = 0; g < n; ++g)
-      if (gcount_[g] != 0 && g != best[0] && g != best[1] && !(gweight_[g] < gweight_[best[1]] - 1e-9)) return false;
-    // A lone circle as the second flange, with other groups left over: a flange seen only by its
-    // hole (0.6) loses to a lone spurious outer-sized circle (1.0) by weight alone, and the left
-    // flange would then be taken for the right one (a 0.45 m error in the study). Say ambiguous.
-    if (gcount_[best[1]] == 1) return false;
+    if (survivors == groups && groups <= 2) return GroupChoice::kept;
     std::size_t out = 0;
     for (std::size_t a = 0; a < n; ++a) {
       const std::uint32_t g = find(std::uint32_t(a));
-      if (g != best[0] && g != best[1]) continue;
+      if (gcount_[g] == 0 || (survivors > 2 && g != best[0] && g != best[1])) continue;
       kept_[out] = kept_[a];
       centers_[out] = centers_[a];
       ++out;
     }
     kept_.resize(out);
     centers_.resize(out);
-    return true;
+    return GroupChoice::kept;
+  }
+
+  /// The LiDAR's verdict on every group (face_test.hpp), from its eq. (20) centre and the median
+  /// radius of its outer circles (of its holes when it has none). A ruled-out group gets
+  /// gcount_ = 0. Returns the number ruled out.
+  template <typename Find>
+  std::size_t judge_groups(Span<const CircleCandidate> cands, const FlangeCandidateParams& p, FlangeFaceTest<Scalar>& face, Find& find) {
+    const std::size_t n = kept_.size();
+    std::size_t dropped = 0;
+    for (std::uint32_t g = 0; g < n; ++g) {
+      if (gcount_[g] == 0) continue;
+      Eigen::Vector2d c = Eigen::Vector2d::Zero();
+      double w = 0;
+      std::size_t outers = 0;
+      radii_.clear();
+      for (std::size_t a = 0; a < n; ++a) {
+        if (find(std::uint32_t(a)) != g) continue;
+        const std::uint32_t i = kept_[a];
+        const bool outer = result_.role[i] == CircleRole::outer;
+        const double wi = outer ? p.outer_weight : p.hole_weight;
+        c += wi * Eigen::Vector2d(cands[i].u, cands[i].v);
+        w += wi;
+        if (outer && outers == 0) radii_.clear();
+        if (outer || outers == 0) radii_.push_back(cands[i].r);
+        outers += outer;
+      }
+      const auto mid = radii_.begin() + std::ptrdiff_t(radii_.size() / 2);
+      std::nth_element(radii_.begin(), mid, radii_.end());
+      const FlangeFaceEvidence& e = face.judge(c / w, *mid, outers > 0, p.geometry, p.face_test);
+      gprecise_[g] = e.verdict == FaceVerdict::flange && e.radius_max_px - e.radius_min_px <= p.lone_circle_max_interval * *mid;
+      for (std::size_t a = 0; a < n; ++a)
+        if (find(std::uint32_t(a)) == g) result_.face[kept_[a]] = e.verdict;
+      if (e.verdict != FaceVerdict::not_flange) continue;
+      gcount_[g] = 0;
+      ++dropped;
+      result_.lidar_reason = e.reason;
+    }
+    result_.lidar_rejected = dropped;
+    return dropped;
   }
 
   /// Radius filter (step 1).
@@ -375,6 +462,8 @@ class FlangeCandidateSelector {
     double sw = 0, so = 0, su = 0, sv = 0, depth_sum = 0;
     std::size_t depth_n = 0;
     radii_.clear();
+    outer_r_.clear();
+    hole_r_.clear();
     for (const std::uint32_t i : members_) {
       const double du = cands[i].u - seed.u, dv = cands[i].v - seed.v;
       if (du * du + dv * dv > reach2) {
@@ -389,8 +478,10 @@ class FlangeCandidateSelector {
       if (result_.role[i] == CircleRole::outer) {
         so += w;
         ++out.outer_count;
+        outer_r_.push_back(cands[i].r);
       } else {
         ++out.hole_count;
+        hole_r_.push_back(cands[i].r);
       }
       radii_.push_back(result_.role[i] == CircleRole::outer ? cands[i].r : cands[i].r * ratio);
       if (std::isfinite(result_.depth_m[i])) {
@@ -401,6 +492,8 @@ class FlangeCandidateSelector {
     const auto m2 = radii_.begin() + std::ptrdiff_t(radii_.size() / 2);
     std::nth_element(radii_.begin(), m2, radii_.end());
     out.pixel = Eigen::Vector2d(su / sw, sv / sw);
+    out.measured_outer_px = median(outer_r_);
+    out.measured_hole_px = median(hole_r_);
     out.outer_radius_px = *m2;
     out.hole_radius_px = *m2 / ratio;
     out.weight = sw;
@@ -413,7 +506,15 @@ class FlangeCandidateSelector {
   std::vector<Eigen::Vector2d> centers_;
   std::vector<std::uint32_t> kept_, labels_, members_, group_, gcount_;
   std::vector<double> gweight_;
-  std::vector<double> depths_, radii_;
+  std::vector<std::uint8_t> gprecise_;  ///< per group: confirmed by a precise face test
+  static double median(std::vector<double>& v) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  }
+
+  std::vector<double> depths_, radii_, outer_r_, hole_r_;
 };
 
 }  // namespace lidarloc

@@ -4,8 +4,9 @@
 /// found (paper 003 §3.5, Algorithm 1):
 ///  1. project the frame into the camera (eq. (5)–(11));
 ///  2. candidate circles → left/right flange pixel centres (candidates.hpp: radius filter,
-///     K-means k = 2, weighted centre eq. (20)); the target is the right flange (larger u) by
-///     default, as in the paper;
+///     groups judged by the LiDAR face test (face_test.hpp: a planar annulus at the depth the pixel
+///     radius implies), K-means k = 2, weighted centre eq. (20)); the target is the right flange
+///     (larger u) by default, as in the paper;
 ///  3. ROI: projected points within R_pixel = 60 px of the target's centre with camera depth in
 ///     [1.0, 2.5] m (§3.5.2, eq. (21));
 ///  4. RANSAC plane on the ROI, 0.01 m (§3.5.3);
@@ -54,6 +55,7 @@
 #include "lidarloc/core/rigid3.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/flange/candidates.hpp"
+#include "lidarloc/flange/detail/robust_line.hpp"
 #include "lidarloc/flange/flange_geometry.hpp"
 #include "lidarloc/flange/joint_fit.hpp"
 #include "lidarloc/flange/rim.hpp"
@@ -118,6 +120,8 @@ inline const char* to_string(FlangeStatus s) {
 }
 
 struct FlangeLocatorParams {
+  /// Candidate stage; its face_test.range_sigma_m and ring_gap_rad are overwritten with
+  /// fit.range_sigma_m and rim.ring_gap_rad.
   FlangeCandidateParams candidates;
   FlangeTarget target = FlangeTarget::right;
   FlangeFitMethod method = FlangeFitMethod::fused;
@@ -234,6 +238,9 @@ class FlangeLocator {
 
   Status set_params(const FlangeLocatorParams& params) {
     params_ = params;
+    candidate_params_ = params.candidates;
+    candidate_params_.face_test.range_sigma_m = params.fit.range_sigma_m;
+    candidate_params_.face_test.ring_gap_rad = params.rim.ring_gap_rad;
     params_status_ = params.validate();
     return params_status_;
   }
@@ -248,6 +255,7 @@ class FlangeLocator {
     Ts.linear() = T_cam_lidar.linear().cast<Scalar>();
     Ts.translation() = T_cam_lidar.translation().cast<Scalar>();
     camera_status_ = projector_.set_camera(camera.template cast<Scalar>(), Ts);
+    face_test_.set_camera(camera, T_cam_lidar);
     return camera_status_;
   }
 
@@ -276,7 +284,8 @@ class FlangeLocator {
 
     // 2. Candidates.
     const PinholeCamera<Scalar>& cam_s = projector_.camera();
-    const FlangeCandidateResult& cr = selector_.select(candidates, params_.candidates, &cam_s, &projected_);
+    face_test_.set_frame(cloud, projected_);
+    const FlangeCandidateResult& cr = selector_.select(candidates, candidate_params_, &cam_s, &projected_, &face_test_);
     r.candidate_status = cr.status;
     if (cr.count == 2) {
       r.has_left = r.has_right = true;
@@ -371,7 +380,8 @@ class FlangeLocator {
       plane = spr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
     } else {
       Line3<double> line;
-      if (!robust_line(cloud, 2.0 * sigma, 0.5 * params_.candidates.geometry.outer_radius_m(), line)) return fail(FlangeStatus::too_few_face_points, "the face points do not span a line");
+      if (!detail::robust_scanline_line(cloud, IndexSpan(seed_.data(), seed_.size()), 2.0 * sigma,
+                                        0.5 * params_.candidates.geometry.outer_radius_m(), seed_inliers_, line)) return fail(FlangeStatus::too_few_face_points, "the face points do not span a line");
       const Eigen::Vector3d l = line.direction.normalized();
       const Eigen::Vector3d v = -ray_dir_;
       const Eigen::Vector3d n = v - v.dot(l) * l;
@@ -588,48 +598,6 @@ class FlangeLocator {
     return fit_flange(pb, c0, n0, fp);
   }
 
-  /// Line of the face points of a single scanline, robust to the bore and side-wall points seen
-  /// along the same ring (they lie deeper along the rays: a plain PCA line would turn toward the
-  /// rays). Exhaustive 2-point consensus over the seed (≤ 64 points: ≤ 2016 pairs), then least
-  /// squares on the consensus.
-  bool robust_line(const PointView& cloud, double threshold, double min_baseline, Line3<double>& out) {
-    const std::size_t n = std::min<std::size_t>(seed_.size(), 64);
-    if (n < 2) return false;
-    std::size_t best = 0;
-    std::size_t bi = 0, bj = 1;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d a = cloud.point<double>(seed_[i]);
-      for (std::size_t j = i + 1; j < n; ++j) {
-        const Eigen::Vector3d b = cloud.point<double>(seed_[j]);
-        const Eigen::Vector3d d = b - a;
-        if (!(d.norm() > min_baseline)) continue;  // short baselines give random directions
-        const Eigen::Vector3d u = d.normalized();
-        std::size_t count = 0;
-        for (std::size_t k = 0; k < n; ++k) {
-          const Eigen::Vector3d w = cloud.point<double>(seed_[k]) - a;
-          count += (w - w.dot(u) * u).norm() <= threshold;
-        }
-        if (count > best) {
-          best = count;
-          bi = i;
-          bj = j;
-        }
-      }
-    }
-    if (best < 2) return false;
-    const Eigen::Vector3d a = cloud.point<double>(seed_[bi]);
-    const Eigen::Vector3d u = (cloud.point<double>(seed_[bj]) - a).normalized();
-    seed_inliers_.clear();
-    for (std::size_t k = 0; k < seed_.size(); ++k) {
-      const Eigen::Vector3d w = cloud.point<double>(seed_[k]) - a;
-      if ((w - w.dot(u) * u).norm() <= threshold) seed_inliers_.push_back(seed_[k]);
-    }
-    const LineFit3Result<double> lf = fit_line_3d<double>(cloud, IndexSpan(seed_inliers_.data(), seed_inliers_.size()));
-    if (!lf.ok()) return false;
-    out = lf.line;
-    return true;
-  }
-
   /// Initial normals for a single scanline: the plane's normal turned by ±angle about the line.
   void line_direction(const PointView& cloud, Eigen::Vector3d& dir) const {
     Eigen::Vector3d a = cloud.point<double>(face_.front()), b = a;
@@ -734,6 +702,8 @@ class FlangeLocator {
   Status camera_status_{ErrorCode::invalid_argument, "no camera"};
   LidarCameraProjector<Scalar> projector_;
   FlangeCandidateSelector<Scalar> selector_;
+  FlangeCandidateParams candidate_params_;  ///< params_.candidates with the face test's σ = fit.range_sigma_m
+  FlangeFaceTest<Scalar> face_test_;
   ProjectedPoints<Scalar> projected_;
   PlaneRansacWorkspace<Scalar> ransac_ws_;
   RimExtractor<Scalar> rim_;

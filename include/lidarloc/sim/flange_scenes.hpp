@@ -18,6 +18,15 @@
 /// (anywhere, any radius in the detector's range) are added. Edge pixels of the outer ellipse can
 /// be drawn too, for the monocular ellipse baseline.
 ///
+/// Stray circles (off by default, so the default scenes keep their seeds): circles whose pixel
+/// radius matches one of the flanges' circles (outer edge or hole), near the pair in the image —
+///  - bolt heads (a solid disc with a short side wall) and pipe ends (a thin-walled tube, closed
+///    far behind), real 3D objects sized so that their image radius matches the flange circle
+///    while they stand at another depth: camera depth = (1 ± [offset_min, offset_max]) × the
+///    depth of the flange they mimic;
+///  - pure image artefacts (a Hough circle with no 3D structure behind it).
+/// Each is detected (one circle, the detector's noise) in addition to the circles above.
+///
 /// Frames: the scene's world frame IS the LiDAR frame (T_world_sensor = identity); truth is given
 /// in the camera frame (x right, y down, z optical axis) and the LiDAR frame. Heap: the scene and
 /// the output vectors. Thread safety: pure functions of their arguments (and the Rng).
@@ -25,6 +34,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -92,6 +103,17 @@ struct FlangeSceneParams {
   double spurious_min_r_px = 10, spurious_max_r_px = 110;
   double edge_sigma_px = 0.5;
   int edge_points = 72;
+  // Stray circles of a flange circle's pixel radius (see the file comment; 0 = none).
+  double stray_object_mean = 0.0;      ///< Poisson mean of stray 3D objects (bolt heads, pipe ends) per scene
+  double stray_artefact_mean = 0.0;    ///< Poisson mean of pure image artefacts per image
+  double stray_pipe_end_share = 0.5;   ///< share of the stray objects that are pipe ends (the rest bolt heads)
+  double stray_hole_share = 0.3;       ///< share of the strays that mimic a hole circle (the rest an outer edge)
+  double stray_depth_offset_min = 0.05;  ///< |object depth / mimicked flange depth − 1| ∈ [min, max]
+  double stray_depth_offset_max = 0.25;
+  double stray_max_tilt_rad = deg_to_rad(15.0);  ///< object face: the rig's normal turned by up to this about the vertical
+  double stray_region_outer_radii = 5.0;  ///< image region: the pair's box grown by this × the outer pixel radius
+  double stray_min_separation_outer_radii = 2.5;  ///< from either flange's image centre and from other strays
+  double pipe_end_wall_share = 0.15;   ///< a pipe end's wall thickness / its radius
 
   Status validate() const {
     auto bad = [](const char* w) { return Status(ErrorCode::invalid_argument, std::string("FlangeSceneParams: ") + w); };
@@ -106,6 +128,15 @@ struct FlangeSceneParams {
     if (!(p_outer >= 0 && p_outer <= 1 && p_hole >= 0 && p_hole <= 1 && p_duplicate >= 0 && p_duplicate <= 1))
       return bad("probabilities must be in [0, 1]");
     if (!(spurious_mean >= 0.0)) return bad("spurious_mean");
+    if (!(stray_object_mean >= 0.0) || !(stray_artefact_mean >= 0.0) || !(stray_object_mean <= 50.0) || !(stray_artefact_mean <= 50.0))
+      return bad("stray_object_mean / stray_artefact_mean must be in [0, 50]");
+    if (!(stray_pipe_end_share >= 0 && stray_pipe_end_share <= 1 && stray_hole_share >= 0 && stray_hole_share <= 1))
+      return bad("stray shares must be in [0, 1]");
+    if (!(stray_depth_offset_min >= 0.0) || !(stray_depth_offset_max >= stray_depth_offset_min) || !(stray_depth_offset_max < 0.9))
+      return bad("stray depth offsets: 0 <= min <= max < 0.9");
+    if (!(stray_max_tilt_rad >= 0.0 && stray_max_tilt_rad < deg_to_rad(60.0))) return bad("stray_max_tilt_rad must be in [0, 60 deg)");
+    if (!(stray_region_outer_radii > 0.0) || !(stray_min_separation_outer_radii >= 0.0)) return bad("stray region / separation");
+    if (!(pipe_end_wall_share > 0.0 && pipe_end_wall_share < 1.0)) return bad("pipe_end_wall_share must be in (0, 1)");
     return {};
   }
 };
@@ -118,10 +149,34 @@ struct FlangeTruth {
   PrimitiveId face_id = kNoHit;
 };
 
+enum class StrayKind : std::uint8_t { bolt_head, pipe_end, artefact };
+
+inline const char* to_string(StrayKind k) {
+  switch (k) {
+    case StrayKind::bolt_head: return "bolt_head";
+    case StrayKind::pipe_end: return "pipe_end";
+    case StrayKind::artefact: return "artefact";
+  }
+  return "unknown";
+}
+
+/// Truth of one stray circle.
+struct StrayCircleTruth {
+  StrayKind kind = StrayKind::artefact;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  ///< image centre (distorted image), px
+  double radius_px = 0;          ///< mean semi-axis of its image (artefact: the drawn radius), px
+  bool mimics_hole = false;      ///< its pixel radius is a hole circle's (else an outer edge's)
+  int mimics_flange = 1;         ///< the flange whose circle it copies: 0 left, 1 right
+  /// 3D objects: camera depth of the object / camera depth of the flange it mimics (NaN: artefact).
+  double depth_ratio = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector3d center_cam = Eigen::Vector3d::Zero();  ///< 3D objects: face centre, camera frame
+};
+
 struct FlangeSceneTruth {
   FlangeTruth flanges[2];  ///< [0] left (smaller u), [1] right
   double yaw_rad = 0, pitch_rad = 0;
   bool ok = false;         ///< false when no placement with both flanges in view was found
+  std::vector<StrayCircleTruth> strays;  ///< stray circles of a flange circle's pixel radius (see the file comment)
 };
 
 namespace detail {
@@ -148,6 +203,79 @@ inline std::size_t poisson(Rng& rng, double mean) {
     ++k;
   }
   return k;
+}
+/// A stray's image position: in the pair's box grown by stray_region_outer_radii outer radii, at
+/// least stray_min_separation_outer_radii outer radii from either flange and from earlier strays.
+inline bool stray_position(const FlangeSceneParams& p, const FlangeSceneTruth& t, double outer_px, Rng& rng, Eigen::Vector2d& out) {
+  const Eigen::Vector2d l = t.flanges[0].outer_image.center, r = t.flanges[1].outer_image.center;
+  const double grow = p.stray_region_outer_radii * outer_px, sep = p.stray_min_separation_outer_radii * outer_px;
+  const double u0 = std::max(0.0, std::min(l.x(), r.x()) - grow), u1 = std::min(double(p.camera.width), std::max(l.x(), r.x()) + grow);
+  const double v0 = std::max(0.0, std::min(l.y(), r.y()) - grow), v1 = std::min(double(p.camera.height), std::max(l.y(), r.y()) + grow);
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const double u = rng.uniform(u0, u1), v = rng.uniform(v0, v1);  // named draws, fixed order
+    const Eigen::Vector2d c(u, v);
+    bool clear = (c - l).norm() >= sep && (c - r).norm() >= sep;
+    for (const StrayCircleTruth& s : t.strays) clear = clear && (c - s.pixel).norm() >= sep;
+    if (!clear) continue;
+    out = c;
+    return true;
+  }
+  return false;
+}
+
+/// Stray objects (bolt heads, pipe ends: added to `scene`) and image artefacts into t.strays.
+inline void add_strays(const FlangeSceneParams& p, const Eigen::Vector3d& n_cam, Rng& rng, FlangeSceneTruth& t, Scene& scene) {
+  const Rigid3d T_lc = p.T_cam_lidar.inverse();
+  const std::size_t objects = p.stray_object_mean > 0.0 ? poisson(rng, p.stray_object_mean) : 0;
+  const std::size_t artefacts = p.stray_artefact_mean > 0.0 ? poisson(rng, p.stray_artefact_mean) : 0;
+  for (std::size_t k = 0; k < objects + artefacts; ++k) {
+    StrayCircleTruth s;
+    const bool object = k < objects;
+    const double kind_draw = rng.uniform01(), hole_draw = rng.uniform01(), side_draw = rng.uniform01();
+    s.kind = !object ? StrayKind::artefact : (kind_draw < p.stray_pipe_end_share ? StrayKind::pipe_end : StrayKind::bolt_head);
+    s.mimics_hole = hole_draw < p.stray_hole_share && p.geometry.hole_radius_m() > 0.0;
+    s.mimics_flange = side_draw < 0.5 ? 0 : 1;
+    const FlangeTruth& f = t.flanges[s.mimics_flange];
+    const Ellipse2<double>& mimic = s.mimics_hole ? f.hole_image : f.outer_image;
+    const double outer_px = 0.5 * (f.outer_image.a + f.outer_image.b);
+    if (!stray_position(p, t, outer_px, rng, s.pixel)) continue;
+    if (!object) {
+      s.radius_px = 0.5 * (mimic.a + mimic.b);
+      t.strays.push_back(s);
+      continue;
+    }
+    const double offset = rng.uniform(p.stray_depth_offset_min, p.stray_depth_offset_max);
+    const double sign = rng.uniform01() < 0.5 ? -1.0 : 1.0;
+    const double tilt = rng.uniform(-p.stray_max_tilt_rad, p.stray_max_tilt_rad);
+    s.depth_ratio = 1.0 + sign * offset;
+    const double depth = s.depth_ratio * f.center_cam.z();
+    // Same image size at depth ratio s: the physical radius scales with s.
+    const double radius = s.depth_ratio * (s.mimics_hole ? p.geometry.hole_radius_m() : p.geometry.outer_radius_m());
+    const Eigen::Vector3d n = Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()) * n_cam;
+    if (!p.camera.back_project(s.pixel, depth, s.center_cam)) continue;
+    Ellipse2<double> image;
+    if (!image_ellipse(p.camera, s.center_cam, n, radius, image)) continue;
+    s.pixel = image.center;
+    s.radius_px = 0.5 * (image.a + image.b);
+    const Eigen::Vector3d c = T_lc * s.center_cam, nl = T_lc.linear() * n;
+    const double deep = s.kind == StrayKind::pipe_end ? p.pipe_length_m : 0.6 * radius;
+    const double inner = s.kind == StrayKind::pipe_end ? (1.0 - p.pipe_end_wall_share) * radius : 0.0;
+    scene.add(Disc{c, nl, radius, inner}, Surface{50.f});
+    Cylinder side;  // the outer wall: a bolt head's side, a pipe's outside
+    side.base_center = c - deep * nl;
+    side.axis = nl;
+    side.radius_m = radius;
+    side.height_m = deep;
+    side.capped = false;
+    scene.add(side, Surface{40.f});
+    if (s.kind == StrayKind::pipe_end) {
+      Cylinder bore = side;  // the pipe's inside, closed at the far end
+      bore.radius_m = inner;
+      scene.add(bore, Surface{30.f});
+      scene.add(Disc{c - deep * nl, nl, inner, 0.0}, Surface{30.f});
+    }
+    t.strays.push_back(s);
+  }
 }
 }  // namespace detail
 
@@ -257,6 +385,8 @@ inline FlangeSceneTruth make_flange_scene(const FlangeSceneParams& p, Rng& rng, 
     add_box_on_ground(scene, x, y, Eigen::Vector3d(sx, sy, sz), yaw, Surface{intensity},
                       std::isfinite(p.ground_z_m) ? p.ground_z_m : -1.0);
   }
+  // Strays last, and only when asked for: the draws above (hence every default scene) are unchanged.
+  if (p.stray_object_mean > 0.0 || p.stray_artefact_mean > 0.0) detail::add_strays(p, n_cam, rng, t, scene);
   return t;
 }
 
@@ -284,6 +414,14 @@ inline void simulate_flange_candidates(const FlangeSceneTruth& t, const FlangeSc
     c.u = rng.uniform(0.0, double(p.camera.width));
     c.v = rng.uniform(0.0, double(p.camera.height));
     c.r = rng.uniform(p.spurious_min_r_px, p.spurious_max_r_px);
+    c.score = 0.5;
+    out.push_back(c);
+  }
+  for (const StrayCircleTruth& s : t.strays) {
+    CircleCandidate c;
+    c.u = s.pixel.x() + rng.normal(0.0, p.center_sigma_px);
+    c.v = s.pixel.y() + rng.normal(0.0, p.center_sigma_px);
+    c.r = std::max(1.0, s.radius_px + rng.normal(0.0, p.radius_sigma_px));
     c.score = 0.5;
     out.push_back(c);
   }
