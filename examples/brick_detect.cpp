@@ -1,7 +1,10 @@
 // brick_detect — the brick pipeline (bricks/pipeline.hpp) over a sequence of LiDAR frames.
 //
-//   brick_detect --poses POSES.txt [--arena MINX,MAXX,MINY,MAXY] [--sensor-height H]
+//   brick_detect --poses POSES.txt [--arena MINX,MAXX,MINY,MAXY] [--sensor-height H] [--pile-gap G]
 //                [--no-ransac] [--no-em] [--camera CAMERA_FILE --images IMAGES.txt] FILE.pcd...
+//
+// --pile-gap G: the gap between neighbouring piles' ends that the pattern model assumes (m,
+// default 0.5: k_pile of Table 4.1; simulate_arena --pile-gap writes its own into truth.json).
 //
 // POSES.txt: one line per frame, `file x y z roll pitch yaw` (the sensor in the map frame; m,
 // rad); a frame is matched by its path as given, else by its file name. Blank lines and lines
@@ -115,6 +118,7 @@ int main(int argc, char** argv) {
                  {{"--poses", "POSES.txt", "per frame: file x y z roll pitch yaw (sensor in the map frame)"},
                   {"--arena", "MINX,MAXX,MINY,MAXY", "arena bounds in the map frame (m, default -30,30,-20,20)"},
                   {"--sensor-height", "H", "sensor above the ground under the robot (m, default 0.45)"},
+                  {"--pile-gap", "G", "gap between neighbouring piles' ends in the pattern model (m, default 0.5: k_pile of Table 4.1)"},
                   {"--no-ransac", "", "skip the RANSAC brick fit"},
                   {"--no-em", "", "skip the EM pattern fit"},
                   {"--camera", "CAMERA_FILE", "camera intrinsics + LiDAR->camera extrinsics (flange_locate's calibration format)"},
@@ -128,6 +132,7 @@ int main(int argc, char** argv) {
   }
   BrickPipelineParams p = BrickPipelineParams::with_arena(bounds[0], bounds[1], bounds[2], bounds[3]);
   p.ground.sensor_height_m = args.get_double("--sensor-height", p.ground.sensor_height_m);
+  p.pile_gap_m = args.get_double("--pile-gap", p.pile_gap_m);
   p.run_ransac = !args.has("--no-ransac");
   p.run_pattern_em = !args.has("--no-em");
   if (!args.has("--poses")) args.set_error("--poses POSES.txt is required");

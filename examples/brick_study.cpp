@@ -2,8 +2,8 @@
 // proof; the thesis's Tables 4.2–4.4). Runs simulate_arena's scenes in memory, so the truth is the
 // simulator's per-point labels.
 //
-//   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-history N] [--fixed-z]
-//               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M] [--no-footprint]
+//   brick_study [--seeds N] [--first-seed S] [--frames K] [--slope-deg D] [--pile-gap G] [--pile-history N] [--fixed-z]
+//               [--thesis-lines] [--no-pattern-gate] [--pattern-gate M] [--no-footprint] [--no-extent-check] [--no-overlap-check]
 //               [--colour [--camera-yaw-deg D] [--no-partial] [--partial-colours RGBO] [--no-reject-mismatch]
 //                [--reject-not-paint]] [--dump FILE] [--misses RGBO]
 //
@@ -62,6 +62,11 @@ struct Counts {
   std::array<std::size_t, kBrickColourCount> pile_true1{}, pile_false1{}, pile_detectable_cls{}, pile_found_cls{};
   std::array<std::size_t, kBrickColourCount> pile_visible{}, pile_found_visible{}, miss_unclassified{}, miss_rejected{}, miss_off{};
   std::vector<double> off_dist;
+  /// Wrong piles (found-but-wrong): > 0.5 m from its colour's true centre; of those, between two
+  /// piles (within 1.5 m of another pile's centre too); and piles whose members in this frame
+  /// come from two piles (the majority truth of each member segment).
+  std::array<std::size_t, kBrickColourCount> pile_wrong{}, pile_between{}, pile_combined{}, pile_combined_wrong{};
+  std::vector<double> wrong_dist;
   std::size_t ransac_true[2] = {0, 0}, ransac_false[2] = {0, 0}, frames = 0, frames_near = 0;
   std::size_t em_frames = 0, em_good = 0, em_flip = 0, em_pop = 0, em_runs = 0;
   std::size_t wall_frames = 0, wall_good = 0, wall_flipped = 0, wall_seen_frames = 0;
@@ -108,9 +113,12 @@ int main(int argc, char** argv) {
                   {"--first-seed", "S", "seed of the first run (default 1)"},
                   {"--frames", "K", "frames per run (default 200)"},
                   {"--slope-deg", "D", "ridge ramp slope (deg, default 8)"},
+                  {"--pile-gap", "G", "gap between neighbouring piles' ends, arena and pattern model (m, default 0.5; 0.1-0.6: adjacent piles 1.5-2 m apart)"},
                   {"--no-pattern-gate", "", "piles not gated by the pattern estimate"},
                   {"--pattern-gate", "M", "gate distance to the predicted pile centre (m, default 0.5)"},
                   {"--no-footprint", "", "pile centres as the detector's (no footprint_center)"},
+                  {"--no-extent-check", "", "piles not cut to one pile's length (no pile_extent_check)"},
+                  {"--no-overlap-check", "", "overlapping piles of a frame both kept (no pile_overlap_check)"},
                   {"--pile-history", "N", "pile detector on the segments of the last N frames (default 3; 1: this frame only)"},
                   {"--fixed-z", "", "the thesis's ground filter (z < -0.4 m in the sensor frame)"},
                   {"--thesis-lines", "", "Table 4.1 split-and-merge (C = 0.07, IEPF chord) and no extra segment tests"},
@@ -142,14 +150,22 @@ int main(int argc, char** argv) {
     ap.seed = std::uint64_t(first + s);
     ap.frames = std::uint32_t(frames);
     ap.slope_rad = deg_to_rad(args.get_double("--slope-deg", 8.0));
+    ap.pile_gap_m = args.get_double("--pile-gap", ap.pile_gap_m);
     sim::MbzircArena arena(ap);
+    if (Status st = ap.validate(); !st.ok()) {
+      std::fprintf(stderr, "brick_study: %s\n", st.message().c_str());
+      return 2;
+    }
     sim::LidarSimulator lidar(sim::LidarModel::vlp16());
     Rng rng(ap.seed ^ 0x6c69646172ULL);
     BrickPipelineParams pp = BrickPipelineParams::with_arena(-ap.half_length_x_m, ap.half_length_x_m, -ap.half_width_y_m,
                                                              ap.half_width_y_m);
+    pp.pile_gap_m = ap.pile_gap_m;
     if (args.has("--pattern-gate")) pp.pattern_gate_m = std::max(0.0, args.get_double("--pattern-gate", 0.5));
     if (args.has("--no-pattern-gate")) pp.pattern_gate_m = 0.0;
     if (args.has("--no-footprint")) pp.footprint_center = false;
+    if (args.has("--no-extent-check")) pp.pile_extent_check = false;
+    if (args.has("--no-overlap-check")) pp.pile_overlap_check = false;
     if (args.has("--pile-history")) pp.pile_history_frames = std::uint32_t(std::max(1LL, std::min(1000LL, args.get_int("--pile-history", 3))));
     if (args.has("--fixed-z")) pp.ground.method = GroundMethod::fixed_z;
     if (args.has("--thesis-lines")) {
@@ -202,7 +218,7 @@ int main(int argc, char** argv) {
       if (dump) dump_frame(dump, first + s, k, r, pipe);
       const Eigen::Vector2d sxy = T.translation().head<2>();
       // Line segments: truth of every segment.
-      std::vector<int> seg_cls(pipe.line_segments().size(), -1);
+      std::vector<int> seg_cls(pipe.line_segments().size(), -1), seg_pile(pipe.line_segments().size(), -1);
       std::array<std::array<bool, 2>, kBrickColourCount> layer_seen{};
       std::array<int, kBrickColourCount> pile_segs{};
       std::array<std::array<bool, 2>, kBrickColourCount> face_layer{};
@@ -221,6 +237,7 @@ int main(int argc, char** argv) {
         const sim::ArenaPrimitiveTruth t = arena.truth(best);
         if (t.cls == BrickClass::none) continue;
         seg_cls[q] = int(index_of(t.cls));
+        seg_pile[q] = t.pile;
         const Eigen::Vector3d mid = T * ls.midpoint().cast<double>();
         const double range = (mid.head<2>() - sxy).norm();
         if (ls.count >= 4 && double(bc) >= 0.8 * double(ls.count) && (t.cls == BrickClass::wall || range <= 10.0))
@@ -251,8 +268,31 @@ int main(int argc, char** argv) {
       for (std::size_t c = 0; c < kBrickColourCount; ++c)
         if (pile_segs[c] >= 2 && layer_seen[c][0] && layer_seen[c][1]) ++n.pile_detectable[c];
       std::array<bool, kBrickColourCount> found{}, cls_found{};
-      for (const BrickPile& p : pipe.piles()) {
+      for (std::size_t pi = 0; pi < pipe.piles().size(); ++pi) {
+        const BrickPile& p = pipe.piles()[pi];
         const bool ok = (p.center - arena.pile_center(p.colour)).norm() < 0.5;
+        {
+          std::array<int, kBrickColourCount> from{};
+          for (const std::uint32_t m : pipe.pile_members(pi)) {
+            const int tp = seg_pile[pipe.segments()[m].segment];
+            if (tp >= 0) ++from[std::size_t(tp)];
+          }
+          int piles_hit = 0;
+          for (const int v : from) piles_hit += v > 0;
+          const std::size_t pc = index_of(p.colour);
+          if (piles_hit >= 2) {
+            ++n.pile_combined[pc];
+            n.pile_combined_wrong[pc] += !ok;
+          }
+          if (!ok) {
+            ++n.pile_wrong[pc];
+            double other = 1e9;
+            for (std::size_t o = 0; o < kBrickColourCount; ++o)
+              if (o != pc) other = std::min(other, (p.center - arena.pile_center(BrickClass(o))).norm());
+            n.pile_between[pc] += (p.center - arena.pile_center(p.colour)).norm() < 1.5 && other < 1.5;
+            n.wrong_dist.push_back((p.center - arena.pile_center(p.colour)).norm());
+          }
+        }
         (ok ? n.pile_true : n.pile_false)[index_of(p.colour)] += 1;
         if (!ok && index_of(p.colour) < misses.size() && misses[index_of(p.colour)] == '1')
           std::fprintf(stderr, "false %s seed %lld frame %zu at %.2f %.2f: %.2f m from its true centre, %u members, range %.2f\n",
@@ -385,6 +425,14 @@ int main(int argc, char** argv) {
     std::printf("| %s | %zu | %zu | %.1f %% | %.1f %% (%zu / %zu) | %s |\n", to_string(BrickClass(c)), n.pile_true[c],
                 n.pile_false[c], pct(n.pile_true[c], n.pile_true[c] + n.pile_false[c]), pct(n.pile_found[c], n.pile_detectable[c]),
                 n.pile_found[c], n.pile_detectable[c], thesis_pile[c]);
+  std::printf("\nWrong piles (found-but-wrong): a reported pile more than 0.5 m from its colour's true centre; between two "
+              "piles: within 1.5 m of its own and of another pile's centre; combining: its members in this frame are segments of "
+              "two or more piles (by the majority label of each).\n\n");
+  std::printf("| piles | reported | wrong (> 0.5 m) | of which between two piles | combining two piles (of which wrong) |\n|---|---|---|---|---|\n");
+  for (std::size_t c = 0; c < kBrickColourCount; ++c)
+    std::printf("| %s | %zu | %zu | %zu | %zu (%zu) |\n", to_string(BrickClass(c)), n.pile_true[c] + n.pile_false[c], n.pile_wrong[c],
+                n.pile_between[c], n.pile_combined[c], n.pile_combined_wrong[c]);
+  std::printf("\nWrong piles' distance from their true centre: median %.2f m, max %.2f m.\n", median(n.wrong_dist), maxv(n.wrong_dist));
   std::printf("\nDetectable (the documented recall): the pile within 8 m with >= 2 whole faces of its bricks in "
               "two layers in view (see the file comment); misses split by cause.\n\n");
   std::printf("| piles (detectable) | recall | missed: faces not classified in two layers | missed: classified, no pile | "

@@ -1,7 +1,7 @@
 // simulate_arena — a VLP-16 driven round an MBZIRC-like arena (sim/arena.hpp), with poses and truth.
 //
 //   simulate_arena --seed N --out DIR [--frames K] [--people N] [--slope-deg D] [--noise-sigma S]
-//                  [--first K] [--last K] [--images] [--image-size WxH]
+//                  [--first K] [--last K] [--pile-gap G] [--images] [--image-size WxH]
 //
 // Writes DIR/frame_0000.pcd … (binary PCD: x y z intensity ring time, sensor frame),
 // DIR/POSES.txt (one line per frame: `file x y z roll pitch yaw`, the sensor in the map frame —
@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
                   {"--people", "N", "people walking in the arena (default 6)"},
                   {"--slope-deg", "D", "ramp slope of the ridge (deg, default 8)"},
                   {"--noise-sigma", "S", "range noise sigma (m, default 0.015)"},
+                  {"--pile-gap", "G", "gap between neighbouring piles' ends (m, default 0.5: k_pile of Table 4.1; 0.1-0.6: adjacent piles 1.5-2 m apart)"},
                   {"--first", "K", "first frame written (default 0)"},
                   {"--last", "K", "last frame written (default frames - 1)"},
                   {"--images", "", "also render a camera image per frame (PPM), camera.yaml and images.txt"},
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   p.frames = static_cast<std::uint32_t>(args.get_int("--frames", 200));
   p.people = static_cast<int>(args.get_int("--people", 6));
   p.slope_rad = deg_to_rad(args.get_double("--slope-deg", 8.0));
+  p.pile_gap_m = args.get_double("--pile-gap", p.pile_gap_m);
   const double sigma = args.get_double("--noise-sigma", 0.015);
   const std::string out = args.get_string("--out");
   if (!args.ok()) return args.fail();
@@ -115,7 +117,8 @@ int main(int argc, char** argv) {
       .add("max_x", p.half_length_x_m)
       .add("min_y", -p.half_width_y_m)
       .add("max_y", p.half_width_y_m)
-      .add("slope_rad", p.slope_rad);
+      .add("slope_rad", p.slope_rad)
+      .add("pile_gap", p.pile_gap_m);
   std::fprintf(truth, "%s\n", t.str().c_str());
   std::fclose(truth);
 

@@ -55,22 +55,36 @@ CircleCandidate round_object(const sim::FlangeSceneParams& sp, const Eigen::Vect
   const Rigid3d T_lc = sp.T_cam_lidar.inverse();
   const Eigen::Vector3d c = T_lc * c_cam, n = T_lc.linear() * n_cam;
   scene.add(sim::Disc{c, n, radius_m, hole_m}, sim::Surface{50.f});
-  sim::Cylinder side;
-  side.base_center = c - deep_m * n;
-  side.axis = n;
-  side.radius_m = radius_m;
-  side.height_m = deep_m;
-  side.capped = false;
-  scene.add(side, sim::Surface{40.f});
+  scene.add(sim::detail::open_tube(c - deep_m * n, n, radius_m, deep_m), sim::Surface{40.f});
   if (hole_m > 0.0) {
-    sim::Cylinder bore = side;
-    bore.radius_m = hole_m;
-    scene.add(bore, sim::Surface{30.f});
+    scene.add(sim::detail::open_tube(c - deep_m * n, n, hole_m, deep_m), sim::Surface{30.f});
     scene.add(sim::Disc{c - deep_m * n, n, hole_m, 0.0}, sim::Surface{30.f});
   }
   scene.add(sim::Plane{Eigen::Vector3d::UnitX(), c.x() + 2.0}, sim::Surface{55.f});
   return {image.center.x(), image.center.y(), 0.5 * (image.a + image.b)};
 }
+
+/// A near-frontal rig with every flange circle detected once and no spurious circles, its
+/// candidates, and the truth.
+struct CleanRig {
+  sim::FlangeSceneParams sp;
+  sim::Scene scene;
+  sim::FlangeSceneTruth t;
+  std::vector<CircleCandidate> circles;
+
+  CleanRig(std::uint64_t seed, double max_yaw_rad, double min_depth_m, double max_depth_m) {
+    sp.spurious_mean = 0;
+    sp.max_yaw_rad = max_yaw_rad;
+    sp.min_depth_m = min_depth_m;
+    sp.max_depth_m = max_depth_m;
+    sp.p_outer = sp.p_hole = 1.0;
+    sp.p_duplicate = 0;
+    Rng rng(seed);
+    t = sim::make_flange_scene(sp, rng, scene);
+    REQUIRE(t.ok);
+    sim::simulate_flange_candidates(t, sp, rng, circles);
+  }
+};
 
 }  // namespace
 
@@ -214,19 +228,11 @@ TEST_CASE("locator with stray circles: the LiDAR decides, never a wrong flange",
 }
 
 TEST_CASE("locator with stray circles: a bolt head 20 % farther is ruled out, the flange is found", "[flange][face_test][locator]") {
-  sim::FlangeSceneParams sp;
-  sp.spurious_mean = 0;
-  sp.max_yaw_rad = 0.15;
-  sp.min_depth_m = 1.2;
-  sp.max_depth_m = 1.6;
-  sp.p_outer = sp.p_hole = 1.0;
-  sp.p_duplicate = 0;
-  Rng rng(8);
-  sim::Scene scene;
-  const sim::FlangeSceneTruth t = sim::make_flange_scene(sp, rng, scene);
-  REQUIRE(t.ok);
-  std::vector<CircleCandidate> circles;
-  sim::simulate_flange_candidates(t, sp, rng, circles);
+  CleanRig rig(8, 0.15, 1.2, 1.6);
+  const sim::FlangeSceneParams& sp = rig.sp;
+  const sim::FlangeSceneTruth& t = rig.t;
+  std::vector<CircleCandidate>& circles = rig.circles;
+  Rng rng(9);
   // The right flange seen by its outer edge only (a lone circle, weight 1.0) ...
   const sim::FlangeTruth& right = t.flanges[1];
   circles.erase(std::remove_if(circles.begin(), circles.end(),
@@ -239,7 +245,7 @@ TEST_CASE("locator with stray circles: a bolt head 20 % farther is ruled out, th
   // lone circles of equal weight, so the weight rule alone cannot choose (ambiguous).
   const double r_px = 0.5 * (right.outer_image.a + right.outer_image.b);
   const Eigen::Vector2d below = right.outer_image.center + Eigen::Vector2d(-120.0, 3.2 * r_px);
-  sim::Scene with_bolt = scene;
+  sim::Scene with_bolt = rig.scene;
   const CircleCandidate bolt = round_object(sp, below, 1.2 * right.center_cam.z(), 1.2 * sp.geometry.outer_radius_m(), 0.0, 0.04, with_bolt);
   circles.push_back(bolt);
   sim::LidarFrame<float> frame;
@@ -259,17 +265,12 @@ TEST_CASE("locator with stray circles: a bolt head 20 % farther is ruled out, th
 }
 
 TEST_CASE("locator with stray circles: where the LiDAR cannot tell, it still refuses", "[flange][face_test][locator]") {
-  sim::FlangeSceneParams sp;
-  sp.spurious_mean = 0;
-  sp.max_yaw_rad = 0.2;
-  sp.p_outer = sp.p_hole = 1.0;
-  sp.p_duplicate = 0;
-  Rng rng(31);
-  sim::Scene scene;
-  const sim::FlangeSceneTruth t = sim::make_flange_scene(sp, rng, scene);
-  REQUIRE(t.ok);
-  std::vector<CircleCandidate> circles;
-  sim::simulate_flange_candidates(t, sp, rng, circles);
+  CleanRig rig(31, 0.2, 1.0, 2.5);
+  const sim::FlangeSceneParams& sp = rig.sp;
+  const sim::FlangeSceneTruth& t = rig.t;
+  std::vector<CircleCandidate>& circles = rig.circles;
+  sim::Scene& scene = rig.scene;
+  Rng rng(32);
   const Rigid3d T_lc = sp.T_cam_lidar.inverse();
   // A circle of the right flange's size above the pair, at the right flange's depth.
   const sim::FlangeTruth& right = t.flanges[1];

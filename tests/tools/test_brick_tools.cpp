@@ -1,5 +1,7 @@
 // simulate_arena → brick_detect, end to end through the command-line contracts (issue 7).
+#include <array>
 #include <cmath>
+#include <map>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -71,6 +73,44 @@ TEST_CASE("simulate_arena writes frames, poses and truth; brick_detect finds the
   const std::string out_file = dir + "/detect.jsonl";
   std::ofstream(out_file) << det.out;
   LIDARLOC_CHECK_CONTRACT("brick_detect", out_file);
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+TEST_CASE("simulate_arena --pile-gap 0.1 → brick_detect --pile-gap 0.1: piles 1.5 m apart, each on its own pile",
+          "[tools][bricks][adjacent]") {
+  LIDARLOC_REQUIRE_TOOL("simulate_arena");
+  LIDARLOC_REQUIRE_TOOL("brick_detect");
+  const std::string dir = temp_dir("arena_gap");
+  REQUIRE(run_tool("simulate_arena", "--seed 2 --frames 200 --first 10 --last 30 --pile-gap 0.1 --out " + dir).exit_code == 0);
+  std::ifstream truth_in(dir + "/truth.json");
+  REQUIRE(truth_in.good());
+  const nlohmann::json truth = nlohmann::json::parse(truth_in);
+  CHECK(double(truth.at("pile_gap")) == Approx(0.1));
+  std::map<std::string, std::array<double, 2>> centre;
+  for (const auto& q : truth.at("piles")) centre[q.at("colour").get<std::string>()] = {double(q.at("x")), double(q.at("y"))};
+  REQUIRE(centre.size() == 4);
+  CHECK(std::hypot(centre["red"][0] - centre["green"][0], centre["red"][1] - centre["green"][1]) == Approx(1.5).margin(1e-9));
+  std::string files;
+  for (int k = 10; k <= 30; ++k) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/frame_%04d.pcd", k);
+    files += " '" + dir + name + "'";
+  }
+  const auto det = run_tool("brick_detect", "--pile-gap 0.1 --poses '" + dir + "/POSES.txt'" + files);
+  REQUIRE(det.exit_code == 0);
+  int piles = 0;
+  for (const std::string& l : lines_of(det.out)) {
+    const nlohmann::json j = nlohmann::json::parse(l);
+    for (const auto& p : j["piles"]) {
+      ++piles;
+      const std::array<double, 2>& c = centre[p.at("colour").get<std::string>()];
+      INFO(l);
+      CHECK(std::hypot(double(p["x"]) - c[0], double(p["y"]) - c[1]) < 0.5);
+    }
+  }
+  CHECK(piles >= 10);
+  CHECK(run_tool("simulate_arena", "--seed 1 --pile-gap 0.05 --out " + dir).exit_code == 2);
+  CHECK(run_tool("brick_detect", "--pile-gap -1 --poses '" + dir + "/POSES.txt'" + files).exit_code == 2);
   std::system(("rm -rf '" + dir + "'").c_str());
 }
 

@@ -72,6 +72,9 @@ constexpr double kBrickWidthM = 0.20;   ///< depth of every brick (across its lo
 constexpr double kBrickHeightM = 0.20;  ///< height of one layer
 /// k_pile of Table 4.1: offsets of the red, green, blue and orange pile centres along v (m).
 constexpr std::array<double, kBrickColourCount> kPileOffsetsM = {-2.9, -1.0, 0.75, 2.75};
+/// The gap between neighbouring piles' ends that k_pile leaves in the reconstructed layout (m):
+/// red ends at −2.15, green spans −1.65…−0.35, blue 0.15…1.35, orange 1.85… (file comment).
+constexpr double kPileGapM = 0.5;
 /// k_destination of Table 4.1: offsets of the four wall segments' centres along v (m).
 constexpr std::array<double, 4> kWallOffsetsM = {-6.0 / 1.4142135623730951, -2.0 / 1.4142135623730951,
                                                  2.0 / 1.4142135623730951, 6.0 / 1.4142135623730951};
@@ -99,9 +102,14 @@ struct BrickPatternModel {
   std::array<double, kBrickColourCount> pile_offsets_m = kPileOffsetsM;
 
   /// The MBZIRC 2020 UGV layout reconstructed as described in the file comment: per layer four
-  /// red, two green, one blue, one orange; two layers (16 bricks).
-  static BrickPatternModel mbzirc2020() {
+  /// red, two green, one blue, one orange; two layers (16 bricks). `pile_gap_m`: the gap between
+  /// neighbouring piles' ends (kPileGapM gives k_pile of Table 4.1); another gap moves the piles
+  /// symmetrically about the green–blue gap — centre distances red–green 1.4 + g, green–blue
+  /// 1.25 + g, blue–orange 1.5 + g (adjacent piles 1.5–2 m apart: g in [0.1, 0.6]).
+  static BrickPatternModel mbzirc2020(double pile_gap_m = kPileGapM) {
     BrickPatternModel m;
+    const double shift[kBrickColourCount] = {1.5, 0.5, -0.5, -1.5};
+    for (std::size_t c = 0; c < kBrickColourCount; ++c) m.pile_offsets_m[c] = kPileOffsetsM[c] + (kPileGapM - pile_gap_m) * shift[c];
     const double gap = 0.1;
     const int per_layer[kBrickColourCount] = {4, 2, 1, 1};
     for (std::uint8_t layer = 0; layer < 2; ++layer)

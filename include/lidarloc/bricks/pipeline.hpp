@@ -5,8 +5,9 @@
 ///   → split-and-merge line segments per ring (split_merge.hpp, Algorithm 1, §3.2) → brick class
 ///   by length and height (classify.hpp) → the segments into the symbolic map with low confidence
 ///   (symbolic_map.hpp, §2.5.1) → the EM pile detector per colour on the brick segments of the
-///   last pile_history_frames frames (em_pile.hpp, Algorithm 4, §3.3), accepted piles into the
-///   map with high confidence → the RANSAC brick fit on the accepted piles' segments of this
+///   last pile_history_frames frames (em_pile.hpp, Algorithm 4, §3.3), each observation cut to
+///   one pile's length and the frame's piles kept from overlapping (pile_extent_check,
+///   pile_overlap_check), accepted piles into the map with high confidence → the RANSAC brick fit on the accepted piles' segments of this
 ///   frame (pattern_ransac.hpp, §3.4.1) → the EM pattern fit on every brick cluster of the map,
 ///   confidences as priors (em_pattern.hpp, §3.4.2) → the UAV wall's pattern (k_destination) by
 ///   the same EM fitter on the wall clusters, its side from the wall segments' directions.
@@ -103,7 +104,8 @@ struct BrickPipelineParams {
   /// Beyond the thesis — rule (e) of is_pile: within pile_radius_m of a pile of colour c, this
   /// frame's segments of c must be at least as many as those of any other colour. Partial faces
   /// (a ring crossing a brick's top edge) give pieces of brick length of the wrong colour; on a
-  /// pile of another colour they can pass rules (a)–(d). The pattern's piles are ≥ 1.75 m apart.
+  /// pile of another colour they can pass rules (a)–(d). The pattern's piles are ≥ 1.75 m apart (k_pile;
+  /// ≥ 1.35 m with pile_gap_m = 0.1).
   bool require_dominant_colour = true;
   /// Beyond the thesis — once a pattern estimate exists (RANSAC, or EM at min_em_confidence), a
   /// pile farther than this from its colour's predicted centre μ + k_c v is rejected: the global
@@ -122,6 +124,28 @@ struct BrickPipelineParams {
   /// footprint_center() acts only when the members' directions agree (|Σ doubled-angle vectors| /
   /// Σ |d|², in [0, 1]; 1: all parallel): else the axis is unknown and the detector's centre stays.
   double footprint_min_coherence = 0.5;
+  /// Beyond the thesis — a pile observation holds one pile (pile_extent_check): the members'
+  /// endpoints must span no more than the pile's length L (known from the pattern model: red
+  /// 1.5 m, green 1.3, blue 1.2, orange 1.8) plus pile_extent_tolerance_m along the pile's axis
+  /// (detail::pile_footprint_window). A hypothesis spanning more combines segments of two piles —
+  /// the red and green piles are 1.9 m apart and 0.5 m end to end (0.1 m in closer layouts), and
+  /// partial faces of one pile give pieces of the other's brick length, which the 1 m pile radius
+  /// and σ = 1 m EM gather into one observation between them — or of a pile and clutter. The
+  /// detector then runs again on the members of the window of length L + tolerance that holds the
+  /// most segment length (the pile with the most evidence); the rest are not this pile. The
+  /// tolerance covers a face's endpoints beyond its brick (range noise, the split point) and
+  /// stays below a neighbouring pile's nearest whole brick face at the closest gap (0.1 m + 0.3 m).
+  bool pile_extent_check = true;
+  double pile_extent_tolerance_m = 0.15;
+  /// Beyond the thesis — piles do not overlap (pile_overlap_check): two piles of one frame whose
+  /// footprints (length L along the axis, 0.2 m across) overlap by more than
+  /// pile_overlap_tolerance_m on the line between their centres cannot both be right; the one
+  /// with fewer members is dropped (both when equal). Catches an observation made of pieces at the
+  /// junction of two adjacent piles (within one pile's length, so the extent check keeps it) next
+  /// to the true neighbour. The tolerance absorbs two true neighbours' centre errors (≤ 0.1–0.2 m
+  /// each on the arena) at the closest layouts (0.1 m between their ends).
+  bool pile_overlap_check = true;
+  double pile_overlap_tolerance_m = 0.3;
   /// Beyond the per-frame detector — evidence across frames: the pile detector runs on the
   /// brick segments classified in the last pile_history_frames frames (map frame), not on this
   /// frame's alone; the thesis runs it on the symbolic map, which accumulates (§3.1, §3.3). A face
@@ -130,6 +154,9 @@ struct BrickPipelineParams {
   /// this frame only. The RANSAC fit still takes this frame's members only (its correspondences
   /// need one consistent view).
   std::uint32_t pile_history_frames = 3;
+  /// The pile layout the pattern model assumes: the gap between neighbouring piles' ends (m;
+  /// BrickPatternModel::mbzirc2020). kPileGapM = k_pile of Table 4.1.
+  double pile_gap_m = kPileGapM;
   bool run_ransac = true;
   bool run_pattern_em = true;
   /// The UAV wall's own pattern (k_destination, Table 4.1): the same EM pattern fitter on the
@@ -173,6 +200,11 @@ struct BrickPipelineParams {
       return "BrickPipelineParams: clear_cell_m >= 0 and clear_max_height_m > clear_min_height_m required";
     if (!(max_brick_range_m > 0.0)) return "BrickPipelineParams::max_brick_range_m must be > 0";
     if (!(pattern_gate_m >= 0.0)) return "BrickPipelineParams::pattern_gate_m must be >= 0";
+    if (!(pile_gap_m >= 0.0 && pile_gap_m <= 5.0)) return "BrickPipelineParams::pile_gap_m must be in [0, 5] m";
+    if (!(pile_extent_tolerance_m >= 0.0) || !std::isfinite(pile_extent_tolerance_m))
+      return "BrickPipelineParams::pile_extent_tolerance_m must be >= 0";
+    if (!(pile_overlap_tolerance_m >= 0.0) || !std::isfinite(pile_overlap_tolerance_m))
+      return "BrickPipelineParams::pile_overlap_tolerance_m must be >= 0";
     if (!(footprint_min_coherence >= 0.0 && footprint_min_coherence <= 1.0))
       return "BrickPipelineParams::footprint_min_coherence must be in [0, 1]";
     if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams::max_bulge_m must be >= 0";
@@ -209,6 +241,9 @@ struct BrickPile {
   Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< map frame (footprint_center() applied)
   Eigen::Vector2d detector_center = Eigen::Vector2d::Zero();  ///< the pile detector's (EM + mean shift)
   std::uint32_t members = 0;                         ///< segments within the pile radius
+  /// Unit direction of its row (map frame) from its members (detail::pile_axis); zero when their
+  /// directions disagree (footprint_min_coherence).
+  Eigen::Vector2d axis = Eigen::Vector2d::Zero();
 };
 
 enum class PatternSource : std::uint8_t { none, em, ransac };
@@ -250,6 +285,8 @@ struct BrickFrameResult {
   std::size_t piles = 0;
   std::size_t piles_rejected_colour = 0;  ///< rule (e)
   std::size_t piles_rejected_pattern = 0; ///< farther than pattern_gate_m from the predicted centre
+  std::size_t piles_split = 0;            ///< hypotheses spanning more than one pile, cut to one (pile_extent_check)
+  std::size_t piles_rejected_overlap = 0; ///< overlapping another pile of the frame (pile_overlap_check)
   /// Per colour: "" when a pile was accepted (or the detector did not run), else why not (too few segments, the detector's
   /// reason, rule (e), the pattern gate) — a diagnostic, static strings.
   std::array<const char*, kBrickColourCount> pile_reason{{"", "", "", ""}};
@@ -292,7 +329,7 @@ class BrickPipeline {
     params_ = p;
     status_ = p.validate();
     map_.reset(p.map);
-    model_ = BrickPatternModel::mbzirc2020();
+    model_ = BrickPatternModel::mbzirc2020(p.pile_gap_m);
     for (std::size_t c = 0; c < kBrickColourCount; ++c)
       components_[c] = PatternComponent{std::uint32_t(c), model_.pile_offsets_m[c]};
     // Each pile's length along its axis: from its first brick's near end to its last brick's far end.
@@ -339,6 +376,8 @@ class BrickPipeline {
     r.frame = frame_++;
     segments_.clear();
     piles_.clear();
+    pile_member_segments_.clear();
+    pile_member_begin_.assign(1, 0u);
     bricks_.clear();
     if (!status_.ok()) {
       r.status = BrickPipelineStatus::invalid_params;
@@ -397,6 +436,12 @@ class BrickPipeline {
   const std::vector<BrickSegment>& segments() const { return segments_; }
   /// This frame's accepted piles.
   const std::vector<BrickPile>& piles() const { return piles_; }
+  /// The members of piles()[k] that are segments of this frame (indices into segments()); the
+  /// others are from the previous pile_history_frames − 1 frames.
+  Span<const std::uint32_t> pile_members(std::size_t k) const {
+    if (k + 1 >= pile_member_begin_.size()) return {};
+    return {pile_member_segments_.data() + pile_member_begin_[k], pile_member_begin_[k + 1] - pile_member_begin_[k]};
+  }
   /// All line segments of this frame (sensor frame), classified or not; point indices via
   /// line_points().
   const std::vector<Segment>& line_segments() const { return lines_.segments(); }
@@ -665,6 +710,8 @@ class BrickPipeline {
 
   void detect_piles(BrickFrameResult& r) {
     update_history(r.frame);
+    pile_member_segments_.clear();
+    pile_member_begin_.assign(1, 0u);
     for (std::size_t c = 0; c < kBrickColourCount; ++c) {
       pile_xy_.clear();
       pile_h_.clear();
@@ -682,13 +729,22 @@ class BrickPipeline {
       EmPileParams pp = params_.pile;
       // Rule (b) is waived for the single-stack piles (thesis §3.3: orange and blue).
       if (BrickClass(c) == BrickClass::blue || BrickClass(c) == BrickClass::orange) pp.min_unique_places = 1;
-      const EmPileResult<double> pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
-                                                            Span<const double>(pile_h_.data(), pile_h_.size()),
-                                                            Span<const double>(), pp);
+      EmPileResult<double> pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
+                                                      Span<const double>(pile_h_.data(), pile_h_.size()), Span<const double>(), pp);
       r.pile_rejected_by[c] = pr.rejected_by;
       if (!pr.found()) {
         r.pile_reason[c] = pr.reason;
         continue;
+      }
+      if (params_.pile_extent_check && !fits_one_pile(c)) {
+        // More than one pile: the detector again on the window's members alone.
+        ++r.piles_split;
+        pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
+                                   Span<const double>(pile_h_.data(), pile_h_.size()), Span<const double>(), pp);
+        if (!pr.found()) {
+          r.pile_reason[c] = "the segments span more than one pile; the best-supported one alone is no pile";
+          continue;
+        }
       }
       if (params_.require_dominant_colour && !dominant(BrickClass(c), pr.center, pr.members)) {
         ++r.piles_rejected_colour;
@@ -707,12 +763,20 @@ class BrickPipeline {
       p.center = center;
       p.detector_center = pr.center;
       p.members = std::uint32_t(pr.members);
+      p.axis = member_axis();
       piles_.push_back(p);
-      map_.insert(std::uint8_t(c), center, 0.0, params_.pile_confidence, r.frame);
       for (const std::uint32_t m : pile_detector_.members()) {
         const HistorySegment& h = history_[pile_src_[m]];
-        if (h.frame != r.frame) continue;  // RANSAC: this frame's view only
-        const BrickSegment& s = segments_[h.segment];
+        if (h.frame == r.frame) pile_member_segments_.push_back(h.segment);  // RANSAC: this frame's view only
+      }
+      pile_member_begin_.push_back(std::uint32_t(pile_member_segments_.size()));
+    }
+    if (params_.pile_overlap_check) drop_overlapping_piles(r);
+    // The accepted piles into the map (high confidence) and their members into the RANSAC input.
+    for (std::size_t k = 0; k < piles_.size(); ++k) {
+      map_.insert(std::uint8_t(index_of(piles_[k].colour)), piles_[k].center, 0.0, params_.pile_confidence, r.frame);
+      for (const std::uint32_t m : pile_members(k)) {
+        const BrickSegment& s = segments_[m];
         if (s.partial) continue;  // a partial face's midpoint is not its brick's face centre
         DetectedBrick d;
         d.xy = s.mid;
@@ -722,6 +786,61 @@ class BrickPipeline {
       }
     }
     r.piles = piles_.size();
+  }
+
+  /// The row direction of the detector's members (pile_axis), zero when they disagree
+  /// (footprint_min_coherence).
+  Eigen::Vector2d member_axis() const {
+    const Span<const std::uint32_t> members = pile_detector_.members();
+    const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
+      const HistorySegment& h = history_[pile_src_[members[k]]];
+      a = h.a;
+      b = h.b;
+    };
+    double resultant = 0.0, weight = 0.0;
+    const Eigen::Vector2d u = detail::pile_axis(members.size(), endpoints, resultant, weight);
+    return weight > 0.0 && resultant >= params_.footprint_min_coherence * weight ? u : Eigen::Vector2d::Zero();
+  }
+
+  /// pile_overlap_check: piles of one frame cannot overlap. Each pile's footprint (its length L
+  /// along its axis, kBrickWidthM across; the whole L in every direction when its axis is
+  /// unknown) is projected on the line between two centres; when the projections overlap by more
+  /// than pile_overlap_tolerance_m, the pile with fewer members goes (both when equal).
+  void drop_overlapping_piles(BrickFrameResult& r) {
+    const std::size_t n = piles_.size();
+    if (n < 2) return;
+    drop_.assign(n, 0u);
+    const auto half_extent = [&](const BrickPile& p, const Eigen::Vector2d& e) {
+      const double l = 0.5 * pile_length_m_[index_of(p.colour)];
+      if (p.axis.isZero()) return l;
+      return l * std::abs(p.axis.dot(e)) + 0.5 * kBrickWidthM * std::abs(p.axis.x() * e.y() - p.axis.y() * e.x());
+    };
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const Eigen::Vector2d d = piles_[j].center - piles_[i].center;
+        const double dist = d.norm();
+        const Eigen::Vector2d e = dist > 0.0 ? Eigen::Vector2d(d / dist) : Eigen::Vector2d::UnitX();
+        if (!(dist < half_extent(piles_[i], e) + half_extent(piles_[j], e) - params_.pile_overlap_tolerance_m)) continue;
+        if (piles_[i].members <= piles_[j].members) drop_[i] = 1;
+        if (piles_[j].members <= piles_[i].members) drop_[j] = 1;
+      }
+    std::size_t w = 0, seg_w = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t b0 = pile_member_begin_[k], b1 = pile_member_begin_[k + 1];
+      if (drop_[k] != 0) {
+        ++r.piles_rejected_overlap;
+        r.pile_reason[index_of(piles_[k].colour)] = "overlaps the footprint of another pile of this frame with more members";
+        continue;
+      }
+      piles_[w] = piles_[k];
+      pile_member_begin_[w] = std::uint32_t(seg_w);
+      for (std::uint32_t q = b0; q < b1; ++q) pile_member_segments_[seg_w++] = pile_member_segments_[q];
+      ++w;
+    }
+    piles_.resize(w);
+    pile_member_begin_[w] = std::uint32_t(seg_w);
+    pile_member_begin_.resize(w + 1);
+    pile_member_segments_.resize(seg_w);
   }
 
   /// The centre of pile c from its known footprint and its member segments (the detector's
@@ -747,6 +866,33 @@ class BrickPipeline {
       b = h.b;
     };
     return detail::pile_footprint_center(members.size(), endpoints, center, pile_length_m_[c], params_.footprint_min_coherence);
+  }
+
+  /// pile_extent_check: do the detector's members fit into one pile of colour c? If not, the
+  /// detector's input (pile_xy_, pile_h_, pile_src_) becomes the members of the best window
+  /// (detail::pile_footprint_window), in place.
+  bool fits_one_pile(std::size_t c) {
+    const Span<const std::uint32_t> members = pile_detector_.members();
+    const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
+      const HistorySegment& h = history_[pile_src_[members[k]]];
+      a = h.a;
+      b = h.b;
+    };
+    if (detail::pile_footprint_window(members.size(), endpoints, pile_length_m_[c], params_.pile_extent_tolerance_m, extent_keep_,
+                                      extent_scratch_))
+      return true;
+    // extent_keep_ is ascending in k, members ascending in the input index: compact in place.
+    for (std::size_t w = 0; w < extent_keep_.size(); ++w) extent_keep_[w] = members[extent_keep_[w]];
+    for (std::size_t w = 0; w < extent_keep_.size(); ++w) {
+      const std::uint32_t i = extent_keep_[w];
+      pile_xy_[w] = pile_xy_[i];
+      pile_h_[w] = pile_h_[i];
+      pile_src_[w] = pile_src_[i];
+    }
+    pile_xy_.resize(extent_keep_.size());
+    pile_h_.resize(extent_keep_.size());
+    pile_src_.resize(extent_keep_.size());
+    return false;
   }
 
   /// Rule (e) over the same evidence as the detector (the history).
@@ -972,6 +1118,10 @@ class BrickPipeline {
   std::uint32_t wall_votes_for_ = 0, wall_votes_against_ = 0;  ///< of the latest wall fit
   std::vector<BrickSegment> segments_;
   std::vector<BrickPile> piles_;
+  std::vector<std::uint32_t> pile_member_segments_, pile_member_begin_;  ///< pile_members()
+  std::vector<std::uint32_t> extent_keep_;   ///< pile_extent_check: the window's members
+  std::vector<std::uint8_t> drop_;           ///< pile_overlap_check: per pile of the frame
+  std::vector<Eigen::Vector3d> extent_scratch_;
   std::vector<DetectedBrick> bricks_;
   std::vector<Eigen::Vector2d> pile_xy_, em_xy_;
   std::vector<double> pile_h_, em_w_;

@@ -2,7 +2,7 @@
 /// @file
 /// MbzircArena — an MBZIRC 2020 challenge-2-like arena for the brick pipeline (paper 002, §1.2.1,
 /// §4): 60 m × 40 m (x ∈ [−30, 30], y ∈ [−20, 20]), the four UGV brick piles in their pattern
-/// (BrickPatternModel::mbzirc2020(), k_pile of Table 4.1), the W-shaped UAV destination wall
+/// (BrickPatternModel::mbzirc2020(), k_pile of Table 4.1, or closer: pile_gap_m), the W-shaped UAV destination wall
 /// (k_destination), a ridge across the middle (ramps of `slope_rad` up to a plateau — the slope
 /// that broke the thesis's fixed-z ground filter, §4.2), people walking, and trees (trunk and
 /// crown) along the borders and a few inside. A VLP-16 path: a loop round the piles (front and
@@ -49,6 +49,9 @@ struct ArenaParams {
   std::uint32_t frames = 200;     ///< path samples (frames)
   /// Loop round the piles: semi-axes along and across the pattern direction (m).
   double pile_loop_along_m = 6.2, pile_loop_across_m = 3.6;
+  /// Gap between neighbouring piles' ends (m; BrickPatternModel::mbzirc2020): 0.5 is k_pile of
+  /// Table 4.1 (red–green centres 1.9 m apart); 0.1–0.6 puts adjacent piles 1.5–2 m apart.
+  double pile_gap_m = kPileGapM;
   double wall_loop_along_m = 6.5, wall_loop_across_m = 3.8;
   const char* invalid_reason() const {
     if (!(half_length_x_m >= 25.0 && half_width_y_m >= 15.0)) return "ArenaParams: the arena must be at least 50 m x 30 m";
@@ -60,6 +63,7 @@ struct ArenaParams {
     if (!(wall_height_m > 0.3 && wall_height_m < 5.0)) return "ArenaParams::wall_height_m must be in (0.3, 5) m";
     if (!(sensor_height_m > 0.1 && sensor_height_m < 3.0)) return "ArenaParams::sensor_height_m must be in (0.1, 3) m";
     if (frames < 1 || frames > 100000) return "ArenaParams::frames must be in [1, 100000]";
+    if (!(pile_gap_m >= 0.1 && pile_gap_m <= 1.5)) return "ArenaParams::pile_gap_m must be in [0.1, 1.5] m";
     if (!(pile_loop_across_m > 2.0 && pile_loop_along_m > 4.5 && pile_loop_along_m < 8.0))
       return "ArenaParams: pile loop semi-axes: across > 2 m, along in (4.5, 8) m";
     if (!(wall_loop_across_m > 2.0 && wall_loop_along_m > 5.0 && wall_loop_along_m < 8.0))
@@ -95,7 +99,7 @@ class MbzircArena {
     people_.clear();
     if (Status s = p.validate(); !s.ok()) return s;
     Rng rng(p.seed);
-    model_ = BrickPatternModel::mbzirc2020();
+    model_ = BrickPatternModel::mbzirc2020(p.pile_gap_m);
     // Pattern (left of the ridge) and wall (right of it), random poses on flat ground.
     // Random draws go into named locals, in a fixed order: the order in which a call's arguments are
     // evaluated is unspecified, so draws inside one call would make the scene depend on the compiler.
@@ -252,7 +256,8 @@ class MbzircArena {
   /// Distance from (x, y) to the pattern's line and to the wall's centre both above `margin`.
   bool far_from_objects(double x, double y, double margin) const {
     const Eigen::Vector2d q = T_map_pattern_.inverse() * Eigen::Vector2d(x, y);
-    const bool near_piles = q.x() > -3.6 - margin && q.x() < 3.7 + margin && std::abs(q.y()) < 0.2 + margin;
+    const double wider = 1.5 * std::max(0.0, params_.pile_gap_m - kPileGapM);  // the end piles move out by this
+    const bool near_piles = q.x() > -3.6 - wider - margin && q.x() < 3.7 + wider + margin && std::abs(q.y()) < 0.2 + margin;
     const Eigen::Vector2d w = T_map_wall_.inverse() * Eigen::Vector2d(x, y);
     const bool near_wall = std::abs(w.x()) < 4.3 + margin && std::abs(w.y()) < 1.5 + margin;
     return !near_piles && !near_wall;

@@ -204,6 +204,18 @@ inline std::size_t poisson(Rng& rng, double mean) {
   }
   return k;
 }
+/// An open tube (a cylinder without caps) of `radius` from `base` along the unit `axis` for
+/// `height`: a flange's side wall, bore and pipe, a bolt head's side, a pipe end.
+inline Cylinder open_tube(const Eigen::Vector3d& base, const Eigen::Vector3d& axis, double radius, double height) {
+  Cylinder c;
+  c.base_center = base;
+  c.axis = axis;
+  c.radius_m = radius;
+  c.height_m = height;
+  c.capped = false;
+  return c;
+}
+
 /// A stray's image position: in the pair's box grown by stray_region_outer_radii outer radii, at
 /// least stray_min_separation_outer_radii outer radii from either flange and from earlier strays.
 inline bool stray_position(const FlangeSceneParams& p, const FlangeSceneTruth& t, double outer_px, Rng& rng, Eigen::Vector2d& out) {
@@ -261,17 +273,9 @@ inline void add_strays(const FlangeSceneParams& p, const Eigen::Vector3d& n_cam,
     const double deep = s.kind == StrayKind::pipe_end ? p.pipe_length_m : 0.6 * radius;
     const double inner = s.kind == StrayKind::pipe_end ? (1.0 - p.pipe_end_wall_share) * radius : 0.0;
     scene.add(Disc{c, nl, radius, inner}, Surface{50.f});
-    Cylinder side;  // the outer wall: a bolt head's side, a pipe's outside
-    side.base_center = c - deep * nl;
-    side.axis = nl;
-    side.radius_m = radius;
-    side.height_m = deep;
-    side.capped = false;
-    scene.add(side, Surface{40.f});
+    scene.add(open_tube(c - deep * nl, nl, radius, deep), Surface{40.f});  // a bolt head's side, a pipe's outside
     if (s.kind == StrayKind::pipe_end) {
-      Cylinder bore = side;  // the pipe's inside, closed at the far end
-      bore.radius_m = inner;
-      scene.add(bore, Surface{30.f});
+      scene.add(open_tube(c - deep * nl, nl, inner, deep), Surface{30.f});  // the pipe's inside, closed at the far end
       scene.add(Disc{c - deep * nl, nl, inner, 0.0}, Surface{30.f});
     }
     t.strays.push_back(s);
@@ -332,29 +336,11 @@ inline FlangeSceneTruth make_flange_scene(const FlangeSceneParams& p, Rng& rng, 
     f.normal_lidar = n_l;
     const Eigen::Vector3d c = f.center_lidar;
     f.face_id = add_flange(scene, c, n_l, ro, rh, Surface{45.f});
-    Cylinder side;  // the flange's side wall
-    side.base_center = c - th * n_l;
-    side.axis = n_l;
-    side.radius_m = ro;
-    side.height_m = th;
-    side.capped = false;
-    scene.add(side, Surface{40.f});
+    scene.add(detail::open_tube(c - th * n_l, n_l, ro, th), Surface{40.f});  // the flange's side wall
     scene.add(Disc{c - th * n_l, n_l, ro, rh + 0.004}, Surface{40.f});  // back of the flange
-    Cylinder bore;  // the hole's inner wall, closed at the far end
-    bore.base_center = c - L * n_l;
-    bore.axis = n_l;
-    bore.radius_m = rh;
-    bore.height_m = L;
-    bore.capped = false;
-    scene.add(bore, Surface{30.f});
+    scene.add(detail::open_tube(c - L * n_l, n_l, rh, L), Surface{30.f});  // the hole's inner wall, closed at the far end
     scene.add(Disc{c - L * n_l, n_l, rh, 0.0}, Surface{30.f});
-    Cylinder pipe;
-    pipe.base_center = c - L * n_l;
-    pipe.axis = n_l;
-    pipe.radius_m = rh + 0.004;
-    pipe.height_m = L - th;
-    pipe.capped = false;
-    scene.add(pipe, Surface{35.f});
+    scene.add(detail::open_tube(c - L * n_l, n_l, rh + 0.004, L - th), Surface{35.f});  // the pipe
   }
   const Eigen::Vector3d pair_l = T_lc * pair;
   if (p.with_bracket) {
