@@ -103,3 +103,14 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
+
+# Golden outputs (scripts/golden.py): every tool on the real datasets and fixed simulator seeds
+# gives the committed output (tests/golden), timing keys apart. The golden files are g++ Release
+# output on x86-64; other compilers and the sanitizer builds may round differently, so only that
+# configuration checks them.
+find_program(LIDARLOC_GOLDEN_PYTHON3 NAMES python3)
+if(LIDARLOC_BUILD_EXAMPLES AND LIDARLOC_GOLDEN_PYTHON3 AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_BUILD_TYPE STREQUAL "Release" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_test(NAME golden COMMAND ${LIDARLOC_GOLDEN_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/golden.py check
+           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR}/tests/golden)
+endif()
