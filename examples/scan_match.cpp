@@ -4,10 +4,15 @@
 //
 // Prints one line per front-laser scan to stdout: `timestamp x y yaw` (ipc_timestamp; the robot
 // base pose in the frame of the first odometry pose; the laser mount from PARAM
-// robot_frontlaser_offset when present). A summary goes to stderr. Defaults: the Table 4.1
-// matcher with a 5-keyframe local map and incremental mapping (see docs/tools.md).
+// robot_frontlaser_offset when present). A summary goes to stderr, with the number of scans whose
+// pose is only the prediction (every match rejected); --status FILE flags each scan. Defaults: the
+// Table 4.1 matcher with a 5-keyframe local map and incremental mapping; a rejected match is
+// retried (wider windows, correlative search) before the prediction is used; without wheel
+// odometry (--no-odometry, or a log without it) each scan is first located by a correlative
+// search around the constant-velocity prediction (see docs/tools.md).
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "common/cli.hpp"
@@ -50,6 +55,17 @@ int main(int argc, char** argv) {
                   {"--map-coarse-dist", "M", "coarse map-match correspondence distance (default 1.0; 0 = off)"},
                   {"--occlusion-margin", "M", "a newer point replaces an older one only if nearer by M (default 0.2)"},
                   {"--no-odometry", "", "ignore wheel odometry (constant-velocity prediction)"},
+                  {"--no-recovery", "", "no retry of a rejected match: its prediction is used (the former behaviour)"},
+                  {"--no-tracking", "", "without odometry, no correlative search before PLICP (PLICP from the prediction)"},
+                  {"--accept-min-valid-fraction", "F", "reject a match keeping fewer of the scan's points (default 0.3)"},
+                  {"--retry-residual-ratio", "F", "retry when the mean residual exceeds F x the stream's level (default 3)"},
+                  {"--accept-residual-ratio", "F", "never accept above F x the stream's level (default 6)"},
+                  {"--retry-linear", "M", "retries: PLICP window and correlative search +-M (default 2, csm's)"},
+                  {"--retry-angular-deg", "DEG", "retries: PLICP window and correlative search +-DEG (default 90, csm's)"},
+                  {"--tracking-linear", "M", "no odometry: correlative search +-M around the prediction (default 0.3)"},
+                  {"--tracking-angular-deg", "DEG", "no odometry: correlative search +-DEG (default 20)"},
+                  {"--correlative-resolution", "M", "cell of the correlative searches' grid (default 0.025)"},
+                  {"--status", "FILE", "per-scan status to FILE: timestamp status stage attempts"},
                   {"--max-range", "M", "readings >= M are no-return (default: automatic)"},
                   {"--fov-deg", "DEG", "FLASER angular span (default 180)"},
                   {"--laser-offset", "M", "front laser x offset on the base (overrides the log's PARAM)"},
@@ -99,6 +115,17 @@ int main(int argc, char** argv) {
   p.map_min_age_keyframes = int(args.get_int("--map-min-age", p.map_min_age_keyframes));
   p.map_accept_mean_error_m = args.get_double("--map-accept-error", p.map_accept_mean_error_m);
   p.use_wheel_odometry = !args.has("--no-odometry");
+  p.recover = !args.has("--no-recovery");
+  p.correlative_without_odometry = !args.has("--no-tracking");
+  p.accept_min_valid_fraction = args.get_double("--accept-min-valid-fraction", p.accept_min_valid_fraction);
+  p.retry_residual_ratio = args.get_double("--retry-residual-ratio", p.retry_residual_ratio);
+  p.accept_residual_ratio = args.get_double("--accept-residual-ratio", p.accept_residual_ratio);
+  p.retry_max_linear_correction_m = args.get_double("--retry-linear", p.retry_max_linear_correction_m);
+  p.retry_max_angular_correction_deg = args.get_double("--retry-angular-deg", p.retry_max_angular_correction_deg);
+  p.tracking_window.linear_m = args.get_double("--tracking-linear", p.tracking_window.linear_m);
+  p.tracking_window.angular_deg = args.get_double("--tracking-angular-deg", p.tracking_window.angular_deg);
+  p.correlative.resolution_m = args.get_double("--correlative-resolution", p.correlative.resolution_m);
+  const std::string status_path = args.get_string("--status");
   CarmenReadOptions ro;
   ro.max_range_m = args.get_double("--max-range", 0.0);
   ro.flaser_fov_rad = deg_to_rad(args.get_double("--fov-deg", 180.0));
@@ -117,34 +144,82 @@ int main(int argc, char** argv) {
   for (const CarmenIssue& is : log->issues) std::fprintf(stderr, "scan_match: warning: %s\n", is.message.c_str());
   const Pose2d T_base_laser = std::isfinite(offset_override) ? Pose2d(offset_override, 0, 0) : log->front_laser_mount();
 
+  // Does the log carry wheel odometry? The scans' odometry poses are the prediction; a log
+  // without it (a hand-held or cart LiDAR; ODOM lines stripped) repeats one pose on every laser
+  // line (zeros) or has non-finite ones: then it is run as with --no-odometry, and said so.
+  std::size_t front = 0, finite_odom = 0;
+  bool varies = false;
+  const CarmenLaser* first_front = nullptr;
+  for (const CarmenLaser& l : log->lasers) {
+    if (l.kind == CarmenLaserKind::rlaser) continue;
+    ++front;
+    if (!l.robot_pose.is_finite()) continue;
+    ++finite_odom;
+    if (!first_front) first_front = &l;
+    const Pose2d& a = first_front->robot_pose;
+    varies = varies || l.robot_pose.x != a.x || l.robot_pose.y != a.y || l.robot_pose.yaw != a.yaw;
+  }
+  const bool log_has_odometry = front >= 2 && finite_odom >= 2 && varies;
+  if (p.use_wheel_odometry && !log_has_odometry && front >= 2) {
+    std::fprintf(stderr,
+                 "scan_match: the log has no wheel odometry (%zu ODOM lines; the laser lines' odometry poses %s): "
+                 "constant-velocity prediction, as with --no-odometry\n",
+                 log->odometry.size(), finite_odom >= 2 ? "never change" : "are not finite");
+    p.use_wheel_odometry = false;
+  } else if (p.use_wheel_odometry && finite_odom < front) {
+    std::fprintf(stderr, "scan_match: warning: %zu scans carry no finite odometry pose (constant-velocity prediction there)\n",
+                 front - finite_odom);
+  }
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> status(nullptr, &std::fclose);
+  if (!status_path.empty()) {
+    status.reset(std::fopen(status_path.c_str(), "w"));
+    if (!status) {
+      std::fprintf(stderr, "scan_match: cannot write %s\n", status_path.c_str());
+      return 1;
+    }
+    std::fprintf(status.get(), "# timestamp status stage attempts (status: initialized matched recovered predicted invalid)\n");
+  }
+
   ScanOdometry odo(p);
   bool started = false;
   std::size_t scans = 0, matched = 0, predicted = 0, invalid = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (const CarmenLaser& l : log->lasers) {
     if (l.kind == CarmenLaserKind::rlaser) continue;
+    const bool odom_ok = p.use_wheel_odometry && l.robot_pose.is_finite();
     if (!started) {
-      odo.reset(l.robot_pose);
+      odo.reset(l.robot_pose.is_finite() ? l.robot_pose : Pose2d());  // the frame of the first odometry pose
       started = true;
     }
-    const ScanOdometryResult r = odo.update(l.scan, T_base_laser, &l.robot_pose);
+    const ScanOdometryResult r = odo.update(l.scan, T_base_laser, odom_ok ? &l.robot_pose : nullptr);
     ++scans;
     matched += r.status == ScanOdometryStatus::matched;
     predicted += r.status == ScanOdometryStatus::predicted;
     invalid += r.status == ScanOdometryStatus::invalid_input;
+    const char* word = r.status == ScanOdometryStatus::initialized ? "initialized"
+                       : r.status == ScanOdometryStatus::predicted ? "predicted"
+                       : r.status == ScanOdometryStatus::invalid_input ? "invalid"
+                       : r.recovered ? "recovered" : "matched";
+    if (status) std::fprintf(status.get(), "%.6f %s %s %d\n", l.ipc_timestamp, word, to_string(r.stage), r.attempts);
     if (args.has("--verbose"))
-      std::fprintf(stderr, "%zu %.6f %s %s it=%d corr=%d/%d err=%.4f kf=%d map=%d/%d %.4f\n", scans, l.ipc_timestamp, to_string(r.status),
-                   r.reason, r.match.iterations, r.match.valid_correspondences, r.match.sensor_points,
-                   r.match.mean_error_m, int(r.new_keyframe), int(r.map_tried), int(r.map_accepted),
-                   r.map_match.mean_error_m);
+      std::fprintf(stderr, "%zu %.6f %s %s stage=%s attempts=%d first=\"%s\" it=%d corr=%d/%d err=%.4f kf=%d map=%d/%d %.4f\n", scans,
+                   l.ipc_timestamp, r.status == ScanOdometryStatus::predicted ? "PREDICTED" : word, r.reason, to_string(r.stage),
+                   r.attempts, r.first_rejection, r.match.iterations, r.match.valid_correspondences, r.match.sensor_points,
+                   r.match.mean_error_m, int(r.new_keyframe), int(r.map_tried), int(r.map_accepted), r.map_match.mean_error_m);
     std::printf("%.6f %.6f %.6f %.6f\n", l.ipc_timestamp, r.T_world_base.x, r.T_world_base.y, r.T_world_base.yaw);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!args.has("--quiet"))
+  if (!args.has("--quiet")) {
     std::fprintf(stderr,
                  "scan_match: %zu scans, %zu matched, %zu predicted (match failed), %zu invalid, %zu keyframes, "
-                 "%zu map corrections, %.2f s (%.3f ms/scan), %zu malformed lines\n",
+                 "%zu map corrections, %.2f s (%.3f ms/scan), %zu malformed lines; odometry %s; %zu recovered by a retry "
+                 "(wide window %zu, correlative %zu), %zu located by the tracking search\n",
                  scans, matched, predicted, invalid, odo.keyframe_count(), odo.map_corrections(), secs, scans ? 1e3 * secs / double(scans) : 0.0,
-                 log->issue_count);
+                 log->issue_count, p.use_wheel_odometry ? "wheel" : "none (constant velocity)", odo.recoveries(),
+                 odo.accepted(ScanMatchStage::wide_window), odo.accepted(ScanMatchStage::correlative), odo.accepted(ScanMatchStage::tracking));
+    if (predicted > 0)
+      std::fprintf(stderr, "scan_match: warning: %zu scan poses are the prediction only (every match rejected; --status FILE lists them)\n",
+                   predicted);
+  }
   return scans > 0 ? 0 : 1;
 }

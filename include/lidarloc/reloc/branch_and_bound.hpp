@@ -145,6 +145,15 @@ struct BranchAndBoundParams {
   int max_results = 1;
   int min_separation_cells = 10;     ///< results closer than this (cells, Chebyshev) …
   int min_separation_rotations = 8;  ///< … and this many rotation steps are the same optimum
+  /// Optional prior (off when both weights are 0, the default): a pose's score is reduced by
+  /// prior_translation_weight·|t − t_prior|² + prior_rotation_weight·(yaw − yaw_prior)² (score
+  /// units, i.e. fractions of a perfect score; m⁻², rad⁻²; t, yaw of the base in the map frame),
+  /// so that among near-equal fits the one nearest the prior wins (Cartographer's real-time
+  /// correlative matcher weights its candidates likewise). Bounds stay exact: a node is bounded
+  /// with the smallest penalty over its block.
+  double prior_translation_weight = 0.0;
+  double prior_rotation_weight = 0.0;
+  Pose2d prior_pose;                  ///< T_map_base of the prior
 
   Status validate() const {
     if (!(min_score >= 0 && min_score <= 1))
@@ -158,6 +167,9 @@ struct BranchAndBoundParams {
       return {ErrorCode::invalid_argument, "BranchAndBoundParams.max_results must be in [1, 64]"};
     if (min_separation_cells < 0 || min_separation_rotations < 0)
       return {ErrorCode::invalid_argument, "BranchAndBoundParams.min_separation_* must be >= 0"};
+    if (!(prior_translation_weight >= 0) || !std::isfinite(prior_translation_weight) || !(prior_rotation_weight >= 0) ||
+        !std::isfinite(prior_rotation_weight) || !prior_pose.is_finite())
+      return {ErrorCode::invalid_argument, "BranchAndBoundParams.prior_* must be finite, the weights >= 0"};
     return {};
   }
 };
@@ -249,6 +261,17 @@ class BranchAndBoundMatcher {
       wsum += wts_[k];
     }
     norm_ = 1.0 / (255.0 * double(wsum));
+    // The prior in the integer score units, in cell coordinates of the grid.
+    prior_ = params.prior_translation_weight > 0 || params.prior_rotation_weight > 0;
+    if (prior_) {
+      const double units = 255.0 * double(wsum);
+      const Pose2d T_grid_prior = T_map_grid.inverse() * params.prior_pose;
+      prior_cx_ = T_grid_prior.x / resolution - 0.5;  // robot cell i's centre is (i + ½)·resolution
+      prior_cy_ = T_grid_prior.y / resolution - 0.5;
+      prior_t_ = params.prior_translation_weight * resolution * resolution * units;  // per cell²
+      prior_r_ = params.prior_rotation_weight * units;
+      prior_yaw_ = params.prior_pose.yaw;
+    }
     const std::uint64_t min_int = std::uint64_t(std::ceil(params.min_score * 255.0 * double(wsum) - 1e-9));
 
     // Levels: the coarsest whose blocks are not much larger than the window.
@@ -374,7 +397,22 @@ class BranchAndBoundMatcher {
       const int* oy = oy_.data() + r * n_;
       for (std::size_t k = 0; k < n_; ++k) sum += std::uint64_t(wts_[k]) * lv.value(x + ox[k], y + oy[k]);
     }
+    if (prior_) {
+      const std::uint64_t pen = prior_penalty_(h, r, x, y);
+      sum = sum > pen ? sum - pen : 0;
+    }
     return sum;
+  }
+
+  // The smallest prior penalty over the block [x, x+2^h) × [y, y+2^h) at rotation r, floored
+  // to an integer (a leaf's own penalty floored is never below it: the bound stays exact).
+  std::uint64_t prior_penalty_(int h, std::size_t r, int x, int y) const {
+    const double size = double((1 << h) - 1);
+    const double dx = prior_cx_ < x ? x - prior_cx_ : prior_cx_ > x + size ? prior_cx_ - (x + size) : 0.0;
+    const double dy = prior_cy_ < y ? y - prior_cy_ : prior_cy_ > y + size ? prior_cy_ - (y + size) : 0.0;
+    const double dyaw = angle_diff(yaw0_ + double(r) * step_, prior_yaw_);
+    const double pen = prior_t_ * (dx * dx + dy * dy) + prior_r_ * dyaw * dyaw;
+    return pen < 1.8e19 ? std::uint64_t(pen) : std::uint64_t(1.8e19);
   }
 
   bool node_possible(int x, int y, int h) const {
@@ -451,6 +489,8 @@ class BranchAndBoundMatcher {
   std::size_t max_results_ = 1;
   int sep_cells_ = 0, sep_rot_ = 0;
   bool full_circle_ = false;
+  bool prior_ = false;
+  double prior_cx_ = 0, prior_cy_ = 0, prior_yaw_ = 0, prior_t_ = 0, prior_r_ = 0;
 };
 
 }  // namespace lidarloc

@@ -11,7 +11,8 @@
 /// Each level keeps full resolution and extends 2^h − 1 cells below x = 0 and y = 0, so that
 /// blocks straddling the low edge keep their maximum. Values outside are 0.
 ///
-/// Owns its levels. Heap: Σ_h (W + 2^h − 1)(H + 2^h − 1) bytes, at build only.
+/// Owns its levels. Heap: Σ_h (W + 2^h − 1)(H + 2^h − 1) bytes, at build only (rebuild_from_bytes
+/// reuses the previous build's storage).
 /// Thread safety: const member functions are safe concurrently.
 
 #include <algorithm>
@@ -59,29 +60,29 @@ class LikelihoodPyramid {
     width_ = width;
     height_ = height;
     levels_.assign(std::size_t(levels), Level{});
-    Level& l0 = levels_[0];
-    l0.pad = 0;
-    l0.stride = width_;
-    l0.rows = height_;
-    l0.cells = std::move(base);
-    for (int h = 1; h < levels; ++h) {
-      const Level& prev = levels_[std::size_t(h) - 1];
-      Level& cur = levels_[std::size_t(h)];
-      const int half = 1 << (h - 1);
-      cur.pad = (1 << h) - 1;
-      cur.stride = width_ + cur.pad;
-      cur.rows = height_ + cur.pad;
-      cur.cells.assign(std::size_t(cur.stride) * std::size_t(cur.rows), 0);
-      // Block [x, x+2^h) = [x, x+half) ∪ [x+half, x+2^h): the max of four level h−1 blocks.
-      for (int y = -cur.pad; y < height_; ++y) {
-        std::uint8_t* row = cur.cells.data() + std::size_t(y + cur.pad) * cur.stride;
-        for (int x = -cur.pad; x < width_; ++x) {
-          const std::uint8_t m = std::max(std::max(prev.value(x, y), prev.value(x + half, y)),
-                                          std::max(prev.value(x, y + half), prev.value(x + half, y + half)));
-          row[x + cur.pad] = m;
-        }
-      }
+    levels_[0].cells = std::move(base);
+    build_levels_();
+  }
+
+  /// The same levels as build_from_bytes, keeping the storage of the previous build (it grows only
+  /// with the grid): for a caller that rebuilds per frame and must not allocate in steady state.
+  void rebuild_from_bytes(const std::uint8_t* base, int width, int height, int levels) {
+    LIDARLOC_ASSERT(levels >= 1 && levels <= kMaxLevels, "LikelihoodPyramid: levels out of [1, 16]");
+    LIDARLOC_ASSERT(base != nullptr || std::size_t(width) * std::size_t(height) == 0, "LikelihoodPyramid: null base");
+    width_ = width;
+    height_ = height;
+    if (levels_.size() < std::size_t(levels)) levels_.resize(std::size_t(levels));
+    while (levels_.size() > std::size_t(levels)) {  // keep the buffers of unused levels for later
+      spare_.push_back(std::move(levels_.back().cells));
+      levels_.pop_back();
     }
+    for (Level& l : levels_)
+      if (l.cells.capacity() == 0 && !spare_.empty()) {
+        l.cells = std::move(spare_.back());
+        spare_.pop_back();
+      }
+    levels_[0].cells.assign(base, base + std::size_t(width) * std::size_t(height));
+    build_levels_();
   }
 
   int levels() const { return int(levels_.size()); }
@@ -93,9 +94,42 @@ class LikelihoodPyramid {
   }
 
  private:
+  // Level 0's geometry and levels 1… from level 0's cells (already in place).
+  void build_levels_() {
+    Level& l0 = levels_[0];
+    l0.pad = 0;
+    l0.stride = width_;
+    l0.rows = height_;
+    for (std::size_t h = 1; h < levels_.size(); ++h) {
+      const Level& prev = levels_[h - 1];
+      Level& cur = levels_[h];
+      const int half = 1 << (h - 1);
+      cur.pad = (1 << h) - 1;
+      cur.stride = width_ + cur.pad;
+      cur.rows = height_ + cur.pad;
+      cur.cells.assign(std::size_t(cur.stride) * std::size_t(cur.rows), 0);
+      // Block [x, x+2^h) = [x, x+half) ∪ [x+half, x+2^h): the max of four level h−1 blocks
+      // (prev.value() inlined: cells outside the previous level are 0).
+      const std::uint8_t* pc = prev.cells.data();
+      auto at = [&](const std::uint8_t* row, int x) -> std::uint8_t {
+        const int i = x + prev.pad;
+        return row != nullptr && i >= 0 && i < prev.stride ? row[i] : std::uint8_t(0);
+      };
+      for (int y = -cur.pad; y < height_; ++y) {
+        const int r0 = y + prev.pad, r1 = y + half + prev.pad;
+        const std::uint8_t* row0 = r0 >= 0 && r0 < prev.rows ? pc + std::size_t(r0) * prev.stride : nullptr;
+        const std::uint8_t* row1 = r1 >= 0 && r1 < prev.rows ? pc + std::size_t(r1) * prev.stride : nullptr;
+        std::uint8_t* row = cur.cells.data() + std::size_t(y + cur.pad) * cur.stride;
+        for (int x = -cur.pad; x < width_; ++x)
+          row[x + cur.pad] = std::max(std::max(at(row0, x), at(row0, x + half)), std::max(at(row1, x), at(row1, x + half)));
+      }
+    }
+  }
+
   int width_ = 0;
   int height_ = 0;
   std::vector<Level> levels_;
+  std::vector<std::vector<std::uint8_t>> spare_;  // rebuild_from_bytes: storage of dropped levels
 };
 
 }  // namespace lidarloc

@@ -7,6 +7,16 @@
 /// errors do not accumulate while the robot stands or creeps); a new keyframe is taken when the
 /// robot has moved `keyframe_distance_m` or turned `keyframe_angle_deg` since the last one. The
 /// initial guess is the wheel-odometry increment when given, else a constant-velocity prediction.
+///
+/// A match is accepted only after checks (docs/algorithms/scan2d.md, "Recovery"): PLICP converged
+/// within its window, enough of the scan matched, the mean residual near the stream's own level
+/// (the median of the recent accepted residuals). A rejected match is retried before the
+/// prediction is used — PLICP with wider windows, then an exhaustive correlative search around the
+/// prediction (correlative_scan_matcher.hpp) and PLICP from its answer — and without wheel
+/// odometry every scan is first located by a small correlative search around the constant-velocity
+/// prediction (Cartographer's online correlative matching). Only when every attempt is rejected is
+/// the prediction used, and the result says so (`predicted`, counted in predictions()).
+///
 /// With `local_map_keyframes` > 1 the reference is the last K keyframes drawn into one full-circle
 /// PolarScan around the newest keyframe (nearest point per bin, so hidden surfaces drop out):
 /// more overlap after turns, and surfaces seen from several places.
@@ -18,6 +28,8 @@
 /// Heap: keyframe buffers grow to the largest scan, then are reused; the matcher allocates nothing
 /// after warm-up. Not thread-safe.
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -25,6 +37,7 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/scan2d/correlative_scan_matcher.hpp"
 #include "lidarloc/scan2d/laser_scan.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
@@ -61,6 +74,35 @@ struct ScanOdometryParams {
   bool use_wheel_odometry = true;      ///< initial guess from the odometry increment when given
   bool constant_velocity = true;       ///< without odometry: predict the last motion again
 
+  // Acceptance of a chain match, and its recovery (docs/algorithms/scan2d.md, "Recovery").
+  /// A match is usable only when PLICP converged within its window, at least this fraction of
+  /// the scan's points kept a correspondence, and its mean residual is at most
+  /// accept_residual_ratio × the stream's residual level (the median of the last accepted
+  /// matches' mean residuals; limits never below accept_residual_floor_m). Above
+  /// retry_residual_ratio × the level it is usable but suspect: the retries run, and the best
+  /// candidate wins.
+  double accept_min_valid_fraction = 0.3;
+  double retry_residual_ratio = 3.0;
+  double accept_residual_ratio = 6.0;
+  double accept_residual_floor_m = 0.01;  ///< m
+  /// A rejected match is retried before the prediction is used: (1) PLICP from the prediction
+  /// with the wider windows below (csm's defaults: 2 m / 90°), (2) a correlative search around the
+  /// prediction (`correlative`: window, grid) and PLICP from its answer. false: no retry (the
+  /// rejected match's prediction is used, as before).
+  bool recover = true;
+  double retry_max_linear_correction_m = 2.0;
+  double retry_max_angular_correction_deg = 90.0;
+  /// The grid of the correlative searches (2.5 cm cells, σ = 5 cm); retry (2) searches the wider
+  /// windows above around the prediction.
+  CorrelativeScanMatcherParams correlative;
+  /// Without wheel odometry the constant-velocity prediction is only a rough prior: each scan is
+  /// first located by the correlative search in `tracking_window` around it, and PLICP starts
+  /// from that answer (Cartographer's online correlative scan matching, for sensors without
+  /// odometry); the retries follow if it is rejected.
+  bool correlative_without_odometry = true;
+  CorrelativeSearchWindow tracking_window{0.3, 20.0, 0.1, 5, 1024};
+  double recovery_prior_weight = 0.1;  ///< retry (2)'s prior towards the prediction (CorrelativeSearchWindow::prior_weight)
+
   Status validate() const {
     Status st = plicp.validate();
     if (!st.ok()) return st;
@@ -84,6 +126,22 @@ struct ScanOdometryParams {
     if (!(map_accept_min_overlap >= 0 && map_accept_min_overlap <= 1))
       return {ErrorCode::invalid_argument, "ScanOdometryParams.map_accept_min_overlap must be in [0, 1]"};
     if (!(map_occlusion_margin_m >= 0)) return {ErrorCode::invalid_argument, "ScanOdometryParams.map_occlusion_margin_m must be >= 0"};
+    if (!(accept_min_valid_fraction >= 0 && accept_min_valid_fraction <= 1))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.accept_min_valid_fraction must be in [0, 1]"};
+    if (!(retry_residual_ratio >= 1) || !std::isfinite(retry_residual_ratio))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.retry_residual_ratio must be >= 1 and finite"};
+    if (!(accept_residual_ratio >= retry_residual_ratio) || !std::isfinite(accept_residual_ratio))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.accept_residual_ratio must be >= retry_residual_ratio and finite"};
+    if (!(accept_residual_floor_m > 0) || !std::isfinite(accept_residual_floor_m))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.accept_residual_floor_m must be > 0 and finite"};
+    if (!(retry_max_linear_correction_m > 0) || !std::isfinite(retry_max_linear_correction_m))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.retry_max_linear_correction_m must be > 0 and finite"};
+    if (!(retry_max_angular_correction_deg > 0 && retry_max_angular_correction_deg <= 180))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.retry_max_angular_correction_deg must be in (0, 180]"};
+    if (Status cs = correlative.validate(); !cs.ok()) return cs;
+    if (Status cs = tracking_window.validate(); !cs.ok()) return cs;
+    if (!(recovery_prior_weight >= 0 && recovery_prior_weight <= 1))
+      return {ErrorCode::invalid_argument, "ScanOdometryParams.recovery_prior_weight must be in [0, 1]"};
     return {};
   }
 };
@@ -91,9 +149,29 @@ struct ScanOdometryParams {
 enum class ScanOdometryStatus {
   initialized,    ///< first scan: it became the first keyframe at the initial pose
   matched,        ///< matched to the keyframe; pose from the match
-  predicted,      ///< the match failed; pose from the prediction (odometry / constant velocity)
+  predicted,      ///< every match was rejected; pose from the prediction (odometry / constant velocity)
   invalid_input,  ///< bad parameters or scan; nothing changed
 };
+
+/// Which attempt gave the accepted chain match (ScanOdometryParams::recover).
+enum class ScanMatchStage {
+  none,         ///< no match accepted (first scan, prediction used, invalid input)
+  plicp,        ///< PLICP from the prediction with the configured windows
+  tracking,     ///< without odometry, first: correlative search in tracking_window, PLICP from its answer
+  wide_window,  ///< retry 1: PLICP from the prediction with the wider windows
+  correlative,  ///< retry 2: correlative search in the wider windows, then PLICP from its answer
+};
+
+inline const char* to_string(ScanMatchStage s) {
+  switch (s) {
+    case ScanMatchStage::none: return "none";
+    case ScanMatchStage::plicp: return "plicp";
+    case ScanMatchStage::tracking: return "tracking";
+    case ScanMatchStage::wide_window: return "wide_window";
+    case ScanMatchStage::correlative: return "correlative";
+  }
+  return "unknown";
+}
 
 inline const char* to_string(ScanOdometryStatus s) {
   switch (s) {
@@ -110,7 +188,15 @@ struct ScanOdometryResult {
   const char* reason = "";
   Pose2d T_world_base;
   bool new_keyframe = false;
-  PlicpResult<double> match;  ///< the match of this scan to the keyframe chain
+  bool odometry_used = false;          ///< the prediction came from wheel odometry (else constant velocity)
+  ScanMatchStage stage = ScanMatchStage::none;  ///< the attempt that was accepted
+  int attempts = 0;                    ///< chain matches tried (1 + retries)
+  bool recovered = false;              ///< the first attempt was rejected, a retry's match accepted
+  const char* first_rejection = "";    ///< why the first attempt was rejected ("" when it was accepted)
+  double residual_limit_m = 0;         ///< the mean-residual limit the attempts were held to
+  CorrelativeScanMatchResult correlative;  ///< retry 2's search (found = false when not run)
+  double candidate_score = -1;         ///< retries: the winner's score on the local grid (−1: none)
+  PlicpResult<double> match;  ///< the accepted match of this scan to the keyframe chain (else the last attempt)
   bool map_tried = false;     ///< a map match was attempted (mapping on, old keyframes near)
   bool map_accepted = false;  ///< …and re-anchored the pose
   PlicpResult<double> map_match;  ///< that match (status invalid_input when not tried)
@@ -118,12 +204,21 @@ struct ScanOdometryResult {
 
 class ScanOdometry {
  public:
-  explicit ScanOdometry(const ScanOdometryParams& params = {}) : params_(params), matcher_(params.plicp) {}
+  explicit ScanOdometry(const ScanOdometryParams& params = {})
+      : params_(params), matcher_(params.plicp), correlative_(params.correlative) {}
 
   const ScanOdometryParams& params() const { return params_; }
   const Pose2d& pose() const { return T_world_base_; }
   std::size_t keyframe_count() const { return keyframes_made_; }
   std::size_t map_corrections() const { return map_corrections_; }
+  /// Scans whose pose is the prediction (every attempt rejected), since reset.
+  std::size_t predictions() const { return predictions_; }
+  /// Scans whose accepted match came from `s`, since reset.
+  std::size_t accepted(ScanMatchStage s) const { return accepted_[std::size_t(s)]; }
+  /// Scans whose first attempt was rejected and a retry's match accepted, since reset.
+  std::size_t recoveries() const { return recoveries_; }
+  /// The current residual level (median of the last accepted matches' mean residuals; 0 before any).
+  double residual_level() const { return residual_level_(); }
 
   /// Forgets everything; the next scan starts at `initial_pose`.
   void reset(const Pose2d& initial_pose = Pose2d()) {
@@ -131,6 +226,12 @@ class ScanOdometry {
     initial_pose_ = initial_pose;
     keyframes_made_ = 0;
     map_corrections_ = 0;
+    predictions_ = 0;
+    recoveries_ = 0;
+    accepted_ = {};
+    residual_count_ = 0;
+    residual_next_ = 0;
+    correlative_stale_ = true;
     keyframes_.clear();
     map_ref_valid_ = false;
     map_state_ = MapState::none;
@@ -162,7 +263,8 @@ class ScanOdometry {
 
     // Prediction of the base pose.
     Pose2d motion;  // T_prevbase_base
-    if (params_.use_wheel_odometry && T_odom_base && have_last_odom_) motion = last_odom_.between(*T_odom_base);
+    res.odometry_used = params_.use_wheel_odometry && T_odom_base && have_last_odom_;
+    if (res.odometry_used) motion = last_odom_.between(*T_odom_base);
     else if (params_.constant_velocity) motion = last_motion_;
     const Pose2d T_world_base_pred = T_world_base_ * motion;
     if (T_odom_base) {
@@ -170,19 +272,26 @@ class ScanOdometry {
       have_last_odom_ = true;
     }
 
-    // 1. Odometry: match to the keyframe chain.
+    // 1. Odometry: match to the keyframe chain, retried before the prediction is used.
     const Pose2d guess = T_world_ref_.inverse() * (T_world_base_pred * T_base_laser);  // T_ref_laser
-    res.match = matcher_.match(reference_, current_, guess);
     Pose2d T_world_base_new;
-    if (res.match.ok()) {
+    if (match_chain_(guess, !res.odometry_used && params_.correlative_without_odometry, res)) {
       T_world_base_new = T_world_ref_ * res.match.T_ref_sens * T_base_laser.inverse();
       res.status = ScanOdometryStatus::matched;
       res.reason = "matched";
+      ++accepted_[std::size_t(res.stage)];
+      recoveries_ += res.recovered;
     } else {
       T_world_base_new = T_world_base_pred;
       res.status = ScanOdometryStatus::predicted;
-      res.reason = res.match.reason;
+      res.reason = res.first_rejection;
+      ++predictions_;
     }
+
+    // The robot's motion since the last scan, for the constant-velocity prediction: the chain's,
+    // without the map correction below (a correction is not motion; repeated as a prediction it
+    // would overshoot).
+    const Pose2d chain_motion = T_world_base_.between(T_world_base_new);
 
     // 2. Mapping: register to the old keyframes near here; a good match re-anchors the chain.
     if (map_ref_valid_) {
@@ -227,7 +336,7 @@ class ScanOdometry {
     } else {
       map_state_ = MapState::none;
     }
-    last_motion_ = T_world_base_.between(T_world_base_new);
+    last_motion_ = chain_motion;
     T_world_base_ = T_world_base_new;
 
     // New keyframe once far enough from the current one (or when the match failed: the old
@@ -260,6 +369,143 @@ class ScanOdometry {
     return r;
   }
 
+  // Why `m` fails the hard checks (converged within its window, enough of the scan matched), or
+  // nullptr.
+  const char* invalid_match_(const PlicpResult<double>& m, double hard_limit) const {
+    if (!m.ok()) return m.reason;
+    if (double(m.valid_correspondences) < params_.accept_min_valid_fraction * double(m.sensor_points))
+      return "too few of the scan's points matched (accept_min_valid_fraction)";
+    if (hard_limit > 0 && m.mean_error_m > hard_limit) return "mean residual far above the stream's level (accept_residual_ratio)";
+    return nullptr;
+  }
+
+  // The chain match with its retries (ScanOdometryParams::recover): true when one was accepted
+  // (res.match, res.stage); false: res.first_rejection says why the first attempt was refused.
+  //
+  // Attempts, in order: PLICP from the prediction; PLICP with the wider windows; the correlative
+  // search around the prediction, PLICP from its answer. Without wheel odometry
+  // (correlative_without_odometry) the correlative attempt comes first. The first attempt that
+  // passes every check is taken. When none does, the one whose pose explains the scan best on the
+  // local likelihood grid (every point, no trimming: one scale for all) is taken if it passes the
+  // hard checks — a residual above the level only triggers the retries (a scan can be noisier
+  // than the last ones and still be right). Else the prediction is used.
+  bool match_chain_(const Pose2d& guess, bool correlative_first, ScanOdometryResult& res) {
+    const double level = residual_level_();
+    const double limit = level > 0 ? std::max(params_.accept_residual_floor_m, params_.retry_residual_ratio * level) : 0.0;
+    const double hard = level > 0 ? std::max(params_.accept_residual_floor_m, params_.accept_residual_ratio * level) : 0.0;
+    res.residual_limit_m = limit;
+    res.attempts = 0;
+    gather_valid_(current_, cur_points_);  // the scan's points, for the correlative search and scores
+    static constexpr ScanMatchStage with_odometry[] = {ScanMatchStage::plicp, ScanMatchStage::wide_window, ScanMatchStage::correlative};
+    static constexpr ScanMatchStage without[] = {ScanMatchStage::tracking, ScanMatchStage::plicp, ScanMatchStage::wide_window,
+                                                 ScanMatchStage::correlative};
+    const ScanMatchStage* order = correlative_first ? without : with_odometry;
+    const int tries = params_.recover ? (correlative_first ? 4 : 3) : 1;
+    PlicpResult<double>* best = nullptr;
+    ScanMatchStage best_stage = ScanMatchStage::none;
+    double best_score = -1.0;
+    for (int t = 0; t < tries; ++t) {
+      const ScanMatchStage stage = order[t];
+      PlicpResult<double>& m = attempts_[t];
+      ++res.attempts;
+      attempt_(stage, guess, m, res);
+      const char* why = invalid_match_(m, hard);
+      if (!why && limit > 0 && m.mean_error_m > limit) why = "mean residual above the stream's level (retry_residual_ratio)";
+      if (!why) {  // passes every check
+        accept_(m, stage, res);
+        return true;
+      }
+      if (t == 0) {
+        res.first_rejection = why;
+        res.match = m;
+      }
+      if (invalid_match_(m, hard) || !params_.recover) continue;
+      if (!correlative_ready_()) continue;
+      const double sc = correlative_.score(cur_points_.data(), cur_points_.size(), m.T_ref_sens);
+      if (sc > best_score) best = &m, best_stage = stage, best_score = sc;
+    }
+    res.candidate_score = best_score;
+    if (!best) return false;
+    accept_(*best, best_stage, res);
+    return true;
+  }
+
+  void accept_(const PlicpResult<double>& m, ScanMatchStage stage, ScanOdometryResult& res) {
+    res.match = m;
+    res.stage = stage;
+    res.recovered = res.attempts > 1 && &m != &attempts_[0];
+    note_residual_(m.mean_error_m);
+  }
+
+  // One attempt of match_chain_ into m.
+  void attempt_(ScanMatchStage stage, const Pose2d& guess, PlicpResult<double>& m, ScanOdometryResult& res) {
+    if (stage == ScanMatchStage::plicp) {
+      m = matcher_.match(reference_, current_, guess);
+      return;
+    }
+    if (stage == ScanMatchStage::wide_window) {
+      // The same start, the wider windows (a correct answer beyond the configured window).
+      PlicpParams wide = params_.plicp;
+      wide.max_linear_correction_m = std::max(wide.max_linear_correction_m, params_.retry_max_linear_correction_m);
+      wide.max_angular_correction_deg = std::max(wide.max_angular_correction_deg, params_.retry_max_angular_correction_deg);
+      matcher_.set_params(wide);
+      m = matcher_.match(reference_, current_, guess);
+      matcher_.set_params(params_.plicp);
+      return;
+    }
+    // Exhaustive correlative search around the prediction, PLICP from its answer.
+    const CorrelativeSearchWindow window = stage == ScanMatchStage::tracking
+                                               ? params_.tracking_window
+                                               : CorrelativeSearchWindow{params_.retry_max_linear_correction_m, params_.retry_max_angular_correction_deg,
+                                                                         params_.recovery_prior_weight, 0, 1024};
+    m = PlicpResult<double>{};
+    m.reason = "correlative search: no reference grid";
+    if (!correlative_ready_()) return;
+    if (!correlative_.match(cur_points_.data(), cur_points_.size(), guess, window, res.correlative)) {
+      m.reason = res.correlative.reason;
+      return;
+    }
+    m = matcher_.match(reference_, current_, res.correlative.T_ref_sens);
+    // The refined answer must stay in the searched window (else it is another basin's answer).
+    const Pose2d moved = guess.between(m.T_ref_sens);
+    const double lim = window.linear_m + params_.correlative.resolution_m;
+    if (m.ok() && !(std::abs(moved.x) <= lim && std::abs(moved.y) <= lim &&
+                    std::abs(angle_diff(m.T_ref_sens.yaw, guess.yaw)) <= deg_to_rad(window.angular_deg) + 1e-9)) {
+      m.status = PlicpStatus::correction_exceeded;
+      m.reason = "refined correlative answer left the searched window";
+    }
+  }
+
+  // The local likelihood grid of the current reference, drawn on first use after a keyframe.
+  bool correlative_ready_() {
+    if (!correlative_stale_) return correlative_.has_reference();
+    correlative_stale_ = false;
+    gather_valid_(reference_, ref_points_);
+    return correlative_.set_reference(ref_points_.data(), ref_points_.size());
+  }
+
+  static void gather_valid_(const PolarScan<double>& s, std::vector<Eigen::Vector2d>& out) {
+    out.clear();
+    for (std::size_t k = 0; k < s.size(); ++k)
+      if (s.valid(k)) out.push_back(s.point(k));
+  }
+
+  // Residual level: the median of the last kResidualWindow accepted matches' mean residuals.
+  void note_residual_(double e) {
+    if (!std::isfinite(e)) return;
+    residuals_[residual_next_] = e;
+    residual_next_ = (residual_next_ + 1) % kResidualWindow;
+    residual_count_ = std::min(residual_count_ + 1, kResidualWindow);
+  }
+  double residual_level_() const {
+    if (residual_count_ < kResidualMin) return 0.0;
+    std::array<double, kResidualWindow> tmp;
+    std::copy(residuals_.begin(), residuals_.begin() + std::ptrdiff_t(residual_count_), tmp.begin());
+    const std::size_t mid = residual_count_ / 2;
+    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(mid), tmp.begin() + std::ptrdiff_t(residual_count_));
+    return tmp[mid];
+  }
+
   bool mapping_() const { return params_.map_radius_m > 0; }
 
   // Moves the recent chain (the keyframes not yet part of the map) by C (world ← world).
@@ -280,6 +526,7 @@ class ScanOdometry {
 
   void make_keyframe_(const Pose2d& T_base_laser) {
     ++keyframes_made_;
+    correlative_stale_ = true;
     T_world_kf_base_ = T_world_base_;
     T_world_ref_ = T_world_base_ * T_base_laser;
     const std::size_t K = std::size_t(params_.local_map_keyframes);
@@ -332,8 +579,20 @@ class ScanOdometry {
     map_ref_valid_ = map_ref_.valid_count() >= 20;
   }
 
+  // The residual level needs a few accepted matches before it is used (until then no residual
+  // limit: only convergence, window and valid fraction decide).
+  static constexpr std::size_t kResidualWindow = 64, kResidualMin = 8;
+
   ScanOdometryParams params_;
   PlicpMatcher<double> matcher_;
+  CorrelativeScanMatcher correlative_;
+  bool correlative_stale_ = true;  // the reference changed since its grid was drawn
+  std::array<PlicpResult<double>, 4> attempts_;  // one per ScanMatchStage tried
+  std::vector<Eigen::Vector2d> ref_points_, cur_points_;
+  std::array<double, kResidualWindow> residuals_{};
+  std::size_t residual_count_ = 0, residual_next_ = 0;
+  std::size_t predictions_ = 0, recoveries_ = 0;
+  std::array<std::size_t, 5> accepted_{};  // per ScanMatchStage
   PolarScan<double> reference_, current_, map_ref_;
   std::vector<Keyframe> keyframes_;
   std::vector<std::size_t> selected_;
