@@ -213,9 +213,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "scan_match: %zu scans, %zu matched, %zu predicted (match failed), %zu invalid, %zu keyframes, "
                  "%zu map corrections, %.2f s (%.3f ms/scan), %zu malformed lines; odometry %s; %zu recovered by a retry "
-                 "(wide window %zu, correlative %zu), %zu located by the tracking search\n",
+                 "(PLICP from the prediction %zu, wide window %zu, correlative %zu), %zu located by the tracking search\n",
                  scans, matched, predicted, invalid, odo.keyframe_count(), odo.map_corrections(), secs, scans ? 1e3 * secs / double(scans) : 0.0,
                  log->issue_count, p.use_wheel_odometry ? "wheel" : "none (constant velocity)", odo.recoveries(),
+                 // A recovery is a retry's match: wide window, correlative, or (after the tracking
+                 // search was rejected) PLICP from the prediction.
+                 odo.recoveries() - odo.accepted(ScanMatchStage::wide_window) - odo.accepted(ScanMatchStage::correlative),
                  odo.accepted(ScanMatchStage::wide_window), odo.accepted(ScanMatchStage::correlative), odo.accepted(ScanMatchStage::tracking));
     if (predicted > 0)
       std::fprintf(stderr, "scan_match: warning: %zu scan poses are the prediction only (every match rejected; --status FILE lists them)\n",
