@@ -23,6 +23,11 @@ target_compile_definitions(lidarloc_catch_main PUBLIC
 file(GLOB _lidarloc_test_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
      ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS _lidarloc_test_dirs)
+  # The tools' tests need the tools: without them (LIDARLOC_BUILD_EXAMPLES=OFF) there is nothing
+  # to run, and a suite of skips would only be noise.
+  if(dir STREQUAL "tools" AND NOT LIDARLOC_BUILD_EXAMPLES)
+    continue()
+  endif()
   if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir} OR dir STREQUAL "support"
      OR dir STREQUAL "consumers" OR dir STREQUAL "fuzz" OR dir STREQUAL "firmware" OR dir STREQUAL "opencv")
     continue()
@@ -43,7 +48,10 @@ foreach(dir IN LISTS _lidarloc_test_dirs)
     set_target_properties(test_${dir} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${LIDARLOC_UNITY_BATCH})
   endif()
   add_test(NAME ${dir} COMMAND test_${dir})
-  set_tests_properties(${dir} PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  # 77: something was skipped (a dataset, tool or optional part absent; support/skip.hpp) and
+  # nothing failed — ctest reports SKIPPED, never passed.
+  set_tests_properties(${dir} PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                       SKIP_RETURN_CODE 77)
 endforeach()
 
 # The optional OpenCV image front end (tests/opencv/ → test_opencv): only when OpenCV is found,
@@ -54,7 +62,8 @@ if(TARGET lidarloc_opencv_frontend)
   target_link_libraries(test_opencv PRIVATE lidarloc::lidarloc lidarloc::opencv_frontend lidarloc_catch_main)
   lidarloc_strict_warnings(test_opencv)
   add_test(NAME opencv COMMAND test_opencv)
-  set_tests_properties(opencv PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  set_tests_properties(opencv PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                       SKIP_RETURN_CODE 77)
 endif()
 
 # Every public header compiles on its own (one generated translation unit per header).

@@ -215,10 +215,7 @@ TEST_CASE("ROS 1 bag version 1.2 is refused by name", "[bag][ros1]") {
 }
 
 TEST_CASE("ROS 2 sqlite3 bags: every schema, split, zstd per message and per file, big-endian CDR", "[bag][ros2]") {
-  if (!bag_features().sqlite3) {
-    WARN("built without sqlite3");
-    return;
-  }
+  if (!bag_features().sqlite3) LIDARLOC_SKIP_OPTIONAL("built without sqlite3");
   check_fixture("ros2_split", 29);
   check_fixture("ros2_split/metadata.yaml", 29);
   check_fixture("ros2_humble.db3", 29);

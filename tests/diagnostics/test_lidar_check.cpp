@@ -39,10 +39,7 @@ bool load_real(Packets& packets, std::vector<int>& scans) {
 #define LIDARLOC_REQUIRE_PACKETS(packets, scans)                                   \
   Packets packets;                                                                 \
   std::vector<int> scans;                                                          \
-  if (!load_real(packets, scans)) {                                                \
-    WARN("skipped: nebula-vlp16/vlp16_packets.bin absent (set LIDARLOC_DATA_DIR)"); \
-    return;                                                                        \
-  }                                                                                \
+  if (!load_real(packets, scans)) LIDARLOC_SKIP("nebula-vlp16/vlp16_packets.bin absent"); \
   REQUIRE(packets.size() == 603);                                                  \
   REQUIRE(scans.size() == 603);
 

@@ -43,10 +43,7 @@ bool load(Recording& r) {
 
 #define LIDARLOC_REQUIRE_RECORDING(rec)                                                       \
   Recording rec;                                                                              \
-  if (!load(rec)) {                                                                           \
-    WARN("skipped: nebula-vlp16 dataset absent (set LIDARLOC_DATA_DIR)");                     \
-    return;                                                                                   \
-  }                                                                                           \
+  if (!load(rec)) LIDARLOC_SKIP("nebula-vlp16 dataset absent (set LIDARLOC_DATA_DIR)");     \
   REQUIRE(rec.bytes.size() == 603 * vlp16_packet_size);                                       \
   REQUIRE(rec.ref.size() == 14831);
 

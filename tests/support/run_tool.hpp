@@ -6,7 +6,9 @@
 #include <string>
 #include <sys/wait.h>
 
+#include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
+#include "support/text_files.hpp"
 
 namespace lidarloc::test {
 
@@ -32,31 +34,51 @@ inline ToolRun run_tool(const std::string& tool, const std::string& args, bool k
 
 inline bool tool_exists(const std::string& tool) { return file_exists(bin_dir() + "/" + tool); }
 
-/// Runs ../shared/tools/check_contract.py TOOL FILE; returns its exit code (0 = conforms), or -1
-/// when python3 or the checker is absent (callers skip then).
+/// The Python interpreter for the project's scripts: Debian's /usr/bin/python3 when present (the
+/// first python3 on PATH may be another interpreter), else python3 from PATH; empty when neither runs.
+inline std::string python3() {
+  if (std::system("/usr/bin/python3 --version >/dev/null 2>&1") == 0) return "/usr/bin/python3";
+  if (std::system("python3 --version >/dev/null 2>&1") == 0) return "python3";
+  return {};
+}
+
+/// Runs scripts/check_contract.py TOOL FILE (the tools' output contracts, docs/tools.md); returns
+/// its exit code (0 = conforms), or -1 when no Python interpreter is available.
 inline int check_contract(const std::string& tool, const std::string& output_file) {
-  const std::string checker = source_dir() + "/../shared/tools/check_contract.py";
-  if (!file_exists(checker) || std::system("python3 --version >/dev/null 2>&1") != 0) return -1;
-  const int status = std::system(("python3 '" + checker + "' " + tool + " '" + output_file + "' >/dev/null").c_str());
+  static const std::string py = python3();
+  const std::string checker = source_dir() + "/scripts/check_contract.py";
+  if (py.empty() || !file_exists(checker)) return -1;
+  const int status = std::system((py + " '" + checker + "' " + tool + " '" + output_file + "' >/dev/null").c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -2;
 }
 
 }  // namespace lidarloc::test
 
-/// Checks a tool's output file against DESIGN.md §5 with check_contract.py (a failed check is a
-/// failed CHECK; without python3 or the checker, a warning says it was skipped).
-#define LIDARLOC_CHECK_CONTRACT(tool, output_file)                                               \
-  do {                                                                                           \
-    const int lidarloc_contract_rc = ::lidarloc::test::check_contract(tool, output_file);      \
-    if (lidarloc_contract_rc == -1)                                                             \
-      WARN("skipped the contract check: python3 or shared/tools/check_contract.py absent");     \
-    else                                                                                         \
-      CHECK(lidarloc_contract_rc == 0);                                                          \
+/// Checks a tool's output file with scripts/check_contract.py (a failed check is a failed CHECK).
+/// Without a Python interpreter the check is counted as skipped (a failure under LIDARLOC_STRICT=1)
+/// and the test goes on.
+#define LIDARLOC_CHECK_CONTRACT(tool, output_file)                                         \
+  do {                                                                                     \
+    const int lidarloc_contract_rc = ::lidarloc::test::check_contract(tool, output_file); \
+    if (lidarloc_contract_rc == -1) {                                                      \
+      if (::lidarloc::test::strict_mode()) FAIL("contract check not run: no python3");     \
+      ++::lidarloc::test::skipped_count();                                                 \
+      WARN("SKIPPED: the contract check of " << tool << " (no python3)");                   \
+    } else {                                                                               \
+      INFO("scripts/check_contract.py " << tool << " " << output_file);                    \
+      CHECK(lidarloc_contract_rc == 0);                                                    \
+    }                                                                                      \
   } while (false)
 
-/// Skips the rest of a test (with a warning) when a tool was not built.
-#define LIDARLOC_REQUIRE_TOOL(tool)                                                       \
-  if (!::lidarloc::test::tool_exists(tool)) {                                            \
-    WARN("skipped: tool " << tool << " not built (LIDARLOC_BUILD_EXAMPLES=OFF?)");       \
-    return;                                                                              \
-  }
+/// LIDARLOC_CHECK_CONTRACT on output held in a string (written to a scratch file first).
+#define LIDARLOC_CHECK_CONTRACT_TEXT(tool, output_text)                                                   \
+  do {                                                                                                    \
+    const std::string lidarloc_contract_file = ::lidarloc::test::scratch_dir().file(std::string(tool) + "_contract.out"); \
+    ::lidarloc::test::write_text(lidarloc_contract_file, output_text);                                   \
+    LIDARLOC_CHECK_CONTRACT(tool, lidarloc_contract_file);                                               \
+  } while (false)
+
+/// Skips the rest of a test when a tool was not built.
+#define LIDARLOC_REQUIRE_TOOL(tool)             \
+  if (!::lidarloc::test::tool_exists(tool))     \
+  LIDARLOC_SKIP("tool " << tool << " not built in " << ::lidarloc::test::bin_dir())

@@ -1,13 +1,16 @@
 #pragma once
 // Paths to the real public datasets in ../shared/data (never copied into the project).
 // LIDARLOC_DATA_DIR in the environment overrides the configured folder. A test that needs a file
-// calls LIDARLOC_REQUIRE_DATA: when the file is absent the test says so and returns (skips).
+// calls LIDARLOC_REQUIRE_DATA: when the file is absent the test is skipped (support/skip.hpp:
+// ctest reports SKIPPED; a failure under LIDARLOC_STRICT=1).
 
 #include <cstdlib>
 #include <fstream>
 #include <string>
 
 #include <catch2/catch.hpp>
+
+#include "support/skip.hpp"
 
 namespace lidarloc::test {
 
@@ -31,11 +34,8 @@ inline std::string source_dir() { return LIDARLOC_SOURCE_DIR; }
 
 }  // namespace lidarloc::test
 
-/// Declares `var` = full path of `relative`; skips the rest of the test (with a warning) if absent.
-#define LIDARLOC_REQUIRE_DATA(var, relative)                                               \
-  const std::string var = ::lidarloc::test::data_path(relative);                           \
-  if (!::lidarloc::test::file_exists(var)) {                                               \
-    WARN("skipped: dataset file " << var << " is absent (set LIDARLOC_DATA_DIR to the "    \
-                                  "folder of shared/data)");                               \
-    return;                                                                                \
-  }
+/// Declares `var` = full path of `relative`; skips the rest of the test if the file is absent.
+#define LIDARLOC_REQUIRE_DATA(var, relative)                                                          \
+  const std::string var = ::lidarloc::test::data_path(relative);                                      \
+  if (!::lidarloc::test::file_exists(var))                                                            \
+  LIDARLOC_SKIP("dataset file " << var << " is absent (set LIDARLOC_DATA_DIR to the datasets' folder)")

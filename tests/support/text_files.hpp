@@ -1,7 +1,7 @@
 #pragma once
 // Small text helpers shared by the tests of the command-line tools: whole files in and out, and
 // the one number a test wants from a JSON line (the tools' own output; the full contract is checked
-// by ../shared/tools/check_contract.py). Test-only code.
+// by scripts/check_contract.py). Test-only code.
 
 #include <cmath>
 #include <cstdlib>

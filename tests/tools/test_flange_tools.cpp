@@ -209,9 +209,8 @@ TEST_CASE("simulate_flange --image → flange_locate --image (OpenCV front end)"
     std::snprintf(name, sizeof name, "/frame_%04d", k++);
     const auto r = run_tool("flange_locate", "--calib " + dir + "/calib.yaml --cloud " + dir + name + ".pcd --image " + dir + name + ".pgm");
     if (r.exit_code == 2) {
-      WARN("skipped: flange_locate was built without the OpenCV image front end");
       std::system(("rm -rf '" + dir + "'").c_str());
-      return;
+      LIDARLOC_SKIP_OPTIONAL("flange_locate was built without the OpenCV image front end");
     }
     REQUIRE(r.exit_code == 0);
     INFO(r.out);

@@ -59,6 +59,7 @@ TEST_CASE("lidar_check passes the real 10 Hz packets", "[tools][lidar_check][dat
   CHECK(has(r.out, "\"scan_source\": \"time_window\""));
   CHECK(has(r.out, "\"rate_histogram\": [{\"hz\": 10, \"count\": 602}]"));
   CHECK(valid_json(r.out));
+  LIDARLOC_CHECK_CONTRACT_TEXT("lidar_check", r.out);
 
   const std::string txt = lidarloc::test::data_path("nebula-vlp16/vlp16_packets.txt");
   r = run_tool("lidar_check", "--packets '" + bin + "' --expected-hz 10 --scan-index '" + txt + "'");

@@ -1,5 +1,5 @@
 // odometry_replay and odometry_calibrate, run as built (build/bin) on generated and real inputs;
-// outputs checked with ../shared/tools/check_contract.py. Skips when a tool, python3 or the data
+// outputs checked with scripts/check_contract.py. Skips when a tool, python3 or the data
 // are absent.
 #include <cmath>
 #include <cstdio>
@@ -41,7 +41,6 @@ Run run_tool(const std::string& cmdline, const std::string& tag) {
   return r;
 }
 
-bool have_tool(const std::string& name) { return lidarloc::test::file_exists(lidarloc::test::bin_dir() + "/" + name); }
 
 std::vector<std::vector<double>> numbers(const std::string& text) {
   std::vector<std::vector<double>> rows;
@@ -81,10 +80,7 @@ const char* kWheels = " --ticks-per-rev 2796.8 --wheel-diameter 0.084 --wheelbas
 }  // namespace
 
 TEST_CASE("odometry_replay: closed-form circle, contract, cumulative vs increments", "[tools][odometry]") {
-  if (!have_tool("odometry_replay")) {
-    WARN("skipped: odometry_replay is not built in " << lidarloc::test::bin_dir());
-    return;
-  }
+  LIDARLOC_REQUIRE_TOOL("odometry_replay");
   const std::string bin = lidarloc::test::bin_dir() + "/odometry_replay";
   // 2048 lines ×4 per revolution, 0.1524 m wheels, 0.5 m wheelbase; cumulative counts of a left turn.
   std::string cum = "t,left,right\n", inc = "# increments\n";
@@ -114,10 +110,7 @@ TEST_CASE("odometry_replay: closed-form circle, contract, cumulative vs incremen
 }
 
 TEST_CASE("odometry_replay: gyro column, --no-gyro, and errors with line numbers", "[tools][odometry]") {
-  if (!have_tool("odometry_replay")) {
-    WARN("skipped: odometry_replay is not built");
-    return;
-  }
+  LIDARLOC_REQUIRE_TOOL("odometry_replay");
   const std::string bin = lidarloc::test::bin_dir() + "/odometry_replay";
   // Standing still 1 s (gyro bias 0.01 rad/s), then straight on the wheels while the right wheel
   // slips: the gyro says 0 (+ bias), the wheels say a turn.
@@ -152,10 +145,7 @@ TEST_CASE("odometry_replay: gyro column, --no-gyro, and errors with line numbers
 }
 
 TEST_CASE("odometry_calibrate on OptiOdom's circular runs: contract and improvement", "[tools][odometry]") {
-  if (!have_tool("odometry_calibrate")) {
-    WARN("skipped: odometry_calibrate is not built");
-    return;
-  }
+  LIDARLOC_REQUIRE_TOOL("odometry_calibrate");
   LIDARLOC_REQUIRE_DATA(c1, "optiodom-diff/diff/circular/231220200157/231220200157_run-01.csv");
   LIDARLOC_REQUIRE_DATA(c2, "optiodom-diff/diff/circular/231220200157/231220200157_run-02.csv");
   REQUIRE(convert_optiodom(c1, temp_path("c1.ticks"), temp_path("c1.truth")));

@@ -1,5 +1,5 @@
 // relocalize and simulate_kidnap, run as built (build/bin): simulated kidnapping requests on a
-// generated map, the output contract (../shared/tools/check_contract.py), malformed lines, and
+// generated map, the output contract (scripts/check_contract.py), malformed lines, and
 // real lgfloor scans given as bare LaserScan lines. Skips when the tools or the data are absent.
 #include <cmath>
 #include <cstdio>

@@ -28,10 +28,7 @@ std::string q(const std::string& s) { return "'" + s + "'"; }
 
 TEST_CASE("bag_info: one JSON object with the format, time range, compressions and sorted topics", "[bag][tools]") {
   LIDARLOC_REQUIRE_TOOL("bag_info");
-  if (!bag_features().zstd) {
-    WARN("skipped: built without libzstd");
-    return;
-  }
+  if (!bag_features().zstd) LIDARLOC_SKIP_OPTIONAL("built without libzstd");
   const auto r = test::run_tool("bag_info", q(test::bag_fixture("mcap_ros2_zstd.mcap")));
   REQUIRE(r.exit_code == 0);
   const auto j = nlohmann::json::parse(r.out);
@@ -49,6 +46,7 @@ TEST_CASE("bag_info: one JSON object with the format, time range, compressions a
   CHECK(j["topics"][0]["count"] == 4);
   CHECK(j["topics"][0]["serialization"] == "cdr");
   for (const char* key : {"file", "format", "start", "end", "duration", "messages", "compression", "topics"}) CHECK(j.contains(key));
+  LIDARLOC_CHECK_CONTRACT_TEXT("bag_info", r.out);
   CHECK(test::run_tool("bag_info", "").exit_code == 2);
   CHECK(test::run_tool("bag_info", q(test::bag_fixture("ros1_v12.bag"))).exit_code == 1);
   const auto e = test::run_tool("bag_info", q(test::bag_fixture("ros1_v12.bag")), true);
