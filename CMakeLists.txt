@@ -36,7 +36,7 @@ if(LIDARLOC_TOP_LEVEL)
     # Only for our own top-level builds: a consumer's choice is never overridden.
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
   endif()
-  # DESIGN.md: -O2 is the portable default (CMake's Release default is -O3). Only CMake's own
+  # docs/design.md: -O2 is the portable default (CMake's Release default is -O3). Only CMake's own
   # default is replaced; flags a user sets on the command line stay.
   if(CMAKE_CXX_FLAGS_RELEASE STREQUAL "-O3 -DNDEBUG")
     set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Flags used by the compiler during Release builds" FORCE)

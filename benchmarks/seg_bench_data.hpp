@@ -22,7 +22,7 @@ struct alignas(16) VelodynePoint {
   float time;
 };
 
-/// The 6 m VLP-16 beacon of DESIGN.md §5: stripe w × h, inner gap s.
+/// The 6 m VLP-16 beacon of docs/tools.md: stripe w × h, inner gap s.
 struct BeaconShape {
   double w = 0.168, h = 0.419, s = 0.629;
 };

@@ -1,5 +1,5 @@
 // beacon_locate — the sensor's 2D pose in the reflective beacon's frame, per PCD frame
-// (DESIGN.md §5).
+// (docs/tools.md).
 //
 //   beacon_locate [--stripe-width W] [--stripe-height H] [--gap S] [--design-range R]
 //                 [--min-intensity I] [--range-accuracy A] [--paper-pose] [--truth TRUTH.jsonl]

@@ -1,4 +1,4 @@
-// scan_match — PLICP scan-matching odometry over a CARMEN log (DESIGN.md §5).
+// scan_match — PLICP scan-matching odometry over a CARMEN log (docs/tools.md).
 //
 //   scan_match --log FILE.clf [--max-iterations N] [...]
 //

@@ -16,7 +16,8 @@ import sys
 LAYERS = [
     ("data", ["core"]),
     ("building blocks", ["estimation", "search"]),
-    ("geometry and point processing", ["geometry", "filters", "segmentation", "grid2d"]),
+    ("geometry and 2D grids", ["geometry", "grid2d"]),
+    ("point processing", ["filters", "segmentation"]),
     ("sensors, files and cameras", ["io", "sensor", "camera", "eval"]),
     ("systems", ["beacon", "scan2d", "reloc", "odometry", "flange", "bricks", "diagnostics"]),
     ("simulation (opt-in)", ["sim"]),

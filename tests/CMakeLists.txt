@@ -112,3 +112,9 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
+
+# The layer order (docs/design.md, "Layers"): every include of include/ and src/ goes downward.
+find_program(LIDARLOC_PYTHON3 NAMES python3)
+if(LIDARLOC_PYTHON3)
+  add_test(NAME layers COMMAND ${LIDARLOC_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_layers.py ${PROJECT_SOURCE_DIR})
+endif()

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "lidarloc/io/detail/gzip.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 
 namespace lidarloc::cli {
 

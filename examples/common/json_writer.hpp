@@ -1,5 +1,5 @@
 #pragma once
-// JSON Lines output shared by the tools in examples/ (DESIGN.md §4: one object per input item,
+// JSON Lines output shared by the tools in examples/ (docs/design.md, "Data formats": one object per input item,
 // snake_case keys, SI units, radians). Small and allocation-light; numbers are printed with enough
 // digits to round-trip a double, non-finite numbers as null (JSON has no NaN).
 //

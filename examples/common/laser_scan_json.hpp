@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lidarloc/core/pose2.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc::cli {
 

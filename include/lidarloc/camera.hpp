@@ -8,4 +8,4 @@
 #include "lidarloc/camera/extrinsics.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
 #include "lidarloc/camera/projection.hpp"
-#include "lidarloc/camera/image.hpp"
+#include "lidarloc/core/image.hpp"

@@ -10,6 +10,7 @@
 #include "lidarloc/geometry.hpp"
 #include "lidarloc/estimation.hpp"
 #include "lidarloc/io.hpp"
+#include "lidarloc/grid2d.hpp"
 #include "lidarloc/reloc.hpp"
 #include "lidarloc/diagnostics.hpp"
 #include "lidarloc/sim.hpp"

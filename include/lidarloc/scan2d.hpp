@@ -1,6 +1,6 @@
 #pragma once
 /// @file Umbrella header of lidarloc/scan2d: LaserScan, cloud → scan, PLICP, scan odometry.
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/scan2d/cloud_to_scan.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
 #include "lidarloc/scan2d/plicp.hpp"

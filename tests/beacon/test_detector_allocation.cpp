@@ -1,4 +1,4 @@
-// After warm-up the detector allocates nothing per frame (DESIGN.md §2), on frames with and
+// After warm-up the detector allocates nothing per frame (docs/conventions.md), on frames with and
 // without a beacon, with distractors.
 #define LIDARLOC_DEFINE_ALLOCATION_COUNTER
 #include "support/allocation_counter.hpp"

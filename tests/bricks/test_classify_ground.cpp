@@ -9,8 +9,8 @@
 
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/bricks/classify.hpp"
-#include "lidarloc/bricks/detail/fast_math.hpp"
-#include "lidarloc/bricks/ground_filter.hpp"
+#include "lidarloc/core/detail/fast_math.hpp"
+#include "lidarloc/segmentation/ground_filter.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/sim.hpp"

@@ -6,7 +6,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/bricks/ground_filter.hpp"
+#include "lidarloc/segmentation/ground_filter.hpp"
 #include "lidarloc/sim/arena.hpp"
 #include "lidarloc/sim/lidar_simulator.hpp"
 

@@ -7,7 +7,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/bricks/ground_filter.hpp"
+#include "lidarloc/segmentation/ground_filter.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/sim/arena.hpp"

@@ -1,5 +1,5 @@
 // Zero heap allocations per frame after warm-up for the beacon pipeline's first stages:
-// intensity filter → voxel grid → uniform-grid search → Euclidean clustering (DESIGN.md §2).
+// intensity filter → voxel grid → uniform-grid search → Euclidean clustering (docs/conventions.md).
 // This TU defines test_filters' allocation counter (tests/support/allocation_counter.hpp).
 #include <cstdint>
 #include <vector>

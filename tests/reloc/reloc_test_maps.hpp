@@ -1,6 +1,6 @@
 #pragma once
 // Maps shared by the reloc tests of the drive scenario and the tracker.
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 #include "lidarloc/sim/grid_worlds.hpp"
 
 namespace lidarloc::test {

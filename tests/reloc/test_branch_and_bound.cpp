@@ -4,7 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/branch_and_bound.hpp"
+#include "lidarloc/grid2d/branch_and_bound.hpp"
 
 using namespace lidarloc;
 

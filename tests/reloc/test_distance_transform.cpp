@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/distance_transform.hpp"
+#include "lidarloc/grid2d/distance_transform.hpp"
 
 using namespace lidarloc;
 

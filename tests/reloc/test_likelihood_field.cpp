@@ -4,8 +4,8 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/likelihood_field.hpp"
-#include "lidarloc/reloc/likelihood_pyramid.hpp"
+#include "lidarloc/grid2d/likelihood_field.hpp"
+#include "lidarloc/grid2d/likelihood_pyramid.hpp"
 
 using namespace lidarloc;
 

@@ -7,7 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/likelihood_field.hpp"
+#include "lidarloc/grid2d/likelihood_field.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
 #include "lidarloc/sim/grid_worlds.hpp"
 #include "lidarloc/sim/kidnap_scenario.hpp"

@@ -3,7 +3,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 using namespace lidarloc;
 

@@ -1,4 +1,4 @@
-// After warm-up, matching scans of the same size allocates nothing (DESIGN.md §2).
+// After warm-up, matching scans of the same size allocates nothing (docs/conventions.md).
 #define LIDARLOC_DEFINE_ALLOCATION_COUNTER
 #include "support/allocation_counter.hpp"
 

@@ -1,4 +1,4 @@
-// After warm-up, simulating a frame of the same scene allocates nothing (DESIGN.md §2). This TU
+// After warm-up, simulating a frame of the same scene allocates nothing (docs/conventions.md). This TU
 // defines test_sim's allocation counter (tests/support/allocation_counter.hpp).
 
 #include <catch2/catch.hpp>

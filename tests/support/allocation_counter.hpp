@@ -1,5 +1,5 @@
 #pragma once
-// Counting global operator new for the zero-allocation tests (DESIGN.md §2: after warm-up, a
+// Counting global operator new for the zero-allocation tests (docs/conventions.md: after warm-up, a
 // frame of the same size allocates nothing).
 //
 // Include this header in exactly ONE translation unit of a test executable with

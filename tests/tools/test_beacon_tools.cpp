@@ -1,4 +1,4 @@
-// simulate_beacon → beacon_locate, end to end through the command-line contracts (DESIGN.md §5).
+// simulate_beacon → beacon_locate, end to end through the command-line contracts (docs/tools.md).
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

@@ -1,4 +1,4 @@
-// scan_match and slam_eval, run as built (build/bin): the DESIGN.md §5 contract on real CARMEN
+// scan_match and slam_eval, run as built (build/bin): the docs/tools.md contract on real CARMEN
 // data (checked with scripts/check_contract.py), and a regression bound on the first two
 // minutes of the Intel Research Lab log scored with the Kümmerle relations. Skips when a tool,
 // python3 or the data are absent.

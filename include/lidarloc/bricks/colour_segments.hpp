@@ -47,7 +47,7 @@
 
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/bricks/colour_cluster.hpp"
-#include "lidarloc/camera/image.hpp"
+#include "lidarloc/core/image.hpp"
 #include "lidarloc/camera/projection.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"

@@ -35,7 +35,7 @@
 #include "lidarloc/bricks/classify.hpp"
 #include "lidarloc/bricks/colour_segments.hpp"
 #include "lidarloc/bricks/detail/pile_footprint.hpp"
-#include "lidarloc/bricks/ground_filter.hpp"
+#include "lidarloc/segmentation/ground_filter.hpp"
 #include "lidarloc/bricks/pattern_ransac.hpp"
 #include "lidarloc/bricks/symbolic_map.hpp"
 #include "lidarloc/core/grid_index.hpp"

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Error reporting without exceptions (DESIGN.md §2).
+/// Error reporting without exceptions (docs/conventions.md).
 ///
 /// Core algorithms return rich `<Algo>Result` structs with their own status enum. Code that can
 /// fail for reasons best described in words — file parsers, parameter validation — returns

@@ -4,7 +4,7 @@
 ///  - ROS map_server maps: a flat YAML file (image, resolution, origin [x, y, yaw], negate,
 ///    occupied_thresh, free_thresh, mode) next to a PGM image (P2 ASCII or P5 binary, 8 or 16 bit);
 ///  - BeeSoft / CARMEN-era `global_map[0]` text maps, as the CMU Wean Hall map (plain or gzip).
-/// Both give an OccupancyGrid (reloc/occupancy_grid.hpp). Errors name the file, the line or byte,
+/// Both give an OccupancyGrid (core/occupancy_grid.hpp). Errors name the file, the line or byte,
 /// and the cause; malformed input never crashes or hangs. Compiled in src/io/map.cpp (no
 /// dependency: the gzip reader is lidarloc's own, src/io/gzip.cpp).
 ///
@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 
 namespace lidarloc {
 

@@ -31,7 +31,7 @@
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/geometry/small_linalg.hpp"
-#include "lidarloc/reloc/likelihood_field.hpp"
+#include "lidarloc/grid2d/likelihood_field.hpp"
 
 namespace lidarloc {
 

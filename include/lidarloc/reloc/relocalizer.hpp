@@ -48,16 +48,16 @@
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
-#include "lidarloc/reloc/branch_and_bound.hpp"
+#include "lidarloc/grid2d/branch_and_bound.hpp"
 #include "lidarloc/reloc/dynamic_filter.hpp"
 #include "lidarloc/reloc/field_refinement.hpp"
-#include "lidarloc/reloc/likelihood_field.hpp"
-#include "lidarloc/reloc/likelihood_pyramid.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/grid2d/likelihood_field.hpp"
+#include "lidarloc/grid2d/likelihood_pyramid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 #include "lidarloc/reloc/pose_history.hpp"
 #include "lidarloc/reloc/reloc_candidate.hpp"
 #include "lidarloc/reloc/scan_features.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 

@@ -65,7 +65,7 @@
 #include "lidarloc/reloc/pose_history.hpp"
 #include "lidarloc/reloc/reloc_candidate.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 

@@ -26,7 +26,7 @@
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rigid3.hpp"
 #include "lidarloc/core/span.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 

@@ -43,7 +43,7 @@
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/geometry/symmetric_eigen.hpp"
 #include "lidarloc/scan2d/detail/constrained_solver.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
 
 namespace lidarloc {

@@ -25,7 +25,7 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
 

@@ -5,7 +5,7 @@
 /// width w and height h whose inside edges are s apart (so their centres are s + w apart, the
 /// separation eq. (10) tests), with the exact beacon frame for ground truth.
 ///
-/// Beacon frame (DESIGN.md §3, the frame of the paper's eq. (17)–(19)): origin at the beacon
+/// Beacon frame (docs/algorithms, the frame of the paper's eq. (17)–(19)): origin at the beacon
 /// centre — on the stripes' face plane, midway between the stripe centres, at their mid-height;
 /// x_b = face normal toward the viewer, z_b up, y_b = z_b × x_b. Seen by a viewer facing the
 /// beacon, y_b points to the viewer's right, so the paper's c_l ("left") stripe sits at

@@ -27,7 +27,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/bricks/colour_cluster.hpp"
-#include "lidarloc/camera/image.hpp"
+#include "lidarloc/core/image.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rigid3.hpp"

@@ -30,8 +30,8 @@
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc::sim {
 

@@ -17,7 +17,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 
 namespace lidarloc::sim {
 

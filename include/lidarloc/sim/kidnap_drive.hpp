@@ -44,9 +44,9 @@
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/distance_transform.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/grid2d/distance_transform.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/sim/grid_scan_simulator.hpp"
 
 namespace lidarloc::sim {

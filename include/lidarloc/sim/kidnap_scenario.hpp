@@ -34,9 +34,9 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 #include "lidarloc/reloc/pose_history.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/sim/grid_scan_simulator.hpp"
 
 namespace lidarloc::sim {

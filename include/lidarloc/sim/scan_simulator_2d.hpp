@@ -20,7 +20,7 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 

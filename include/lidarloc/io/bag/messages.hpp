@@ -43,7 +43,7 @@
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/io/bag/bag_reader.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 

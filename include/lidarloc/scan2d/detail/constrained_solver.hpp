@@ -12,22 +12,9 @@
 
 #include <Eigen/Core>
 
-namespace lidarloc::detail {
+#include "lidarloc/core/detail/fast_math.hpp"
 
-/// atan2 with |error| < 1e-5 rad (a degree-11 odd minimax polynomial on [0, 1] and octant
-/// reduction), for search start bins where an exact angle is not needed.
-inline double fast_atan2(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
-  if (mx == 0) return 0.0;
-  const double a = mn / mx;
-  const double s = a * a;
-  double r = ((((-0.0117212 * s + 0.05265332) * s - 0.11643287) * s + 0.19354346) * s - 0.33262347) * s + 0.99997726;
-  r *= a;
-  if (ay > ax) r = 1.57079632679489662 - r;
-  if (x < 0) r = 3.14159265358979324 - r;
-  return y < 0 ? -r : r;
-}
+namespace lidarloc::detail {
 
 /// std::lround / std::ceil without the libm calls (baseline x86-64 has no rounding
 /// instruction): |v| must fit a long.

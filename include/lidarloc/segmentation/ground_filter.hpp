@@ -54,7 +54,7 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/bricks/detail/fast_math.hpp"
+#include "lidarloc/core/detail/fast_math.hpp"
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"

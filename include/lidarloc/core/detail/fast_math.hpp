@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Fast approximations for per-point binning in the brick pipeline (internal).
+/// Fast approximations for binning and search starts, where an exact angle is not needed
+/// (internal: the ground segmenter's azimuth cells, PLICP's correspondence search start).
 
 #include <cmath>
 

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "lidarloc/core/assert.hpp"
-#include "lidarloc/reloc/likelihood_field.hpp"
+#include "lidarloc/grid2d/likelihood_field.hpp"
 
 namespace lidarloc {
 

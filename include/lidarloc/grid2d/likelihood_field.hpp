@@ -28,8 +28,8 @@
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/reloc/distance_transform.hpp"
-#include "lidarloc/reloc/occupancy_grid.hpp"
+#include "lidarloc/grid2d/distance_transform.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 
 namespace lidarloc {
 

@@ -38,7 +38,7 @@
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/reloc/likelihood_pyramid.hpp"
+#include "lidarloc/grid2d/likelihood_pyramid.hpp"
 
 namespace lidarloc {
 
