@@ -2,6 +2,7 @@
 /// @file Umbrella header of lidarloc/core.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/colour.hpp"
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/image.hpp"
 #include "lidarloc/core/laser_scan.hpp"

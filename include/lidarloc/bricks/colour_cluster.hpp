@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Colour clustering of a coloured ring (paper 002, §3.6, Algorithm 6) and RGB → CIELAB.
+/// Colour clustering of a coloured ring (paper 002, §3.6, Algorithm 6).
 ///
 /// Bricks stacked without gaps make one straight lidar segment; their colours tell them apart.
 /// Algorithm 6 walks one ring ordered by azimuth and grows a cluster while the next point is
@@ -16,9 +16,7 @@
 /// next point matches the cluster again they join it (as points, not in the colour mean). Camera
 /// noise on dark paint (the blue brick) otherwise cuts a brick in two at every noisy pixel.
 /// A cluster's colour class is the nearest of the reference brick colours (within max_delta_e).
-///
-/// rgb_to_lab: sRGB (D65, 8 bit) → linear RGB → CIE XYZ → L*a*b* (D65 white), the standard
-/// formulas (IEC 61966-2-1; CIE 15).
+/// Colours: core/colour.hpp (Rgb8, CIELAB, ΔE).
 /// Heap: the clusterer owns its buffers (allocation-free after the largest ring). Thread safety:
 /// one clusterer per thread; the free functions are pure. No exceptions.
 
@@ -33,42 +31,12 @@
 #include <Eigen/Core>
 
 #include "lidarloc/bricks/brick_types.hpp"
+#include "lidarloc/core/colour.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
-
-/// An 8-bit sRGB colour.
-struct Rgb8 {
-  std::uint8_t r = 0, g = 0, b = 0;
-};
-
-/// CIE L*a*b* (D65): L in [0, 100], a and b roughly in [−128, 127].
-using Lab = Eigen::Vector3f;
-
-namespace detail {
-inline double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
-inline double lab_f(double t) {
-  constexpr double d = 6.0 / 29.0;
-  return t > d * d * d ? std::cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0;
-}
-}  // namespace detail
-
-/// sRGB (8 bit) → CIELAB (D65).
-inline Lab rgb_to_lab(const Rgb8& c) {
-  const double r = detail::srgb_to_linear(c.r / 255.0), g = detail::srgb_to_linear(c.g / 255.0),
-               b = detail::srgb_to_linear(c.b / 255.0);
-  // IEC 61966-2-1 sRGB → XYZ (D65), normalised by the D65 white (0.95047, 1, 1.08883).
-  const double x = (0.4124564 * r + 0.3575761 * g + 0.1804375 * b) / 0.95047;
-  const double y = (0.2126729 * r + 0.7151522 * g + 0.0721750 * b);
-  const double z = (0.0193339 * r + 0.1191920 * g + 0.9503041 * b) / 1.08883;
-  const double fx = detail::lab_f(x), fy = detail::lab_f(y), fz = detail::lab_f(z);
-  return Lab(float(116.0 * fy - 16.0), float(500.0 * (fx - fy)), float(200.0 * (fy - fz)));
-}
-
-/// CIE76 colour difference ΔE*ab.
-inline float delta_e76(const Lab& a, const Lab& b) { return (a - b).norm(); }
 
 /// Reference paint colours of the four bricks (sRGB), for naming a cluster's colour.
 struct BrickPalette {

@@ -26,7 +26,7 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/bricks/colour_cluster.hpp"
+#include "lidarloc/core/colour.hpp"
 #include "lidarloc/core/image.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
 #include "lidarloc/core/result.hpp"
