@@ -2,7 +2,11 @@
 /// @file Umbrella header of lidarloc/core.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/colour.hpp"
 #include "lidarloc/core/grid_index.hpp"
+#include "lidarloc/core/image.hpp"
+#include "lidarloc/core/laser_scan.hpp"
+#include "lidarloc/core/occupancy_grid.hpp"
 #include "lidarloc/core/point_buffer.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"

@@ -8,8 +8,8 @@
 #include <catch2/catch.hpp>
 
 #include "lidarloc/core/rng.hpp"
-#include "lidarloc/reloc/branch_and_bound.hpp"
-#include "lidarloc/reloc/likelihood_pyramid.hpp"
+#include "lidarloc/grid2d/branch_and_bound.hpp"
+#include "lidarloc/grid2d/likelihood_pyramid.hpp"
 #include "lidarloc/scan2d/correlative_scan_matcher.hpp"
 #include "lidarloc/scan2d/scan_odometry.hpp"
 #include "lidarloc/sim/scan_simulator_2d.hpp"

@@ -11,8 +11,8 @@
 /// extent (those within max_range_m of the reference origin); a cell holds
 /// h = exp(−d²/2σ²) as a byte, d = the exact distance from its centre to the nearest reference
 /// point (drawn point by point over the cells within 3σ; 0 beyond).
-/// Search (match): reloc/branch_and_bound.hpp over the max-pooled pyramid of that grid
-/// (reloc/likelihood_pyramid.hpp): the sensor origin on cell centres within ±linear_m of the guess
+/// Search (match): grid2d/branch_and_bound.hpp over the max-pooled pyramid of that grid
+/// (grid2d/likelihood_pyramid.hpp): the sensor origin on cell centres within ±linear_m of the guess
 /// (each axis), yaws within ±angular_deg, step from eq. (7) of Hess et al. (an end point at the
 /// 0.9 range quantile moves one cell). Score = mean hit value of the sensor points ∈ [0, 1], less
 /// an optional prior penalty w·((d/linear_m)² + (Δyaw/angular)²) towards the guess (Cartographer
@@ -38,8 +38,8 @@
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/reloc/branch_and_bound.hpp"
-#include "lidarloc/reloc/likelihood_pyramid.hpp"
+#include "lidarloc/grid2d/branch_and_bound.hpp"
+#include "lidarloc/grid2d/likelihood_pyramid.hpp"
 
 namespace lidarloc {
 
