@@ -15,17 +15,7 @@ import json
 import math
 import sys
 
-
-def angle_diff(a, b):
-    d = (a - b) % (2 * math.pi)
-    return d - 2 * math.pi if d > math.pi else d
-
-
-def quantile(v, q):
-    if not v:
-        return float("nan")
-    v = sorted(v)
-    return v[int(q * (len(v) - 1) + 0.5)]
+from eval_common import angle_diff, quantile
 
 
 def main():

@@ -26,22 +26,12 @@ import subprocess
 import sys
 import tempfile
 
+from eval_common import angle_diff, quantile
+
 TOL_M = 0.2
 TOL_DEG = 3.0
 STREAK = 10
 WITHIN = 20
-
-
-def angle_diff(a, b):
-    d = (a - b) % (2 * math.pi)
-    return d - 2 * math.pi if d > math.pi else d
-
-
-def quantile(v, q):
-    if not v:
-        return float("nan")
-    v = sorted(v)
-    return v[int(q * (len(v) - 1) + 0.5)]
 
 
 def run(cmd, out_path):
