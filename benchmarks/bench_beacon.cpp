@@ -63,7 +63,7 @@ void pipeline(benchmark::State& state, const std::vector<Frame>& frames) {
   std::size_t found = 0, points = 0;
   for (const auto& f : frames) {
     const BeaconDetection d = det.detect(frame_data(f).view());
-    found += d.found() ? 1 : 0;
+    found += d.ok() ? 1 : 0;
     points += frame_data(f).size();
   }
   std::vector<double> us;
@@ -127,17 +127,16 @@ void BM_BeaconStages_VLP16_Repeated_u8(benchmark::State& state) { stages(state, 
 /// The intensity filter alone over a full frame: the part every frame pays.
 template <typename Frame>
 void filter_only(benchmark::State& state, const std::vector<Frame>& frames) {
-  std::vector<std::uint32_t> kept;
-  IntensityFilterParams p;
+  IntensityFilter filter;
   std::size_t n_kept = 0;  // over one pass of the frames, as in pipeline()
   for (const auto& f : frames) {
-    intensity_filter(frame_data(f).view(), p, kept);
-    n_kept += kept.size();
+    filter.apply(frame_data(f).view());
+    n_kept += filter.indices().size();
   }
   std::size_t k = 0;
   for (auto _ : state) {
-    intensity_filter(frame_data(frames[k++ % frames.size()]).view(), p, kept);
-    benchmark::DoNotOptimize(kept.data());
+    filter.apply(frame_data(frames[k++ % frames.size()]).view());
+    benchmark::DoNotOptimize(filter.indices().data());
   }
   state.counters["kept"] = double(n_kept) / double(frames.size());
 }

@@ -46,13 +46,13 @@ static void BM_IntensityFilter_Vlp16(benchmark::State& st) {
   const auto& pts = frame(int(st.range(0)));
   const PointView v = make_point_view(pts);
   IntensityFilterParams p;  // ≥ 101, drop non-finite
-  std::vector<std::uint32_t> out;
+  IntensityFilter filter(p);
   for (auto _ : st) {
-    intensity_filter(v, p, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
   st.counters["points"] = double(pts.size());
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
   st.counters["ns_per_point"] = benchmark::Counter(double(pts.size()), benchmark::Counter::kIsIterationInvariantRate |
                                                                             benchmark::Counter::kInvert) ;
   st.SetLabel("32-byte PointXYZIRT, float intensity; beacon at " + std::to_string(st.range(0)) + " cm");
@@ -62,12 +62,12 @@ BENCHMARK(BM_IntensityFilter_Vlp16)->Arg(150)->Arg(600);
 static void BM_IntensityFilter_Vlp16_SoA(benchmark::State& st) {
   const PointView v = frame_soa().view();
   IntensityFilterParams p;
-  std::vector<std::uint32_t> out;
+  IntensityFilter filter(p);
   for (auto _ : st) {
-    intensity_filter(v, p, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
   st.SetLabel("structure of arrays (PointCloudf)");
 }
 BENCHMARK(BM_IntensityFilter_Vlp16_SoA);
@@ -76,21 +76,23 @@ static void BM_IntensityFilter_HalfKept(benchmark::State& st) {
   const PointView v = make_point_view(frame(150));
   IntensityFilterParams p;
   p.min_intensity = 30;  // about half the diffuse returns pass: the worst case for a branchy filter
-  std::vector<std::uint32_t> out;
+  IntensityFilter filter(p);
   for (auto _ : st) {
-    intensity_filter(v, p, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
 }
 BENCHMARK(BM_IntensityFilter_HalfKept);
 
 static void BM_IntensityFilter_ToCloud(benchmark::State& st) {
   const PointView v = make_point_view(frame(150));
   IntensityFilterParams p;
+  IntensityFilter filter(p);
   PointCloudf out;
   for (auto _ : st) {
-    intensity_filter(v, p, out);
+    filter.apply(v);
+    copy_to_cloud(v, IndexSpan(filter.indices()), out);
     benchmark::DoNotOptimize(out.x.data());
   }
   st.counters["kept"] = double(out.size());
@@ -116,12 +118,12 @@ BENCHMARK(BM_IntensityFilter_NaiveLoop);
 
 static void BM_RemoveNonFinite_Vlp16(benchmark::State& st) {
   const PointView v = make_point_view(frame(150));
-  std::vector<std::uint32_t> out;
+  FiniteFilter filter;
   for (auto _ : st) {
-    remove_non_finite(v, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
 }
 BENCHMARK(BM_RemoveNonFinite_Vlp16);
 
@@ -130,12 +132,12 @@ static void BM_RangeFilter_Vlp16(benchmark::State& st) {
   RangeFilterParams p;
   p.min_range_m = 0.5;
   p.max_range_m = 8.0;
-  std::vector<std::uint32_t> out;
+  RangeFilter filter(p);
   for (auto _ : st) {
-    range_filter(v, p, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
 }
 BENCHMARK(BM_RangeFilter_Vlp16);
 
@@ -145,12 +147,12 @@ static void BM_BoxFilter_Vlp16(benchmark::State& st) {
   p.min_m = Eigen::Vector3d(-0.5, -0.4, -1.0);  // cut out the robot body
   p.max_m = Eigen::Vector3d(0.5, 0.4, 0.5);
   p.keep_inside = false;
-  std::vector<std::uint32_t> out;
+  BoxFilter filter(p);
   for (auto _ : st) {
-    box_filter(v, p, out);
-    benchmark::DoNotOptimize(out.data());
+    filter.apply(v);
+    benchmark::DoNotOptimize(filter.indices().data());
   }
-  st.counters["kept"] = double(out.size());
+  st.counters["kept"] = double(filter.indices().size());
 }
 BENCHMARK(BM_BoxFilter_Vlp16);
 
@@ -161,11 +163,11 @@ static void BM_VoxelGrid(benchmark::State& st) {
   VoxelGridParams p;
   p.leaf_size_m = 0.017;  // 0.1·min(h, w) of the 6 m VLP-16 beacon
   p.keep_source_indices = st.range(1) != 0;
-  VoxelGrid<float> vg(p);
+  VoxelGrid vg(p);
   const PointView v = c.view();
   VoxelGridResult r;
   for (auto _ : st) {
-    r = vg.downsample(v);
+    r = vg.apply(v);
     benchmark::DoNotOptimize(vg.cloud().x.data());
   }
   st.counters["points"] = double(c.size());
@@ -180,13 +182,14 @@ BENCHMARK(BM_VoxelGrid)->Args({2000, 0})->Args({20000, 0})->Args({2000, 1})->Arg
 static void BM_VoxelGrid_AfterIntensityFilter(benchmark::State& st) {
   const auto& pts = frame(int(st.range(0)));
   const PointView v = make_point_view(pts);
-  std::vector<std::uint32_t> kept;
-  intensity_filter(v, IntensityFilterParams{}, kept);
+  IntensityFilter reflective;
+  reflective.apply(v);
+  const std::vector<std::uint32_t>& kept = reflective.indices();
   VoxelGridParams p;
   p.leaf_size_m = 0.017;
-  VoxelGrid<float> vg(p);
+  VoxelGrid vg(p);
   for (auto _ : st) {
-    vg.downsample(v, kept);
+    vg.apply(v, kept);
     benchmark::DoNotOptimize(vg.cloud().x.data());
   }
   st.counters["points"] = double(kept.size());

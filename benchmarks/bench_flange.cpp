@@ -92,14 +92,14 @@ void BM_FlangeProjection(benchmark::State& state) {
   T.linear() = sp.T_cam_lidar.linear().cast<float>();
   T.translation() = sp.T_cam_lidar.translation().cast<float>();
   proj.set_camera(sp.camera.cast<float>(), T);
-  ProjectedPoints<float> out;
   ProjectionParams pw;
   pw.min_depth_m = 0.2;
   pw.max_depth_m = 3.5;
+  proj.set_params(pw);
   std::size_t k = 0;
   for (auto _ : state) {
-    proj.project(frames[k++ % frames.size()].cloud.view(), pw, out);
-    benchmark::DoNotOptimize(out.index.data());
+    proj.project(frames[k++ % frames.size()].cloud.view());
+    benchmark::DoNotOptimize(proj.projected().index.data());
   }
 }
 BENCHMARK(BM_FlangeProjection)->Unit(benchmark::kMicrosecond);

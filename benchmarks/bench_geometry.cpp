@@ -129,16 +129,15 @@ void BM_PlaneRansac(benchmark::State& state) {
   const PointCloudf c = stripe(std::size_t(state.range(0)), 0.10, 4);
   PlaneRansacParams params;
   params.ransac.threshold = 0.03;  // 3× the VLP-16's ±3 cm... the beacon-detector setting
-  PlaneRansacWorkspace<float> ws;
-  std::vector<std::uint32_t> inliers;
+  PlaneRansac<float> fitter(params);
   std::uint64_t iters = 0;
   for (auto _ : state) {
-    auto r = fit_plane_ransac<float>(c.view(), params, ws, inliers);
+    auto r = fitter.fit(c.view());
     iters += r.iterations;
     benchmark::DoNotOptimize(r);
   }
   state.counters["ransac_iters"] = double(iters) / double(state.iterations());
-  state.counters["inliers"] = double(inliers.size());
+  state.counters["inliers"] = double(fitter.inliers().size());
 }
 BENCHMARK(BM_PlaneRansac)->Arg(200)->Arg(2000);
 
@@ -179,10 +178,9 @@ void BM_CircleRansacKnownRadius(benchmark::State& state) {
   CircleRansacParams params;
   params.ransac.threshold = 0.005;
   params.known_radius = 0.07;
-  CircleRansacWorkspace<float> ws;
-  std::vector<std::uint32_t> inliers;
+  CircleRansac<float> fitter(params);
   for (auto _ : state) {
-    auto r = fit_circle_ransac<float>(pts, params, ws, inliers);
+    auto r = fitter.fit(pts);
     benchmark::DoNotOptimize(r);
   }
 }

@@ -133,17 +133,17 @@ static void BM_Stages123_Vlp16(benchmark::State& st) {
   static const auto far = bench::make_vlp16_frame(6.0, 6, 2);
   const auto& pts = st.range(0) <= 150 ? near : far;
   const PointView v = make_point_view(pts);
-  std::vector<std::uint32_t> kept;
+  IntensityFilter reflective;
   VoxelGridParams vp;
   vp.leaf_size_m = 0.017;
-  VoxelGrid<float> vg(vp);
+  VoxelGrid vg(vp);
   Clusterer ec(beacon_cluster_params());
   std::vector<double> times;
   times.reserve(1 << 20);
   for (auto _ : st) {
     const auto t0 = std::chrono::steady_clock::now();
-    intensity_filter(v, IntensityFilterParams{}, kept);
-    vg.downsample(v, kept);
+    reflective.apply(v);
+    vg.apply(v, reflective.indices());
     ec.extract(vg.cloud().view());
     benchmark::DoNotOptimize(ec.clusters().indices.data());
     times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());

@@ -168,7 +168,7 @@ void BM_LidarCheck_RealRecording(benchmark::State& state) {
   for (auto _ : state) {
     LidarCheck c;
     for (std::size_t k = 0; k < n; ++k) c.add_packet(stream.data() + k * vlp16_packet_size, vlp16_packet_size);
-    const LidarCheckResult r = c.result();
+    const LidarCheckResult r = c.evaluate();
     benchmark::DoNotOptimize(r.measured_hz);
   }
   state.counters["packets_per_s"] =

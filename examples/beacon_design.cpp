@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   const double view = deg_to_rad(args.get_double("--view-angle-deg", 90.0));
   if (!args.ok()) return args.fail();
   if (!(view > 0.0) || view > deg_to_rad(90.0)) args.set_error("--view-angle-deg must be in (0, 90]");
-  if (const Status s = res.validate(); !s.ok()) args.set_error(s.message());
+  if (const char* why = res.invalid_reason()) args.set_error(why);
   if (!args.ok()) return args.fail();
 
   cli::JsonLine out;
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
     const long long lines = args.get_int("--min-scanlines", 2);
     const long long returns = args.get_int("--min-returns", 4);
     if (!args.ok()) return args.fail();
-    if (const Status s = g.validate(); !s.ok()) args.set_error(s.message());
+    if (const char* why = g.invalid_reason()) args.set_error(why);
     if (lines < 1 || lines > 1000 || returns < 1 || returns > 100000)
       args.set_error("--min-scanlines / --min-returns out of range");
     if (!args.ok()) return args.fail();

@@ -1,5 +1,5 @@
 // beacon_locate — the sensor's 2D pose in the reflective beacon's frame, per PCD frame
-// (DESIGN.md §5).
+// (docs/tools.md).
 //
 //   beacon_locate [--stripe-width W] [--stripe-height H] [--gap S] [--design-range R]
 //                 [--min-intensity I] [--range-accuracy A] [--paper-pose] [--truth TRUTH.jsonl]
@@ -9,7 +9,8 @@
 // {"file", "found": false, "reason", "ms"}. Pose: the sensor in the beacon frame (origin at the
 // beacon centre, x_b = face normal toward the viewer, z_b up, y_b = z_b × x_b), metres and
 // radians; "ms" = pipeline time, file I/O excluded. Extra keys: "covariance" (x, y, yaw 3×3,
-// row-major), stripe point counts, and with --truth the truth and errors (the truth file is
+// row-major), stripe point counts, "pose_method" (the method that answered: "refined", or "paper"
+// when asked for or when the refined pose could not be computed), and with --truth the truth and errors (the truth file is
 // simulate_beacon's truth.jsonl, matched by file name). A file that cannot be read gives
 // found=false with the reader's error as reason. --table prints an aligned human-readable table
 // instead of JSON (the README demo). Exit code 0 unless the arguments are bad (2).
@@ -102,7 +103,7 @@ int main(int argc, char** argv) {
   if (args.has("--paper-pose")) p.pose_method = BeaconPoseMethod::paper;
   if (!args.ok()) return args.fail();
   if (args.positional().empty()) args.set_error("no input files");
-  if (Status s = p.validate(); !s.ok()) args.set_error(s.message());
+  if (const char* why = p.invalid_reason()) args.set_error(why);
   std::map<std::string, Truth> truth;
   std::string truth_error;
   if (args.has("--truth") && !load_truth(args.get_string("--truth"), truth, truth_error)) args.set_error(truth_error);
@@ -133,13 +134,14 @@ int main(int argc, char** argv) {
     const double t0 = steady_seconds();
     const BeaconDetection d = detector.detect(view);
     const double ms = (steady_seconds() - t0) * 1e3;
-    j.add("found", d.found());
-    if (d.found()) {
+    j.add("found", d.ok());
+    if (d.ok()) {
       ++found;
       j.add("x", d.pose.x).add("y", d.pose.y).add("yaw", d.pose.yaw).add("ms", ms);
       j.add_raw("covariance", covariance_json(d.covariance));
       j.add("left_points", static_cast<unsigned>(d.left.raw_point_count ? d.left.raw_point_count : d.left.voxel_count));
       j.add("right_points", static_cast<unsigned>(d.right.raw_point_count ? d.right.raw_point_count : d.right.voxel_count));
+      j.add("pose_method", to_string(d.pose_method_used));
     } else {
       std::string reason = std::string(to_string(d.status)) + ": " + d.reason;
       if (d.status == BeaconStatus::pair_rejected)
@@ -163,12 +165,12 @@ int main(int argc, char** argv) {
       if (t.has_beacon) {
         ++with_beacon;
         j.add("truth_x", t.x).add("truth_y", t.y).add("truth_yaw", t.yaw);
-        if (d.found()) {
+        if (d.ok()) {
           const double e = std::hypot(d.pose.x - t.x, d.pose.y - t.y);
           err_sum += e;
           j.add("error_m", e).add("error_yaw_deg", rad_to_deg(angle_diff(d.pose.yaw, t.yaw)));
         }
-      } else if (d.found()) {
+      } else if (d.ok()) {
         ++false_positives;
       }
     }
@@ -176,17 +178,17 @@ int main(int argc, char** argv) {
       std::puts(j.str().c_str());
       continue;
     }
-    std::printf("%-16s %-5s ", base_name(file).c_str(), d.found() ? "yes" : "no");
-    if (d.found()) std::printf("%8.3f %8.3f %8.2f | ", d.pose.x, d.pose.y, rad_to_deg(d.pose.yaw));
+    std::printf("%-16s %-5s ", base_name(file).c_str(), d.ok() ? "yes" : "no");
+    if (d.ok()) std::printf("%8.3f %8.3f %8.2f | ", d.pose.x, d.pose.y, rad_to_deg(d.pose.yaw));
     else std::printf("%8s %8s %8s | ", "-", "-", "-");
     if (it != truth.end() && it->second.has_beacon)
       std::printf("%8.3f %8.3f %8.2f | ", it->second.x, it->second.y, rad_to_deg(it->second.yaw));
     else std::printf("%8s %8s %8s | ", it != truth.end() ? "(none)" : "-", "-", "-");
-    if (d.found() && it != truth.end() && it->second.has_beacon)
+    if (d.ok() && it != truth.end() && it->second.has_beacon)
       std::printf("%8.3f %8.2f %7.3f\n", std::hypot(d.pose.x - it->second.x, d.pose.y - it->second.y),
                   rad_to_deg(angle_diff(d.pose.yaw, it->second.yaw)), ms);
     else
-      std::printf("%8s %8s %7.3f  %s\n", "-", "-", ms, d.found() ? "" : to_string(d.status));
+      std::printf("%8s %8s %7.3f  %s\n", "-", "-", ms, d.ok() ? "" : to_string(d.status));
   }
   std::fflush(stdout);
   if (with_truth > 0) {

@@ -51,7 +51,7 @@ bool parse_box(const std::string& text, BoxFilterParams& box) {
   if (*p != '\0') return false;
   box.min_m = Eigen::Vector3d(v[0], v[2], v[4]);
   box.max_m = Eigen::Vector3d(v[1], v[3], v[5]);
-  return box.validate().ok();
+  return box.invalid_reason() == nullptr;
 }
 
 }  // namespace
@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
   }
 
   PlanarHoleFinder<double> finder;
+  BoxFilter crop(box);
   std::vector<std::uint32_t> roi, subset;
   for (const std::string& path : files) {
     Result<PointCloudf> cloud = read_pcd(path);
@@ -104,7 +105,8 @@ int main(int argc, char** argv) {
       return 1;
     }
     if (use_box) {
-      box_filter(view, box, roi);
+      crop.apply(view);
+      roi = crop.indices();
     } else {
       roi.resize(view.size());
       for (std::size_t i = 0; i < roi.size(); ++i) roi[i] = std::uint32_t(i);

@@ -125,16 +125,16 @@ int main(int argc, char** argv) {
     const std::size_t size = k < whole ? vlp16_packet_size : tail;
     check.add_packet(bytes.data() + off, size, scans.empty() ? -1 : scans[k]);
   }
-  const LidarCheckResult r = check.result();
+  const LidarCheckResult r = check.evaluate();
   if (r.malformed_packets > 0)
     std::fprintf(stderr, "lidar_check: %s: byte %zu: packet %zu is malformed (%s); %zu malformed in all\n",
                  path.c_str(), r.first_malformed_packet * vlp16_packet_size + r.first_malformed_byte,
                  r.first_malformed_packet, to_string(r.first_malformed_status), r.malformed_packets);
 
   std::vector<std::string> hist, scan_items, gap_items;
-  for (const auto& b : r.rate_histogram) hist.push_back(cli::JsonLine().add("hz", b.hz).add("count", b.count).str());
+  for (const auto& b : check.rate_histogram()) hist.push_back(cli::JsonLine().add("hz", b.hz).add("count", b.count).str());
   std::vector<double> sweeps;
-  for (const auto& s : r.scans) {
+  for (const auto& s : check.scans()) {
     sweeps.push_back(s.sweep_rad);
     scan_items.push_back(cli::JsonLine()
                              .add("scan", s.scan_id)
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
                              .add("wraps", s.wraps)
                              .str());
   }
-  for (const auto& g : r.gaps)
+  for (const auto& g : check.gaps())
     gap_items.push_back(cli::JsonLine()
                             .add("packet", g.packet)
                             .add("dt_s", g.dt_s)
@@ -169,15 +169,15 @@ int main(int argc, char** argv) {
       .add("expected_hz", r.expected_hz)
       .add("measured_hz", r.measured_hz)
       .add("measured_rpm", r.measured_hz * 60.0)
-      .add("revolution_hz", r.revolution_hz)
+      .add("revolution_hz", check.revolution_hz())
       .add_raw("rate_histogram", json_array_of(hist))
       .add("scan_source", r.scans_from_index ? "scan_index" : "time_window")
       .add("scan_sweep_rad", sweeps)
       .add_raw("scans", json_array_of(scan_items))
       .add_raw("gaps", json_array_of(gap_items))
-      .add("verdict", to_string(r.verdict))
+      .add("verdict", r.ok() ? "pass" : to_string(r.status))  // the contract's word for ok
       .add("ok", r.ok())
-      .add("reason", r.reason);
+      .add("reason", check.message());
   std::puts(out.str().c_str());
   return r.ok() ? 0 : 1;
 }

@@ -26,7 +26,7 @@
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
 #include "common/odometry_args.hpp"
-#include "lidarloc/odometry/pose_log.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
 #include "lidarloc/odometry/trajectory_calibration.hpp"
 
@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   cp.estimate_truth_mount = !args.has("--no-truth-mount");
   cp.closed_form_start = !args.has("--no-closed-form-start");
   if (args.ok())
-    if (const Status s = cp.validate(); !s.ok()) args.set_error(s.message());
+    if (const char* why = cp.invalid_reason()) args.set_error(why);
   const std::vector<std::string> tick_paths = cli::split_list(args.get_string("--ticks"));
   const std::vector<std::string> truth_paths = cli::split_list(args.get_string("--truth"));
   if (args.ok() && tick_paths.size() != truth_paths.size())
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "odometry_calibrate: %s\n", log.error_message().c_str());
       return 1;
     }
-    const Result<std::vector<TimedPose>> truth = read_pose_log(truth_paths[r]);
+    const Result<std::vector<StampedPose2>> truth = read_pose_file(truth_paths[r]);
     if (!truth.ok()) {
       std::fprintf(stderr, "odometry_calibrate: %s\n", truth.error_message().c_str());
       return 1;
@@ -88,7 +88,8 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   const TrajectoryCalibrationResult res = calibrate_trajectory(runs, nominal, cp);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (res.status == TrajectoryCalibrationStatus::invalid_input) {
+  if (res.status == TrajectoryCalibrationStatus::invalid_input ||
+      res.status == TrajectoryCalibrationStatus::invalid_params) {
     std::fprintf(stderr, "odometry_calibrate: %s\n", res.reason);
     return 1;
   }
@@ -106,7 +107,7 @@ int main(int argc, char** argv) {
       .add("rms_fit", res.rms_fit_m)
       .add("end_error_before", end_before)
       .add("end_error_after", end_after)
-      .add("status", to_string(res.status))
+      .add("status", res.ok() ? "converged" : to_string(res.status))  // the contract's word for ok
       .add("iterations", res.iterations)
       .add("samples", static_cast<unsigned long>(res.samples))
       .add("runs", static_cast<unsigned long>(runs.size()))

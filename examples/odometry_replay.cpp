@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
   gp.slip_threshold_rad_s = args.get_double("--slip-threshold", gp.slip_threshold_rad_s);
   gp.stationary_min_duration_s = args.get_double("--stationary-time", gp.stationary_min_duration_s);
   if (args.ok())
-    if (const Status s = gp.validate(); !s.ok()) args.set_error(s.message());
+    if (const char* why = gp.invalid_reason()) args.set_error(why);
   if (!args.ok()) return args.fail();
 
   const std::string path = args.get_string("--ticks");

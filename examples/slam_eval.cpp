@@ -33,8 +33,8 @@ int main(int argc, char** argv) {
   const double max_dt = args.get_double("--max-dt", -1.0);
   const double min_dt = args.get_double("--min-dt", -1.0);
   if (!args.ok()) return args.fail();
-  if (const Status st = params.validate(); !st.ok()) {
-    args.set_error(st.message());
+  if (const char* why = params.invalid_reason()) {
+    args.set_error(why);
     return args.fail();
   }
   auto rel = read_relations(rel_path);
@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "slam_eval: %s\n", rel.error_message().c_str());
     return 1;
   }
-  auto traj = read_trajectory(traj_path);
+  auto traj = read_pose_file(traj_path, trajectory_file_rules());
   if (!traj.ok()) {
     std::fprintf(stderr, "slam_eval: %s\n", traj.error_message().c_str());
     return 1;
@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
     if (min_dt >= 0 && dt <= min_dt) continue;
     selected.push_back(r);
   }
-  const RelationErrorResult e = evaluate_relations(traj.value(), selected, params);
+  RelationErrorEvaluator evaluator(params);
+  const RelationErrorResult e = evaluator.evaluate(traj.value(), selected);
   cli::JsonLine j;
   j.add("relations", e.relations)
       .add("matched", e.matched)
@@ -70,5 +71,5 @@ int main(int argc, char** argv) {
       .add("rot2_mean_deg2", e.rot2_mean_deg2)
       .add("rot2_std_deg2", e.rot2_std_deg2);
   std::puts(j.str().c_str());
-  return e.matched > 0 ? 0 : 1;
+  return e.ok() ? 0 : 1;
 }

@@ -186,7 +186,7 @@ void BM_LidarlocBeacon(benchmark::State& state, const std::vector<TruthFrame>* f
   run(state, *frames, [&](std::size_t i, Pose2d& pose) {
     const BeaconDetection d = det.detect((*frames)[i].cloud.view());
     pose = d.pose;
-    return d.found();
+    return d.ok();
   });
 }
 

@@ -25,7 +25,7 @@ inline BeaconGeometry beacon_geometry_from(Args& args) {
   g.stripe_height_m = args.get_double("--stripe-height", g.stripe_height_m);
   g.gap_m = args.get_double("--gap", g.gap_m);
   if (args.ok())
-    if (Status s = g.validate(); !s.ok()) args.set_error(s.message());
+    if (const char* why = g.invalid_reason()) args.set_error(why);
   return g;
 }
 

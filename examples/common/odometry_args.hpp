@@ -42,7 +42,7 @@ inline DiffDriveParams<double> wheel_params_from(Args& args) {
   p.wheel_diameter_right_m = both ? args.get_double("--wheel-diameter-right", 0.0) : d;
   p.wheelbase_m = args.get_double("--wheelbase", 0.0);
   if (!args.ok()) return p;
-  if (const Status s = p.validate(); !s.ok()) args.set_error(s.message());
+  if (const char* why = p.invalid_reason()) args.set_error(why);
   return p;
 }
 

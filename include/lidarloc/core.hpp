@@ -1,7 +1,8 @@
 #pragma once
-/// @file Umbrella header of lidarloc/core.
+/// @file Umbrella header of lidarloc/core: views, clouds, poses, results and enums, the RNG.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/point_buffer.hpp"
 #include "lidarloc/core/point_cloud.hpp"
@@ -11,3 +12,4 @@
 #include "lidarloc/core/rigid3.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
+#include "lidarloc/core/stamped_pose.hpp"

@@ -4,8 +4,6 @@
 #include "lidarloc/odometry/diff_drive.hpp"
 #include "lidarloc/odometry/encoder.hpp"
 #include "lidarloc/odometry/gyro_odometry.hpp"
-#include "lidarloc/odometry/pose_log.hpp"
 #include "lidarloc/odometry/synchronised_run.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
-#include "lidarloc/odometry/timed_pose.hpp"
 #include "lidarloc/odometry/trajectory_calibration.hpp"

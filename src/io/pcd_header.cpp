@@ -6,15 +6,6 @@
 
 namespace lidarloc {
 
-const char* to_string(PcdFormat format) {
-  switch (format) {
-    case PcdFormat::ascii: return "ascii";
-    case PcdFormat::binary: return "binary";
-    case PcdFormat::binary_compressed: return "binary_compressed";
-  }
-  return "unknown";
-}
-
 const PcdField* PcdHeader::find(std::string_view field_name) const {
   for (const PcdField& f : fields)
     if (f.name == field_name) return &f;

@@ -8,14 +8,6 @@
 
 namespace lidarloc {
 
-Status PcdWriteParams::validate() const {
-  if (height == 0) return {ErrorCode::invalid_argument, "PcdWriteParams.height must be at least 1"};
-  if (width == 0 && height != 1)
-    return {ErrorCode::invalid_argument,
-            "PcdWriteParams.height must be 1 when width is 0 (an unorganised cloud)"};
-  return {};
-}
-
 namespace {
 
 // A field to write: its header entry and where its values come from.
@@ -60,7 +52,7 @@ void append_double(std::string& s, double v) {
 Status write_pcd_to_memory(std::string& out, const PointView& points, PcdFormat format,
                            const PcdWriteParams& params) {
   out.clear();
-  if (Status s = params.validate(); !s) return s;
+  if (Status s = validate(params); !s) return s;
   const std::size_t n = points.size();
   if (n > 0 && (!points.x.present() || !points.y.present() || !points.z.present()))
     return {ErrorCode::invalid_argument, "write_pcd: the view has no x, y or z field"};

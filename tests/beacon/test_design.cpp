@@ -15,7 +15,7 @@ TEST_CASE("design equations (1)-(3) give the paper's 6 m VLP-16 beacon", "[beaco
   CHECK(g.stripe_height_m == Approx(0.419).margin(0.001));
   CHECK(g.gap_m == Approx(0.629).margin(0.001));
   CHECK(g.centre_separation_m() == Approx(g.gap_m + g.stripe_width_m));
-  CHECK(g.validate().ok());
+  CHECK(g.invalid_reason() == nullptr);
 }
 
 TEST_CASE("the inverse recovers the design range", "[beacon][design]") {
@@ -36,12 +36,12 @@ TEST_CASE("the inverse recovers the design range", "[beacon][design]") {
 TEST_CASE("absurd geometry and resolution are rejected", "[beacon][design]") {
   BeaconGeometry g = default_beacon_geometry();
   g.stripe_width_m = -1;
-  CHECK_FALSE(g.validate().ok());
+  CHECK(g.invalid_reason() != nullptr);
   g = default_beacon_geometry();
   g.gap_m = std::nan("");
-  CHECK_FALSE(g.validate().ok());
+  CHECK(g.invalid_reason() != nullptr);
   ScannerResolution r;
-  CHECK(r.validate().ok());
+  CHECK(r.invalid_reason() == nullptr);
   r.vertical_rad = 0;
-  CHECK_FALSE(r.validate().ok());
+  CHECK(r.invalid_reason() != nullptr);
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <utility>
 #include <limits>
 #include <vector>
 
@@ -44,7 +46,7 @@ Study run_grid(BeaconDetector& det, const std::vector<double>& ranges, const std
       const BeaconFrame f = bare_beacon_frame(T, rng, dz, roll, pitch);
       const BeaconDetection d = det.detect(f.frame.cloud.view());
       ++s.frames;
-      if (!d.found()) continue;
+      if (!d.ok()) continue;
       const double e = position_error(d, f.truth.T_beacon_sensor);
       if (e > 0.5) {
         ++s.wrong;
@@ -106,6 +108,51 @@ TEST_CASE("the refined pose beats the paper's equations (11)-(19)", "[beacon][de
   CHECK(r.max_error < p.max_error);
 }
 
+TEST_CASE("the detection says which pose method answered, and the refined pose falls back to the paper's",
+          "[beacon][detector][pose]") {
+  // A synthetic face at x = 3.01 m: two stripes of four voxels each, every voxel holding two
+  // returns 5 mm in front of and behind the face. The voxel centroids lie on the face (so the
+  // clusters pass every stripe and pair test), but with a 4 mm plane threshold no raw return lies
+  // on the face: the refined pose has no points and the paper's pose answers.
+  PointCloudf c;
+  c.has_intensity = true;
+  for (const double yc : {0.40, -0.40})
+    for (const auto& yz : {std::pair<double, double>{-0.03, -0.15}, {0.03, -0.05}, {-0.03, 0.05}, {0.03, 0.15}})
+      for (const double dx : {-0.005, 0.005})
+        c.push_back(float(3.01 + dx), float(yc + yz.first), float(yz.second), 200.f);
+  BeaconDetectorParams p;
+  p.voxel_leaf_m = 0.02;  // cells [k·0.02, (k+1)·0.02): both returns of a pair share one
+  p.ransac_threshold_m = 0.004;
+  BeaconDetector refined(p);
+  const BeaconDetection d = refined.detect(c.view());
+  INFO(to_string(d.status) << ": " << d.reason);
+  REQUIRE(d.ok());
+  CHECK(d.left.raw_point_count + d.right.raw_point_count == 0);
+  CHECK(d.pose_method_used == BeaconPoseMethod::paper);
+  CHECK(std::string(d.pose_fallback).find("fewer than 3 raw returns") != std::string::npos);
+  p.pose_method = BeaconPoseMethod::paper;
+  BeaconDetector paper(p);
+  const BeaconDetection dp = paper.detect(c.view());
+  REQUIRE(dp.ok());
+  CHECK(dp.pose_method_used == BeaconPoseMethod::paper);
+  CHECK(std::string(dp.pose_fallback).empty());
+  CHECK(d.pose.x == dp.pose.x);  // the fallback is exactly the paper's pose
+  CHECK(d.pose.y == dp.pose.y);
+  CHECK(d.pose.yaw == dp.pose.yaw);
+  CHECK(d.pose.x == Approx(3.01).margin(1e-5));
+  CHECK(d.pose.y == Approx(0.0).margin(1e-5));
+
+  // An ordinary frame: the refined pose answers itself.
+  Rng rng(9);
+  const BeaconFrame f = bare_beacon_frame(Pose2d(4.0, 0.5, M_PI), rng);
+  BeaconDetector det;
+  const BeaconDetection dr = det.detect(f.frame.cloud.view());
+  REQUIRE(dr.ok());
+  CHECK(dr.pose_method_used == BeaconPoseMethod::refined);
+  CHECK(std::string(dr.pose_fallback).empty());
+  CHECK(std::string(to_string(dr.pose_method_used)) == "refined");
+}
+
 TEST_CASE("localizes with half a stripe and all of the matte centre occluded", "[beacon][detector][occlusion]") {
   sim::BeaconSceneParams sp;
   sp.max_range_m = 6.0;
@@ -122,7 +169,7 @@ TEST_CASE("localizes with half a stripe and all of the matte centre occluded", "
     REQUIRE(f.truth.occluded);
     const BeaconDetection d = det.detect(f.frame.cloud.view());
     ++n;
-    if (d.found()) {
+    if (d.ok()) {
       ++found;
       max_error = std::max(max_error, position_error(d, f.truth.T_beacon_sensor));
     }
@@ -144,7 +191,7 @@ TEST_CASE("never reports a beacon in frames without one, whatever the distractor
     const BeaconDetection d = det.detect(f.frame.cloud.view());
     reflective_frames += d.reflective_points > 0 ? 1 : 0;
     INFO("frame " << k << ": " << to_string(d.status));
-    CHECK_FALSE(d.found());
+    CHECK_FALSE(d.ok());
   }
   CHECK(reflective_frames == 60);  // the distractors did put reflective points in every frame
 }
@@ -163,7 +210,7 @@ TEST_CASE("each distractor kind alone is rejected", "[beacon][detector][negative
       const BeaconFrame f = simulate_beacon_frame(sp, rng);
       if (!(f.truth.distractors & kind)) continue;
       ++with_kind;
-      CHECK_FALSE(det.detect(f.frame.cloud.view()).found());
+      CHECK_FALSE(det.detect(f.frame.cloud.view()).ok());
     }
     INFO(sim::distractor_name(kind));
     CHECK(with_kind > 0);
@@ -181,11 +228,11 @@ TEST_CASE("full random scenes: found within range, never a false identification"
     const BeaconFrame f = simulate_beacon_frame(sp, rng);
     const BeaconDetection d = det.detect(f.frame.cloud.view());
     if (!f.truth.has_beacon) {
-      false_positive += d.found() ? 1 : 0;
+      false_positive += d.ok() ? 1 : 0;
       continue;
     }
     ++beacons;
-    if (d.found()) {
+    if (d.ok()) {
       ++found;
       wrong += position_error(d, f.truth.T_beacon_sensor) > 0.3 ? 1 : 0;
     }
@@ -207,7 +254,7 @@ TEST_CASE("the beacon on the sensor's ±180° azimuth seam", "[beacon][detector]
       const double yaw = std::atan2(-p.y(), -p.x()) - M_PI + deg_to_rad(eps);
       const BeaconFrame f = bare_beacon_frame(Pose2d(p.x(), p.y(), yaw), rng);
       const BeaconDetection d = det.detect(f.frame.cloud.view());
-      REQUIRE(d.found());
+      REQUIRE(d.ok());
       CHECK(position_error(d, f.truth.T_beacon_sensor) < 0.05);
     }
 }
@@ -221,7 +268,7 @@ TEST_CASE("the covariance is consistent with the observed errors", "[beacon][det
     const double r = rng.uniform(2.0, 6.0), a = rng.uniform(-0.6, 0.6);
     const BeaconFrame f = bare_beacon_frame(Pose2d(r * std::cos(a), r * std::sin(a), rng.uniform(-3, 3)), rng);
     const BeaconDetection d = det.detect(f.frame.cloud.view());
-    if (!d.found()) continue;
+    if (!d.ok()) continue;
     REQUIRE(d.covariance.allFinite());
     Eigen::Vector3d e(d.pose.x - f.truth.T_beacon_sensor.x, d.pose.y - f.truth.T_beacon_sensor.y,
                       angle_diff(d.pose.yaw, f.truth.T_beacon_sensor.yaw));
@@ -243,7 +290,7 @@ TEST_CASE("deterministic: the same frame gives the same pose", "[beacon][detecto
   const BeaconDetection da = a.detect(f.frame.cloud.view());
   const BeaconDetection db = b.detect(f.frame.cloud.view());
   const BeaconDetection da2 = a.detect(f.frame.cloud.view());
-  REQUIRE(da.found());
+  REQUIRE(da.ok());
   CHECK(da.pose.x == db.pose.x);
   CHECK(da.pose.y == db.pose.y);
   CHECK(da.pose.yaw == da2.pose.yaw);
@@ -284,30 +331,32 @@ TEST_CASE("bad input gives a clear reason, never a crash", "[beacon][detector][i
     BeaconDetector everything(p);
     const BeaconDetection d = everything.detect(f.frame.cloud.view());
     CHECK(d.reflective_points == f.frame.cloud.size());
-    if (d.found()) CHECK(position_error(d, f.truth.T_beacon_sensor) < 0.1);
+    if (d.ok()) CHECK(position_error(d, f.truth.T_beacon_sensor) < 0.1);
   }
   SECTION("absurd parameters are reported, and detect() refuses them") {
     BeaconDetectorParams p;
     p.geometry.stripe_width_m = -1;
-    CHECK_FALSE(p.validate().ok());
+    CHECK(p.invalid_reason() != nullptr);
     p = {};
     p.range_accuracy_m = 0;
-    CHECK_FALSE(p.validate().ok());
+    CHECK(p.invalid_reason() != nullptr);
     p = {};
     p.voxel_leaf_m = 5.0;  // larger than the cluster distance
-    CHECK_FALSE(p.validate().ok());
+    CHECK(p.invalid_reason() != nullptr);
     p = {};
     p.max_cluster_points = 1;
-    CHECK_FALSE(p.validate().ok());
+    CHECK(p.invalid_reason() != nullptr);
     p = {};
     p.max_normal_angle_rad = 3.0;
-    CHECK_FALSE(p.validate().ok());
+    CHECK(p.invalid_reason() != nullptr);
     p.geometry.gap_m = std::nan("");
     BeaconDetector bad(p);
-    CHECK_FALSE(bad.params_status().ok());
+    CHECK(bad.params().invalid_reason() != nullptr);
     Rng rng(4);
     const BeaconFrame f = bare_beacon_frame(Pose2d(3.0, 0.0, M_PI), rng);
-    CHECK(bad.detect(f.frame.cloud.view()).status == BeaconStatus::invalid_params);
+    const BeaconDetection d = bad.detect(f.frame.cloud.view());
+    CHECK(d.status == BeaconStatus::invalid_params);
+    CHECK(std::string(d.reason).find("BeaconGeometry.gap_m") != std::string::npos);  // names the field
   }
 }
 
@@ -329,5 +378,5 @@ TEST_CASE("derived thresholds follow the paper's prescriptions", "[beacon][param
   CHECK(var_h < p.lambda1_max());
   CHECK(var_w > p.lambda2_min());
   CHECK(var_w < p.lambda2_max());
-  CHECK(p.validate().ok());
+  CHECK(p.invalid_reason() == nullptr);
 }

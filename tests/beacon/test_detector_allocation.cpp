@@ -21,7 +21,7 @@ TEST_CASE("the detector allocates nothing per frame after warm-up", "[beacon][de
   for (int k = 0; k < 12; ++k) frames.push_back(simulate_beacon_frame(sp, rng));
   BeaconDetector det;
   int found = 0;
-  for (const BeaconFrame& f : frames) found += det.detect(f.frame.cloud.view()).found() ? 1 : 0;  // warm-up
+  for (const BeaconFrame& f : frames) found += det.detect(f.frame.cloud.view()).ok() ? 1 : 0;  // warm-up
   REQUIRE(found > 0);
   const std::size_t n = count_allocations([&] {
     for (const BeaconFrame& f : frames) (void)det.detect(f.frame.cloud.view());
@@ -40,7 +40,7 @@ TEST_CASE("the detector allocates nothing per uint8 frame (Vlp16Frame) after war
   for (Vlp16Frame& f : frames) REQUIRE(f.assign(simulate_beacon_frame(sp, rng).frame.cloud.view()).ok());
   BeaconDetector det;
   int found = 0;
-  for (const Vlp16Frame& f : frames) found += det.detect(f.view()).found() ? 1 : 0;  // warm-up
+  for (const Vlp16Frame& f : frames) found += det.detect(f.view()).ok() ? 1 : 0;  // warm-up
   REQUIRE(found > 0);
   const std::size_t n = count_allocations([&] {
     for (const Vlp16Frame& f : frames) (void)det.detect(f.view());

@@ -31,7 +31,7 @@ bool beacon_u8_same_detection(const lidarloc::PointView& cloud, lidarloc::Beacon
   const std::string a = test::dump_beacon_detection(det_f, df), b = test::dump_beacon_detection(det_u8, du);
   INFO(a);
   CHECK(a == b);
-  return df.found();
+  return df.ok();
 }
 
 }  // namespace
@@ -75,7 +75,7 @@ TEST_CASE("uint8 frames: thresholds out of the byte range, empty and all-NaN fra
   for (const float min_intensity : {300.f, 255.5f, 0.f, -3.f}) {
     BeaconDetectorParams p;
     p.min_intensity = min_intensity;
-    if (!p.validate().ok()) continue;
+    if (p.invalid_reason() != nullptr) continue;
     BeaconDetector det_f(p), det_u8(p);
     (void)beacon_u8_same_detection(f.frame.cloud.view(), det_f, det_u8, frame);
   }
@@ -123,7 +123,7 @@ TEST_CASE("uint8 layout on real data: the nebula PCD and rotations assembled fro
     const BeaconDetection du = det_u8.detect(frame.view());
     CHECK(test::dump_beacon_detection(det_f, df) == test::dump_beacon_detection(det_u8, du));
     CHECK(du.reflective_points > 0);
-    CHECK_FALSE(du.found());
+    CHECK_FALSE(du.ok());
   }
   CHECK(rotations >= 2);
 }

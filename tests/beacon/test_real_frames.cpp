@@ -39,7 +39,7 @@ TEST_CASE("the real nebula VLP-16 indoor frame has no beacon", "[beacon][real]")
     }
     if (d.status == BeaconStatus::pair_rejected) report += std::string("\n  best pair failed: ") + to_string(d.pair.failed_test);
     WARN(report);
-    CHECK_FALSE(d.found());
+    CHECK_FALSE(d.ok());
   }
 }
 
@@ -60,7 +60,7 @@ TEST_CASE("raw VLP-16 packets feed the detector without a driver", "[beacon][rea
     REQUIRE(scan.size() > 10000);
     const BeaconDetection d = det.detect(scan.view());
     CHECK(d.status != BeaconStatus::missing_intensity);
-    CHECK_FALSE(d.found());
+    CHECK_FALSE(d.ok());
   }
   CHECK(rotations >= 2);
 }

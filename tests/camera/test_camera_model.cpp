@@ -67,7 +67,7 @@ TEMPLATE_TEST_CASE("projection and undistortion are inverse over the whole image
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   for (const auto& d : lens_set<Scalar>()) {
     const PinholeCamera<Scalar> cam = camera_with(d);
-    REQUIRE(cam.validate().ok());
+    REQUIRE(cam.invalid_reason() == nullptr);
     double worst_px = 0, worst_point = 0;
     std::uint32_t worst_it = 0;
     for (int iu = 0; iu <= 32; ++iu) {
@@ -126,18 +126,18 @@ TEST_CASE("undistortion does not cross the fold of a strong barrel lens", "[came
 
 TEST_CASE("camera validation names the bad field", "[camera]") {
   PinholeCamera<double> c = PinholeCamera<double>::paper_c270();
-  CHECK(c.validate().ok());
+  CHECK(c.invalid_reason() == nullptr);
   c.fx = 0;
-  CHECK(c.validate().message().find("fx") != std::string::npos);
+  CHECK(validate(c).message().find("fx") != std::string::npos);
   c = PinholeCamera<double>::paper_c270();
   c.width = 0;
-  CHECK(c.validate().message().find("width") != std::string::npos);
+  CHECK(validate(c).message().find("width") != std::string::npos);
   c = PinholeCamera<double>::paper_c270();
   c.distortion.k2 = std::numeric_limits<double>::quiet_NaN();
-  CHECK(c.validate().message().find("distortion") != std::string::npos);
+  CHECK(validate(c).message().find("distortion") != std::string::npos);
   UndistortParams up;
   up.max_iterations = 0;
-  CHECK_FALSE(up.validate().ok());
+  CHECK(up.invalid_reason() != nullptr);
   // NaN pixels undistort to "not converged", never crash.
   CHECK_FALSE(PinholeCamera<double>::paper_c270().undistort(Eigen::Vector2d(NAN, 3)).converged);
 }

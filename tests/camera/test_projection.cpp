@@ -42,9 +42,10 @@ TEMPLATE_TEST_CASE("projector equals the per-point oracle", "[camera][projection
   REQUIRE(proj.status().ok());
   for (const ProjectionParams params : {ProjectionParams{}, ProjectionParams{0.2, 6.0, true, 0.0},
                                         ProjectionParams{1.0, 2.5, true, 25.0}, ProjectionParams{0.5, 4.0, false, 0}}) {
-    ProjectedPoints<Scalar> out;
-    const ProjectionStats st = proj.project(cloud.view(), params, out);
-    REQUIRE(st.ok);
+    proj.set_params(params);
+    const ProjectionResult st = proj.project(cloud.view());
+    const ProjectedPoints<Scalar>& out = proj.projected();
+    REQUIRE(st.ok());
     CHECK(st.input == cloud.size());
     CHECK(st.non_finite == 2);
     CHECK(st.non_finite + st.outside_depth + st.outside_image + st.projected == st.input);
@@ -78,9 +79,11 @@ TEMPLATE_TEST_CASE("projector equals the per-point oracle", "[camera][projection
   std::vector<std::uint32_t> subset;
   for (std::uint32_t i = cloud.size(); i-- > 0;)
     if (i % 7 == 0) subset.push_back(i);
-  ProjectedPoints<Scalar> all, sub;
-  proj.project(cloud.view(), ProjectionParams{}, all);
-  const ProjectionStats ss = proj.project(cloud.view(), IndexSpan(subset.data(), subset.size()), ProjectionParams{}, sub);
+  proj.set_params(ProjectionParams{});
+  proj.project(cloud.view());
+  const ProjectedPoints<Scalar> all = proj.projected();
+  const ProjectionResult ss = proj.project(cloud.view(), IndexSpan(subset.data(), subset.size()));
+  const ProjectedPoints<Scalar>& sub = proj.projected();
   CHECK(ss.input == subset.size());
   std::size_t expected = 0;
   for (std::uint32_t i : all.index) expected += i % 7 == 0;
@@ -90,33 +93,37 @@ TEMPLATE_TEST_CASE("projector equals the per-point oracle", "[camera][projection
 
 TEST_CASE("projector: empty, all-NaN, invalid camera and reuse without allocation growth", "[camera][projection]") {
   LidarCameraProjector<float> none;
-  ProjectedPoints<float> out;
   PointCloudf cloud;
   cloud.push_back(2, 0, 0);
-  const ProjectionStats st = none.project(cloud.view(), ProjectionParams{}, out);
-  CHECK_FALSE(st.ok);
-  CHECK(out.empty());
+  const ProjectionResult st = none.project(cloud.view());
+  CHECK(st.status == ProjectionStatus::no_camera);
+  CHECK(none.projected().empty());
   PinholeCamera<float> bad = PinholeCamera<float>::paper_c270();
   bad.fy = -1;
   CHECK_FALSE(none.set_camera(bad, Rigid3f::Identity()).ok());
   LidarCameraProjector<float> proj(PinholeCamera<float>::paper_c270(), paper_extrinsics<float>());
   REQUIRE(proj.status().ok());
   PointCloudf empty;
-  CHECK(proj.project(empty.view(), ProjectionParams{}, out).projected == 0);
+  const ProjectedPoints<float>& out = proj.projected();
+  CHECK(proj.project(empty.view()).projected == 0);
   PointCloudf nans;
   for (int i = 0; i < 10; ++i) nans.push_back(NAN, NAN, NAN);
-  const ProjectionStats sn = proj.project(nans.view(), ProjectionParams{}, out);
+  const ProjectionResult sn = proj.project(nans.view());
   CHECK(sn.non_finite == 10);
   CHECK(sn.projected == 0);
   ProjectionParams p;
   p.max_depth_m = 0.5;  // below min: invalid
-  CHECK_FALSE(p.validate().ok());
-  CHECK_FALSE(proj.project(cloud.view(), p, out).ok);
+  CHECK(p.invalid_reason() != nullptr);
+  proj.set_params(p);
+  const ProjectionResult bad_params = proj.project(cloud.view());
+  CHECK(bad_params.status == ProjectionStatus::invalid_params);
+  CHECK(std::string(bad_params.reason).find("max_depth_m") != std::string::npos);
+  proj.set_params(ProjectionParams{});
   // A point straight ahead of the camera at 2 m lands near the principal point.
   PointCloudf one;
   const Eigen::Vector3f p_lidar = paper_extrinsics<float>().inverse() * Eigen::Vector3f(0, 0, 2);
   one.push_back(p_lidar.x(), p_lidar.y(), p_lidar.z());
-  REQUIRE(proj.project(one.view(), ProjectionParams{}, out).projected == 1);
+  REQUIRE(proj.project(one.view()).projected == 1);
   CHECK(out.pixel[0].x() == Approx(641.6).margin(1e-2));
   CHECK(out.pixel[0].y() == Approx(346.85).margin(1e-2));
 }

@@ -46,13 +46,42 @@ bool load_real(Packets& packets, std::vector<int>& scans) {
   REQUIRE(packets.size() == 603);                                                  \
   REQUIRE(scans.size() == 603);
 
-LidarCheckResult check(const Packets& packets, double expected_hz, const std::vector<int>* scans = nullptr) {
+/// A check's result with copies of its outputs (the tests compare them after the check is gone).
+struct Checked : LidarCheckResult {
+  std::vector<LidarCheckStatus> problems;
+  std::vector<double> revolution_hz;
+  std::vector<LidarRateBin> rate_histogram;
+  std::vector<LidarScanSweep> scans;
+  std::vector<LidarGap> gaps;
+  std::string message;
+};
+
+Checked outputs(const LidarCheck& c, const LidarCheckResult& r) {
+  Checked out;
+  static_cast<LidarCheckResult&>(out) = r;
+  out.problems = c.problems();
+  out.revolution_hz = c.revolution_hz();
+  out.rate_histogram = c.rate_histogram();
+  out.scans = c.scans();
+  out.gaps = c.gaps();
+  out.message = c.message();
+  return out;
+}
+
+Checked check(const Packets& packets, double expected_hz, const std::vector<int>* scans = nullptr) {
   LidarCheckParams p;
   p.expected_hz = expected_hz;
   LidarCheck c(p);
   for (std::size_t k = 0; k < packets.size(); ++k)
     c.add_packet(packets[k].data(), packets[k].size(), scans ? (*scans)[k] : -1);
-  return c.result();
+  const LidarCheckResult r = c.evaluate();
+  return outputs(c, r);
+}
+
+Checked check_cloud_rotation(const PointView& cloud, const LidarCheckParams& params) {
+  LidarCheck c(params);
+  const LidarCheckResult r = c.evaluate_cloud(cloud);
+  return outputs(c, r);
 }
 
 std::uint32_t timestamp_of(const std::vector<std::uint8_t>& pkt) {
@@ -63,7 +92,7 @@ void set_timestamp(std::vector<std::uint8_t>& pkt, std::uint32_t ts) {
   for (int i = 0; i < 4; ++i) pkt[1200 + i] = std::uint8_t(ts >> (8 * i));
 }
 
-bool has_problem(const LidarCheckResult& r, LidarCheckVerdict v) {
+bool has_problem(const Checked& r, LidarCheckStatus v) {
   for (auto p : r.problems)
     if (p == v) return true;
   return false;
@@ -73,10 +102,10 @@ bool has_problem(const LidarCheckResult& r, LidarCheckVerdict v) {
 
 TEST_CASE("pre-logging check: the real 10 Hz recording passes", "[diagnostics][lidar_check][data]") {
   LIDARLOC_REQUIRE_PACKETS(packets, scans);
-  const LidarCheckResult r = check(packets, 10.0);
-  INFO(r.reason);
+  const Checked r = check(packets, 10.0);
+  INFO(r.message);
   CHECK(r.ok());
-  CHECK(r.verdict == LidarCheckVerdict::pass);
+  CHECK(r.status == LidarCheckStatus::ok);
   CHECK(r.valid_packets == 603);
   CHECK(r.dual_return);
   CHECK(r.measured_hz == Approx(10.0).margin(0.05));
@@ -101,8 +130,8 @@ TEST_CASE("pre-logging check: the real 10 Hz recording passes", "[diagnostics][l
 
 TEST_CASE("pre-logging check: the bag's own scans each sweep 2π", "[diagnostics][lidar_check][data]") {
   LIDARLOC_REQUIRE_PACKETS(packets, scans);
-  const LidarCheckResult r = check(packets, 10.0, &scans);
-  INFO(r.reason);
+  const Checked r = check(packets, 10.0, &scans);
+  INFO(r.message);
   CHECK(r.ok());
   CHECK(r.scans_from_index);
   REQUIRE(r.scans.size() == 4);
@@ -126,26 +155,26 @@ TEST_CASE("pre-logging check: firmware at twice the driver's rate sweeps 4π per
     fast.push_back(packets[2 * k]);
     set_timestamp(fast.back(), timestamp_of(packets[k]));
   }
-  const LidarCheckResult r = check(fast, 10.0);
-  INFO(r.reason);
+  const Checked r = check(fast, 10.0);
+  INFO(r.message);
   CHECK(!r.ok());
-  CHECK(r.verdict == LidarCheckVerdict::sweep_mismatch);
-  CHECK(has_problem(r, LidarCheckVerdict::rate_mismatch));
-  CHECK(!has_problem(r, LidarCheckVerdict::packet_loss));  // uniform: no gap
+  CHECK(r.status == LidarCheckStatus::sweep_mismatch);
+  CHECK(has_problem(r, LidarCheckStatus::rate_mismatch));
+  CHECK(!has_problem(r, LidarCheckStatus::packet_loss));  // uniform: no gap
   CHECK(r.measured_hz == Approx(20.0).margin(0.1));
   REQUIRE(!r.scans.empty());
   for (const auto& s : r.scans) {
     CHECK(s.sweep_rad == Approx(4 * M_PI).epsilon(0.01));
     CHECK(s.wraps == 2);
   }
-  CHECK(r.reason.find("twice the rate the driver assumes") != std::string::npos);
+  CHECK(r.message.find("twice the rate the driver assumes") != std::string::npos);
   for (double hz : r.revolution_hz) CHECK(hz == Approx(20.0).margin(0.1));
 
   // The same fault seen through the driver's own scans (151 packets each).
   std::vector<int> driver_scans(fast.size());
   for (std::size_t k = 0; k < fast.size(); ++k) driver_scans[k] = int(k / 151);
-  const LidarCheckResult r2 = check(fast, 10.0, &driver_scans);
-  CHECK(r2.verdict == LidarCheckVerdict::sweep_mismatch);
+  const Checked r2 = check(fast, 10.0, &driver_scans);
+  CHECK(r2.status == LidarCheckStatus::sweep_mismatch);
   CHECK(r2.scans[0].sweep_rad == Approx(4 * M_PI).epsilon(0.01));
 
   // And relabelled azimuths (each reading doubled) instead of decimated packets.
@@ -156,20 +185,20 @@ TEST_CASE("pre-logging check: firmware at twice the driver's rate sweeps 4π per
       p[100 * b + 2] = std::uint8_t(az & 0xFF);
       p[100 * b + 3] = std::uint8_t(az >> 8);
     }
-  const LidarCheckResult r3 = check(doubled, 10.0);
-  CHECK(r3.verdict == LidarCheckVerdict::sweep_mismatch);
+  const Checked r3 = check(doubled, 10.0);
+  CHECK(r3.status == LidarCheckStatus::sweep_mismatch);
   CHECK(r3.measured_hz == Approx(20.0).margin(0.1));
 }
 
 TEST_CASE("pre-logging check: a driver expecting 20 Hz on 10 Hz data", "[diagnostics][lidar_check][data]") {
   LIDARLOC_REQUIRE_PACKETS(packets, scans);
-  const LidarCheckResult r = check(packets, 20.0);
-  INFO(r.reason);
-  CHECK(r.verdict == LidarCheckVerdict::sweep_mismatch);
-  CHECK(has_problem(r, LidarCheckVerdict::rate_mismatch));
+  const Checked r = check(packets, 20.0);
+  INFO(r.message);
+  CHECK(r.status == LidarCheckStatus::sweep_mismatch);
+  CHECK(has_problem(r, LidarCheckStatus::rate_mismatch));
   CHECK(r.measured_hz == Approx(10.0).margin(0.05));
   for (const auto& s : r.scans) CHECK(s.sweep_rad == Approx(M_PI).epsilon(0.01));
-  CHECK(r.reason.find("assumes twice the firmware's rate") != std::string::npos);
+  CHECK(r.message.find("assumes twice the firmware's rate") != std::string::npos);
 }
 
 TEST_CASE("pre-logging check: dropped packets are azimuth/time gaps", "[diagnostics][lidar_check][data]") {
@@ -177,9 +206,9 @@ TEST_CASE("pre-logging check: dropped packets are azimuth/time gaps", "[diagnost
   Packets lossy;
   for (std::size_t k = 0; k < packets.size(); ++k)
     if (!(k >= 100 && k < 105) && k != 300) lossy.push_back(packets[k]);
-  const LidarCheckResult r = check(lossy, 10.0);
-  INFO(r.reason);
-  CHECK(r.verdict == LidarCheckVerdict::packet_loss);
+  const Checked r = check(lossy, 10.0);
+  INFO(r.message);
+  CHECK(r.status == LidarCheckStatus::packet_loss);
   REQUIRE(r.gaps.size() == 2);
   CHECK(r.gaps[0].packet == 100);  // arrival index of the packet after the gap
   CHECK(r.gaps[0].missing == 5);
@@ -187,14 +216,14 @@ TEST_CASE("pre-logging check: dropped packets are azimuth/time gaps", "[diagnost
   CHECK(r.gaps[1].missing == 1);
   CHECK(r.missing_packets == 6);
   CHECK(r.measured_hz == Approx(10.0).margin(0.05));  // the rate is unaffected
-  CHECK(!has_problem(r, LidarCheckVerdict::sweep_mismatch));
+  CHECK(!has_problem(r, LidarCheckStatus::sweep_mismatch));
 
   // A drop longer than a turn (200 packets ≈ 1.3 turns): the time step says how many turns passed.
   Packets long_drop;
   for (std::size_t k = 0; k < packets.size(); ++k)
     if (k < 150 || k >= 350) long_drop.push_back(packets[k]);
-  const LidarCheckResult r2 = check(long_drop, 10.0);
-  CHECK(r2.verdict == LidarCheckVerdict::packet_loss);
+  const Checked r2 = check(long_drop, 10.0);
+  CHECK(r2.status == LidarCheckStatus::packet_loss);
   REQUIRE(r2.gaps.size() == 1);
   CHECK(r2.gaps[0].missing == 200);
   CHECK(r2.measured_hz == Approx(10.0).margin(0.05));
@@ -208,9 +237,9 @@ TEST_CASE("pre-logging check: duplicated and reordered packets", "[diagnostics][
     if (k == 50) dup.push_back(packets[50]);   // immediate repeat
     if (k == 403) dup.push_back(packets[400]);  // a repeat three packets late
   }
-  const LidarCheckResult r = check(dup, 10.0);
-  INFO(r.reason);
-  CHECK(r.verdict == LidarCheckVerdict::duplicate_packets);
+  const Checked r = check(dup, 10.0);
+  INFO(r.message);
+  CHECK(r.status == LidarCheckStatus::duplicate_packets);
   CHECK(r.duplicate_packets == 2);
   CHECK(r.first_duplicate_packet == 51);
   CHECK(r.gaps.empty());
@@ -218,10 +247,10 @@ TEST_CASE("pre-logging check: duplicated and reordered packets", "[diagnostics][
 
   Packets swapped = packets;
   std::swap(swapped[10], swapped[11]);
-  const LidarCheckResult r2 = check(swapped, 10.0);
+  const Checked r2 = check(swapped, 10.0);
   CHECK(r2.out_of_order_packets == 1);
-  CHECK(has_problem(r2, LidarCheckVerdict::out_of_order));
-  CHECK(has_problem(r2, LidarCheckVerdict::packet_loss));  // the late packet is dropped, leaving a gap
+  CHECK(has_problem(r2, LidarCheckStatus::out_of_order));
+  CHECK(has_problem(r2, LidarCheckStatus::packet_loss));  // the late packet is dropped, leaving a gap
 }
 
 TEST_CASE("pre-logging check: malformed packets and too little data", "[diagnostics][lidar_check]") {
@@ -230,23 +259,23 @@ TEST_CASE("pre-logging check: malformed packets and too little data", "[diagnost
   Packets packets = split(test::synthetic_stream(spec));
   packets[7][300] = 0x00;
   packets.push_back(std::vector<std::uint8_t>(100, 0xFF));  // a truncated tail
-  const LidarCheckResult r = check(packets, 10.0);
-  INFO(r.reason);
-  CHECK(r.verdict == LidarCheckVerdict::malformed_packets);
+  const Checked r = check(packets, 10.0);
+  INFO(r.message);
+  CHECK(r.status == LidarCheckStatus::malformed_packets);
   CHECK(r.malformed_packets == 2);
   CHECK(r.first_malformed_packet == 7);
   CHECK(r.first_malformed_status == Vlp16PacketStatus::bad_block_flag);
   CHECK(r.first_malformed_byte == 300);
-  CHECK(r.reason.find("bad_block_flag at byte 300") != std::string::npos);
+  CHECK(r.message.find("bad_block_flag at byte 300") != std::string::npos);
 
   LidarCheck empty;
-  CHECK(empty.result().verdict == LidarCheckVerdict::insufficient_data);
+  CHECK(empty.evaluate().status == LidarCheckStatus::insufficient_data);
   const Packets few(packets.begin(), packets.begin() + 2);
-  CHECK(check(few, 10.0).verdict == LidarCheckVerdict::insufficient_data);
+  CHECK(check(few, 10.0).status == LidarCheckStatus::insufficient_data);
   const Packets short_run(packets.begin() + 10, packets.begin() + 100);  // 60 ms < one 0.1 s scan
-  const LidarCheckResult r2 = check(short_run, 10.0);
-  CHECK(r2.verdict == LidarCheckVerdict::insufficient_data);
-  CHECK(r2.reason.find("less than one driver scan") != std::string::npos);
+  const Checked r2 = check(short_run, 10.0);
+  CHECK(r2.status == LidarCheckStatus::insufficient_data);
+  CHECK(r2.message.find("less than one driver scan") != std::string::npos);
 }
 
 TEST_CASE("pre-logging check: synthetic streams at their own rate pass", "[diagnostics][lidar_check]") {
@@ -257,8 +286,8 @@ TEST_CASE("pre-logging check: synthetic streams at their own rate pass", "[diagn
   spec.mode = mode;
   spec.seconds = 0.45;
   spec.start_us = vlp16_hour_us - 200000u;  // across the top of the hour
-  const LidarCheckResult r = check(split(test::synthetic_stream(spec)), hz);
-  INFO(hz << " Hz " << to_string(mode) << ": " << r.reason);
+  const Checked r = check(split(test::synthetic_stream(spec)), hz);
+  INFO(hz << " Hz " << to_string(mode) << ": " << r.message);
   CHECK(r.ok());
   CHECK(r.measured_hz == Approx(hz).epsilon(0.001));
   CHECK(r.packet_rate_hz == Approx(mode == Vlp16ReturnMode::dual ? 1507.1 : 753.5).epsilon(0.002));
@@ -281,29 +310,34 @@ TEST_CASE("pre-logging check on a decoded cloud with per-point time", "[diagnost
     REQUIRE(as.finish_scan(cloud));
     LidarCheckParams p;
     p.expected_hz = 10.0;
-    const LidarCheckResult r = check_cloud_rotation(cloud.view(), p);
-    INFO(hz << " Hz: " << r.reason);
+    const Checked r = check_cloud_rotation(cloud.view(), p);
+    INFO(hz << " Hz: " << r.message);
     REQUIRE(r.scans.size() == 1);
     CHECK(r.scans[0].sweep_rad == Approx(2 * M_PI * hz / 10.0).epsilon(0.01));
     CHECK(r.measured_hz == Approx(hz).epsilon(0.01));
-    CHECK(r.verdict == (hz == 10.0 ? LidarCheckVerdict::pass : LidarCheckVerdict::sweep_mismatch));
+    CHECK(r.status == (hz == 10.0 ? LidarCheckStatus::ok : LidarCheckStatus::sweep_mismatch));
   }
   PointCloud<float> no_time;
   no_time.push_back(1.f, 0.f, 0.f);
-  const LidarCheckResult r = check_cloud_rotation(no_time.view(), LidarCheckParams{});
-  CHECK(r.verdict == LidarCheckVerdict::insufficient_data);
-  CHECK(r.reason.find("time") != std::string::npos);
+  const Checked r = check_cloud_rotation(no_time.view(), LidarCheckParams{});
+  CHECK(r.status == LidarCheckStatus::insufficient_data);
+  CHECK(r.message.find("time") != std::string::npos);
 }
 
 TEST_CASE("pre-logging check parameters validate", "[diagnostics][lidar_check]") {
-  CHECK(LidarCheckParams{}.validate().ok());
+  CHECK(LidarCheckParams{}.invalid_reason() == nullptr);
   LidarCheckParams p;
   p.expected_hz = 0.0;
-  CHECK(p.validate().message().find("expected_hz") != std::string::npos);
+  CHECK(validate(p).message().find("expected_hz") != std::string::npos);
   p = {};
   p.rate_tolerance = 2.0;
-  CHECK(p.validate().message().find("rate_tolerance") != std::string::npos);
+  CHECK(validate(p).message().find("rate_tolerance") != std::string::npos);
   p = {};
   p.gap_factor = 1.0;
-  CHECK(p.validate().message().find("gap_factor") != std::string::npos);
+  CHECK(validate(p).message().find("gap_factor") != std::string::npos);
+  // With invalid parameters the check answers invalid_params naming the field (no assert).
+  LidarCheck bad(p);
+  const LidarCheckResult r = bad.evaluate();
+  CHECK(r.status == LidarCheckStatus::invalid_params);
+  CHECK(std::string(r.reason).find("gap_factor") != std::string::npos);
 }

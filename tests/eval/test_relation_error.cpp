@@ -24,9 +24,12 @@ std::vector<StampedPose2> trajectory(int n) {
 TEST_CASE("Relation error is zero for the true trajectory and matches closed forms", "[eval]") {
   auto truth = trajectory(50);
   std::vector<Relation2> rel;
-  for (int k = 0; k + 5 < 50; k += 3) rel.push_back({truth[k].t, truth[k + 5].t, truth[k].pose.between(truth[k + 5].pose)});
-  auto r = evaluate_relations(truth, rel);
+  for (int k = 0; k + 5 < 50; k += 3) rel.push_back({truth[k].t_s, truth[k + 5].t_s, truth[k].pose.between(truth[k + 5].pose)});
+  RelationErrorEvaluator metric;
+  auto r = metric.evaluate(truth, rel);
+  CHECK(r.ok());
   CHECK(r.matched == rel.size());
+  CHECK(metric.trans_errors_m().size() == rel.size());
   CHECK(r.unmatched == 0);
   CHECK(r.trans_mean_m == Approx(0).margin(1e-12));
   CHECK(r.rot_mean_deg == Approx(0).margin(1e-9));
@@ -34,26 +37,30 @@ TEST_CASE("Relation error is zero for the true trajectory and matches closed for
   auto moved = truth;
   const Pose2d T(5.0, -3.0, 1.0);
   for (auto& p : moved) p.pose = T * p.pose;
-  r = evaluate_relations(moved, rel);
+  r = metric.evaluate(moved, rel);
   CHECK(r.trans_mean_m == Approx(0).margin(1e-9));
   // Shift the second end of one relation by (0.3, 0.4) in its own frame and yaw by 2°: that
   // relation's error is 0.5 m and 2°, the others 0.
   std::vector<Relation2> one = {rel[0]};
   auto bent = truth;
   bent[5].pose = bent[5].pose * Pose2d(0.3, 0.4, deg_to_rad(2.0));
-  r = evaluate_relations(bent, one);
+  r = metric.evaluate(bent, one);
   REQUIRE(r.matched == 1);
   CHECK(r.trans_mean_m == Approx(0.5));
   CHECK(r.rot_mean_deg == Approx(2.0));
   CHECK(r.trans2_mean_m2 == Approx(0.25));
   CHECK(r.trans_std_m == 0.0);
+  REQUIRE(metric.trans_errors_m().size() == 1);
+  CHECK(metric.trans_errors_m()[0] == Approx(0.5));
+  CHECK(metric.rot_errors_deg()[0] == Approx(2.0));
 }
 
 TEST_CASE("Relation error mean and std over several relations; time tolerance", "[eval]") {
   std::vector<StampedPose2> traj = {{0.0, Pose2d()}, {1.0, Pose2d(1, 0, 0)}, {2.0, Pose2d(2, 0, 0)}};
   // Ground truth says 1.1 m and 0.8 m: errors 0.1 and 0.2.
   std::vector<Relation2> rel = {{0.0, 1.0, Pose2d(1.1, 0, 0)}, {1.0005, 2.0, Pose2d(0.8, 0, 0)}, {0.5, 2.0, Pose2d()}};
-  auto r = evaluate_relations(traj, rel);
+  RelationErrorEvaluator metric;
+  auto r = metric.evaluate(traj, rel);
   CHECK(r.relations == 3);
   CHECK(r.matched == 2);
   CHECK(r.unmatched == 1);  // t = 0.5 has no pose within 1 ms
@@ -62,12 +69,17 @@ TEST_CASE("Relation error mean and std over several relations; time tolerance", 
   CHECK(r.trans_max_m == Approx(0.2));
   RelationErrorParams tight;
   tight.time_tolerance_s = 1e-4;
-  CHECK(evaluate_relations(traj, rel, tight).matched == 1);
+  CHECK(RelationErrorEvaluator(tight).evaluate(traj, rel).matched == 1);
   tight.time_tolerance_s = -1;
-  CHECK_FALSE(tight.validate().ok());
-  // Empty inputs.
-  CHECK(evaluate_relations({}, rel).matched == 0);
-  CHECK(evaluate_relations(traj, {}).matched == 0);
+  CHECK(tight.invalid_reason() != nullptr);
+  const RelationErrorResult bad = RelationErrorEvaluator(tight).evaluate(traj, rel);
+  CHECK(bad.status == RelationErrorStatus::invalid_params);
+  CHECK(std::string(bad.reason).find("time_tolerance_s") != std::string::npos);
+  // Empty inputs: nothing matched is a status, not an error.
+  const RelationErrorResult none = metric.evaluate({}, rel);
+  CHECK(none.matched == 0);
+  CHECK(none.status == RelationErrorStatus::no_match);
+  CHECK(metric.evaluate(traj, {}).matched == 0);
 }
 
 TEST_CASE("Relation and trajectory files are read; malformed lines named", "[eval]") {
@@ -86,15 +98,15 @@ TEST_CASE("Relation and trajectory files are read; malformed lines named", "[eva
   REQUIRE(rel.ok());
   REQUIRE(rel->size() == 2);
   CHECK(rel.value()[0].delta.yaw == Approx(0.2));
-  auto traj = read_trajectory(traj_path);
+  auto traj = read_pose_file(traj_path, trajectory_file_rules());
   REQUIRE(traj.ok());
   REQUIRE(traj->size() == 3);
-  CHECK(traj.value()[0].t == 1.0);  // sorted
+  CHECK(traj.value()[0].t_s == 1.0);  // sorted
   {
     std::ofstream f(traj_path);
     f << "1 2 3 4\n1 2 x 4\n";
   }
-  traj = read_trajectory(traj_path);
+  traj = read_pose_file(traj_path, trajectory_file_rules());
   REQUIRE_FALSE(traj.ok());
   CHECK(traj.error_message().find(":2:") != std::string::npos);
   CHECK_FALSE(read_relations("/nonexistent/file").ok());

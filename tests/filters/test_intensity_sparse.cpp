@@ -11,6 +11,7 @@
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/filters/intensity_filter.hpp"
+#include "filters/filter_test_support.hpp"
 
 namespace {
 
@@ -54,6 +55,7 @@ std::vector<std::uint32_t> sparse_oracle(const lidarloc::PointCloudf& c, float t
 TEST_CASE("intensity filter on sparse reflective runs matches the oracle at every alignment",
           "[filters][intensity]") {
   using namespace lidarloc;
+  using lidarloc_test::apply_to;
   for (std::size_t n : {63u, 64u, 65u, 127u, 128u, 255u, 256u, 257u, 320u, 1000u, 27700u}) {
     const PointCloudf c = sparse_reflective_cloud(n, 500 + n);
     for (float thr : {101.f, 180.f, 0.f, 300.f}) {
@@ -62,7 +64,7 @@ TEST_CASE("intensity filter on sparse reflective runs matches the oracle at ever
         p.min_intensity = thr;
         p.drop_non_finite = finite_only;
         std::vector<std::uint32_t> out;
-        const FilterResult r = intensity_filter(c.view(), p, out);
+        const FilterResult r = apply_to(IntensityFilter(p), c.view(), out);
         REQUIRE(r.ok());
         CHECK(out == sparse_oracle(c, thr, finite_only));
       }
@@ -77,7 +79,7 @@ TEST_CASE("intensity filter on sparse reflective runs matches the oracle at ever
     c.intensity[at] = 101.f;
     IntensityFilterParams p;
     std::vector<std::uint32_t> out;
-    intensity_filter(c.view(), p, out);
+    apply_to(IntensityFilter(p), c.view(), out);
     REQUIRE(out.size() == 1);
     CHECK(out[0] == at);
   }

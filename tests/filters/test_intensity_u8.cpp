@@ -13,6 +13,7 @@
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/filters/intensity_filter.hpp"
+#include "filters/filter_test_support.hpp"
 
 namespace {
 
@@ -75,6 +76,7 @@ std::vector<float> u8_filter_thresholds(lidarloc::Rng& rng) {
 
 TEST_CASE("uint8 intensity filter matches the float-comparison oracle (all points)", "[filters][intensity][u8]") {
   using namespace lidarloc;
+  using lidarloc_test::apply_to;
   Rng trng(77);
   const std::vector<float> thresholds = u8_filter_thresholds(trng);
   for (std::size_t n : {0u, 1u, 15u, 16u, 17u, 63u, 64u, 65u, 127u, 129u, 255u, 256u, 257u, 321u, 1000u, 4099u}) {
@@ -89,7 +91,7 @@ TEST_CASE("uint8 intensity filter matches the float-comparison oracle (all point
           p.min_intensity = thr;
           p.drop_non_finite = finite_only;
           std::vector<std::uint32_t> kept;
-          const FilterResult r = intensity_filter(c.view(), p, kept);
+          const FilterResult r = apply_to(IntensityFilter(p), c.view(), kept);
           REQUIRE(r.ok());
           CHECK(kept == u8_filter_oracle(c, all, thr, finite_only));
           CHECK(r.kept_count == kept.size());
@@ -102,6 +104,7 @@ TEST_CASE("uint8 intensity filter matches the float-comparison oracle (all point
 TEST_CASE("uint8 intensity filter: subsets, offsets and strided columns match the oracle",
           "[filters][intensity][u8]") {
   using namespace lidarloc;
+  using lidarloc_test::apply_to;
   Rng rng(4242);
   const U8FilterCloud c = u8_filter_cloud(3001, 5, false);
   for (int trial = 0; trial < 12; ++trial) {
@@ -113,7 +116,7 @@ TEST_CASE("uint8 intensity filter: subsets, offsets and strided columns match th
     IntensityFilterParams p;
     p.min_intensity = thr;
     std::vector<std::uint32_t> kept;
-    REQUIRE(intensity_filter(c.view(), IndexSpan(subset), p, kept).ok());
+    REQUIRE(apply_to(IntensityFilter(p), c.view(), IndexSpan(subset), kept).ok());
     CHECK(kept == u8_filter_oracle(c, subset, thr, true));
   }
   // A slice starts at any byte offset (unaligned 16-byte loads).
@@ -124,7 +127,7 @@ TEST_CASE("uint8 intensity filter: subsets, offsets and strided columns match th
     std::vector<std::uint32_t> want = u8_filter_oracle(c, ids, 101.f, true);
     for (auto& i : want) i -= std::uint32_t(first);
     std::vector<std::uint32_t> kept;
-    REQUIRE(intensity_filter(v, IntensityFilterParams{}, kept).ok());
+    REQUIRE(apply_to(IntensityFilter(IntensityFilterParams{}), v, kept).ok());
     CHECK(kept == want);
   }
   // An array of structs: the byte column has stride 16, the masks decide point by point.
@@ -142,28 +145,29 @@ TEST_CASE("uint8 intensity filter: subsets, offsets and strided columns match th
     IntensityFilterParams p;
     p.min_intensity = thr;
     std::vector<std::uint32_t> kept;
-    REQUIRE(intensity_filter(make_point_view(pts), p, kept).ok());
+    REQUIRE(apply_to(IntensityFilter(p), make_point_view(pts), kept).ok());
     CHECK(kept == u8_filter_oracle(c, all, thr, true));
   }
 }
 
 TEST_CASE("uint8 intensity filter: all-NaN, NaN threshold and cloud output", "[filters][intensity][u8]") {
   using namespace lidarloc;
+  using lidarloc_test::apply_to;
   U8FilterCloud c = u8_filter_cloud(500, 8, true);
   for (auto& v : c.y) v = std::numeric_limits<float>::quiet_NaN();
   std::vector<std::uint32_t> kept{1, 2, 3};
   IntensityFilterParams p;
   p.min_intensity = 0.f;
-  REQUIRE(intensity_filter(c.view(), p, kept).ok());
+  REQUIRE(apply_to(IntensityFilter(p), c.view(), kept).ok());
   CHECK(kept.empty());
   p.min_intensity = std::numeric_limits<float>::quiet_NaN();
-  CHECK(intensity_filter(c.view(), p, kept).status == FilterStatus::invalid_params);
+  CHECK(apply_to(IntensityFilter(p), c.view(), kept).status == FilterStatus::invalid_params);
   // Cloud output: intensities arrive as float, equal to the bytes.
   const U8FilterCloud d = u8_filter_cloud(700, 9, false);
   PointCloudf out;
-  REQUIRE(intensity_filter(d.view(), IntensityFilterParams{}, out).ok());
+  REQUIRE(apply_to(IntensityFilter(IntensityFilterParams{}), d.view(), out).ok());
   std::vector<std::uint32_t> idx;
-  REQUIRE(intensity_filter(d.view(), IntensityFilterParams{}, idx).ok());
+  REQUIRE(apply_to(IntensityFilter(IntensityFilterParams{}), d.view(), idx).ok());
   REQUIRE(out.size() == idx.size());
   REQUIRE(out.has_intensity);
   for (std::size_t k = 0; k < idx.size(); ++k) {

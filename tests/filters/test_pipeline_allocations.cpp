@@ -57,8 +57,8 @@ TEST_CASE("intensity filter → voxel grid → grid search → clustering alloca
   UniformGridSearchParams gp;
   gp.radius_m = 0.42;
 
-  std::vector<std::uint32_t> kept;
-  VoxelGrid<float> voxels(vp);
+  IntensityFilter reflective(ip);
+  VoxelGrid voxels(vp);
   UniformGridSearch<float> grid(gp);
   EuclideanCluster<float> clusters(cp);
   std::vector<std::uint32_t> neighbours;
@@ -68,8 +68,8 @@ TEST_CASE("intensity filter → voxel grid → grid search → clustering alloca
   bool ok = true;
   const auto run = [&](const std::vector<VelodynePoint>& pts) {
     const PointView v = make_point_view(pts);
-    ok = ok && intensity_filter(v, ip, kept).ok();
-    ok = ok && voxels.downsample(v, kept).ok();
+    ok = ok && reflective.apply(v).ok();
+    ok = ok && voxels.apply(v, reflective.indices()).ok();
     const PointView vox = voxels.cloud().view();
     ok = ok && grid.build(vox).ok();
     for (std::size_t i = 0; i < vox.size(); i += 7) found += grid.radius_search(vox.point(i), 0.42f, neighbours);
@@ -85,7 +85,7 @@ TEST_CASE("intensity filter → voxel grid → grid search → clustering alloca
   CHECK(lidarloc::test::count_allocations([&] { run(f1); }) == 0);
   CHECK(lidarloc::test::count_allocations([&] { run(f2); }) == 0);
   CHECK(ok);
-  CHECK(kept.size() > 500);
+  CHECK(reflective.indices().size() > 500);
   CHECK(voxels.size() > 100);
   CHECK(clusters.clusters().size() >= 2);
   CHECK(found > 0);

@@ -12,9 +12,11 @@
 #include "lidarloc/core/point_buffer.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/filters.hpp"
+#include "filters/filter_test_support.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc;
+using lidarloc_test::apply_to;
 
 namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -68,7 +70,7 @@ TEST_CASE("intensity filter keeps exactly the points at or above the threshold",
       p.min_intensity = thr;
       p.drop_non_finite = false;
       std::vector<std::uint32_t> out;
-      const FilterResult r = intensity_filter(v, p, out);
+      const FilterResult r = apply_to(IntensityFilter(p), v, out);
       REQUIRE(r.ok());
       const auto expect = oracle(pts, nullptr, [&](const Pt& q) { return q.intensity >= thr; });
       CHECK(out == expect);
@@ -76,7 +78,7 @@ TEST_CASE("intensity filter keeps exactly the points at or above the threshold",
       CHECK(r.input_count == n);
 
       p.drop_non_finite = true;
-      intensity_filter(v, p, out);
+      apply_to(IntensityFilter(p), v, out);
       CHECK(out == oracle(pts, nullptr, [&](const Pt& q) { return q.intensity >= thr && finite_xyz(q); }));
     }
   }
@@ -101,13 +103,13 @@ TEST_CASE("intensity filter reads any intensity type and any layout", "[filters]
   p.drop_non_finite = false;
   const PointView soa = view_of_arrays(pts.size(), xs.data(), ys.data(), zs.data(), fi.data());  // contiguous floats
   std::vector<std::uint32_t> a, b, c, d;
-  REQUIRE(intensity_filter(soa, p, a).ok());
-  REQUIRE(intensity_filter(soa.with_intensity(field_of_array(i8.data())), p, b).ok());
-  REQUIRE(intensity_filter(soa.with_intensity(field_of_array(id.data())), p, c).ok());
+  REQUIRE(apply_to(IntensityFilter(p), soa, a).ok());
+  REQUIRE(apply_to(IntensityFilter(p), soa.with_intensity(field_of_array(i8.data())), b).ok());
+  REQUIRE(apply_to(IntensityFilter(p), soa.with_intensity(field_of_array(id.data())), c).ok());
   CHECK(a == b);
   CHECK(a == c);
   p.min_intensity = 12000;  // uint16 = 100 × value
-  REQUIRE(intensity_filter(soa.with_intensity(field_of_array(i16.data())), p, d).ok());
+  REQUIRE(apply_to(IntensityFilter(p), soa.with_intensity(field_of_array(i16.data())), d).ok());
   CHECK(a == d);
   CHECK(!a.empty());
 }
@@ -122,25 +124,25 @@ TEST_CASE("intensity filter over a subset and into a cloud", "[filters][intensit
   }
   IntensityFilterParams p;
   std::vector<std::uint32_t> out;
-  REQUIRE(intensity_filter(v, subset, p, out).ok());
+  REQUIRE(apply_to(IntensityFilter(p), v, subset, out).ok());
   CHECK(out == oracle(pts, &subset, [&](const Pt& q) { return q.intensity >= p.min_intensity && finite_xyz(q); }));
 
   SECTION("an empty subset examines nothing (it is not 'all points')") {
-    const FilterResult r = intensity_filter(v, IndexSpan{}, p, out);
+    const FilterResult r = apply_to(IntensityFilter(p), v, IndexSpan{}, out);
     CHECK(r.ok());
     CHECK(out.empty());
     CHECK(r.input_count == 0);
   }
   SECTION("an out-of-range subset is an error, not a read past the end") {
     std::vector<std::uint32_t> bad = {0, 600};
-    const FilterResult r = intensity_filter(v, bad, p, out);
+    const FilterResult r = apply_to(IntensityFilter(p), v, bad, out);
     CHECK(r.status == FilterStatus::index_out_of_range);
     CHECK(out.empty());
     CHECK(std::string(r.reason).find("subset") != std::string::npos);
   }
   SECTION("cloud output copies the optional fields of the kept points") {
     PointCloudd cloud;
-    REQUIRE(intensity_filter(v, subset, p, cloud).ok());
+    REQUIRE(apply_to(IntensityFilter(p), v, subset, cloud).ok());
     REQUIRE(cloud.size() == out.size());
     REQUIRE(cloud.has_intensity);
     REQUIRE(cloud.has_ring);
@@ -158,23 +160,23 @@ TEST_CASE("intensity filter reports a missing intensity field and bad parameters
   std::vector<float> xs = {1, 2, 3}, ys = {0, 0, 0}, zs = {0, 0, 0};
   const PointView v = view_of_arrays(3, xs.data(), ys.data(), zs.data());
   std::vector<std::uint32_t> out = {7, 7};
-  FilterResult r = intensity_filter(v, IntensityFilterParams{}, out);
+  FilterResult r = apply_to(IntensityFilter(IntensityFilterParams{}), v, out);
   CHECK(r.status == FilterStatus::missing_field);
   CHECK(std::string(r.reason).find("intensity") != std::string::npos);
   CHECK(out.empty());
   PointCloudf cloud;
-  CHECK(intensity_filter(v, IntensityFilterParams{}, cloud).status == FilterStatus::missing_field);
+  CHECK(apply_to(IntensityFilter(IntensityFilterParams{}), v, cloud).status == FilterStatus::missing_field);
 
   IntensityFilterParams nan_thr;
   nan_thr.min_intensity = kNaN;
-  CHECK_FALSE(nan_thr.validate().ok());
+  CHECK(nan_thr.invalid_reason() != nullptr);
   std::vector<float> in = {1, 2, 3};
-  r = intensity_filter(v.with_intensity(field_of_array(in.data())), nan_thr, out);
+  r = apply_to(IntensityFilter(nan_thr), v.with_intensity(field_of_array(in.data())), out);
   CHECK(r.status == FilterStatus::invalid_params);
   CHECK(std::string(to_string(r.status)) == "invalid_params");
 
   // An empty view has no fields at all: nothing to filter, not an error.
-  CHECK(intensity_filter(PointView{}, IntensityFilterParams{}, out).ok());
+  CHECK(apply_to(IntensityFilter(IntensityFilterParams{}), PointView{}, out).ok());
   CHECK(out.empty());
 }
 
@@ -184,12 +186,12 @@ TEST_CASE("the output vector is reused without reallocation", "[filters][intensi
   std::vector<std::uint32_t> out;
   IntensityFilterParams p;
   p.min_intensity = 0;
-  intensity_filter(v, p, out);
+  apply_to(IntensityFilter(p), v, out);
   const std::uint32_t* data = out.data();
   const std::size_t cap = out.capacity();
   for (float thr : {50.f, 0.f, 200.f, 10.f}) {
     p.min_intensity = thr;
-    intensity_filter(v, p, out);
+    apply_to(IntensityFilter(p), v, out);
     CHECK(out.data() == data);
     CHECK(out.capacity() == cap);
   }
@@ -199,16 +201,16 @@ TEST_CASE("remove_non_finite drops NaN and inf coordinates only", "[filters][fin
   const auto pts = random_points(1234, 8);
   const PointView v = make_point_view(pts);
   std::vector<std::uint32_t> out;
-  REQUIRE(remove_non_finite(v, out).ok());
+  REQUIRE(apply_to(FiniteFilter(), v, out).ok());
   CHECK(out == oracle(pts, nullptr, finite_xyz));
   CHECK(out.size() < pts.size());
   PointCloudf cloud;
-  REQUIRE(remove_non_finite(v, cloud).ok());
+  REQUIRE(apply_to(FiniteFilter(), v, cloud).ok());
   CHECK(cloud.size() == out.size());
   for (std::size_t k = 0; k < cloud.size(); ++k) CHECK(std::isfinite(cloud.x[k] + cloud.y[k] + cloud.z[k]));
 
   std::vector<Pt> all_nan(50, Pt{kNaN, kNaN, kNaN, 200.f, 0});
-  REQUIRE(remove_non_finite(make_point_view(all_nan), out).ok());
+  REQUIRE(apply_to(FiniteFilter(), make_point_view(all_nan), out).ok());
   CHECK(out.empty());
 }
 
@@ -222,7 +224,7 @@ TEST_CASE("range filter keeps the closed shell [min, max] around the centre", "[
       p.max_range_m = mm.second;
       p.centre_m = c;
       std::vector<std::uint32_t> out;
-      REQUIRE(range_filter(v, p, out).ok());
+      REQUIRE(apply_to(RangeFilter(p), v, out).ok());
       const auto expect = oracle(pts, nullptr, [&](const Pt& q) {
         if (!finite_xyz(q)) return false;
         const double d2 = (Eigen::Vector3d(q.x, q.y, q.z) - c).squaredNorm();
@@ -238,7 +240,7 @@ TEST_CASE("range filter keeps the closed shell [min, max] around the centre", "[
   p.min_range_m = 2;
   p.max_range_m = 5;
   std::vector<std::uint32_t> out;
-  range_filter(make_point_view(edge), p, out);
+  apply_to(RangeFilter(p), make_point_view(edge), out);
   CHECK(out == std::vector<std::uint32_t>{0, 1});
 }
 
@@ -247,19 +249,19 @@ TEST_CASE("range filter rejects bad parameters by name", "[filters][range]") {
   const auto pts = random_points(10, 1);
   RangeFilterParams p;
   p.min_range_m = -1;
-  CHECK(std::string(p.validate().message()).find("min_range_m") != std::string::npos);
-  CHECK(range_filter(make_point_view(pts), p, out).status == FilterStatus::invalid_params);
+  CHECK(std::string(p.invalid_reason()).find("min_range_m") != std::string::npos);
+  CHECK(apply_to(RangeFilter(p), make_point_view(pts), out).status == FilterStatus::invalid_params);
   p = {};
   p.min_range_m = 3;
   p.max_range_m = 2;
-  CHECK(std::string(p.validate().message()).find("max_range_m") != std::string::npos);
+  CHECK(std::string(p.invalid_reason()).find("max_range_m") != std::string::npos);
   p = {};
   p.max_range_m = std::nan("");
-  CHECK_FALSE(p.validate().ok());
+  CHECK(p.invalid_reason() != nullptr);
   p = {};
   p.centre_m.x() = std::numeric_limits<double>::infinity();
-  CHECK(std::string(p.validate().message()).find("centre_m") != std::string::npos);
-  CHECK(RangeFilterParams{}.validate().ok());
+  CHECK(std::string(p.invalid_reason()).find("centre_m") != std::string::npos);
+  CHECK(RangeFilterParams{}.invalid_reason() == nullptr);
 }
 
 TEST_CASE("box filter crops inside or outside, bounds inclusive, NaN never kept", "[filters][box]") {
@@ -272,26 +274,26 @@ TEST_CASE("box filter crops inside or outside, bounds inclusive, NaN never kept"
     return q.x >= -2 && q.x <= 4 && q.y >= -5 && q.y <= 1 && q.z >= -1 && q.z <= 3;
   };
   std::vector<std::uint32_t> in_idx, out_idx;
-  REQUIRE(box_filter(v, p, in_idx).ok());
+  REQUIRE(apply_to(BoxFilter(p), v, in_idx).ok());
   CHECK(in_idx == oracle(pts, nullptr, [&](const Pt& q) { return finite_xyz(q) && inside(q); }));
   p.keep_inside = false;
-  REQUIRE(box_filter(v, p, out_idx).ok());
+  REQUIRE(apply_to(BoxFilter(p), v, out_idx).ok());
   CHECK(out_idx == oracle(pts, nullptr, [&](const Pt& q) { return finite_xyz(q) && !inside(q); }));
   CHECK(in_idx.size() + out_idx.size() == oracle(pts, nullptr, finite_xyz).size());
 
   // Unbounded axes: a default box keeps every finite point.
   std::vector<std::uint32_t> all;
-  REQUIRE(box_filter(v, BoxFilterParams{}, all).ok());
+  REQUIRE(apply_to(BoxFilter(BoxFilterParams{}), v, all).ok());
   CHECK(all == oracle(pts, nullptr, finite_xyz));
 
   BoxFilterParams bad;
   bad.min_m.y() = 0;
   bad.max_m.y() = -1;
-  CHECK(std::string(bad.validate().message()).find("max_m") != std::string::npos);
-  CHECK(box_filter(v, bad, all).status == FilterStatus::invalid_params);
+  CHECK(std::string(bad.invalid_reason()).find("max_m") != std::string::npos);
+  CHECK(apply_to(BoxFilter(bad), v, all).status == FilterStatus::invalid_params);
   bad = {};
   bad.min_m.z() = std::nan("");
-  CHECK(box_filter(v, bad, all).status == FilterStatus::invalid_params);
+  CHECK(apply_to(BoxFilter(bad), v, all).status == FilterStatus::invalid_params);
 }
 
 TEST_CASE("box filter over a double-precision view and a subset", "[filters][box]") {
@@ -308,13 +310,13 @@ TEST_CASE("box filter over a double-precision view and a subset", "[filters][box
   p.min_m = Eigen::Vector3d::Constant(-0.5);
   p.max_m = Eigen::Vector3d::Constant(0.5);
   std::vector<std::uint32_t> out;
-  REQUIRE(box_filter(v, subset, p, out).ok());
+  REQUIRE(apply_to(BoxFilter(p), v, subset, out).ok());
   std::vector<std::uint32_t> expect;
   for (std::uint32_t i : subset)
     if (std::abs(pts[i].x) <= 0.5 && std::abs(pts[i].y) <= 0.5 && std::abs(pts[i].z) <= 0.5) expect.push_back(i);
   CHECK(out == expect);
   PointCloudf cloud;
-  REQUIRE(box_filter(v, subset, p, cloud).ok());
+  REQUIRE(apply_to(BoxFilter(p), v, subset, cloud).ok());
   CHECK(cloud.size() == expect.size());
   CHECK_FALSE(cloud.has_intensity);
 }
@@ -342,7 +344,7 @@ TEST_CASE("intensity filter on the real VLP-16 frame (uint8 reflectivity, 32-byt
   p.min_intensity = 100;  // SOURCE.md: 2 210 points have intensity ≥ 100
   p.drop_non_finite = false;
   std::vector<std::uint32_t> out;
-  REQUIRE(intensity_filter(*v, p, out).ok());
+  REQUIRE(apply_to(IntensityFilter(p), *v, out).ok());
   CHECK(out.size() == 2210);
   std::size_t brute = 0;
   for (std::size_t i = 0; i < n; ++i) brute += static_cast<unsigned char>(text[off + i * step + 12]) >= 100 ? 1u : 0u;

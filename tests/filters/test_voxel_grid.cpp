@@ -1,5 +1,5 @@
 // VoxelGrid against a std::map oracle (floor(p / leaf) per axis, in long double), for float and
-// double, ordinary and pathological extents.
+// double input views, ordinary and pathological extents.
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -56,17 +56,23 @@ std::vector<OracleVoxel> oracle(const std::vector<P4<T>>& pts, double leaf, cons
   return out;
 }
 
-template <typename Scalar, typename T>
-void check_against_oracle(const VoxelGrid<Scalar>& vg, const std::vector<OracleVoxel>& expect, const std::vector<P4<T>>&,
+template <typename T>
+void check_against_oracle(const VoxelGrid& vg, const std::vector<OracleVoxel>& expect, const std::vector<P4<T>>&,
                           double tol) {
   REQUIRE(vg.size() == expect.size());
-  const PointCloud<Scalar>& c = vg.cloud();
+  const PointCloudf& c = vg.cloud();
   for (std::size_t v = 0; v < expect.size(); ++v) {
     const OracleVoxel& e = expect[v];
     CHECK(vg.counts()[v] == e.n);
-    CHECK(double(c.x[v]) == Approx(double(e.sx / e.n)).epsilon(0).margin(tol));
-    CHECK(double(c.y[v]) == Approx(double(e.sy / e.n)).epsilon(0).margin(tol));
-    CHECK(double(c.z[v]) == Approx(double(e.sz / e.n)).epsilon(0).margin(tol));
+    // The centroids are stored as float: allow the float rounding of the value on top of `tol`.
+    const auto near = [&](float got, long double sum) {
+      const double want = double(sum / e.n);
+      return Approx(want).epsilon(0).margin(tol + std::abs(want) * double(std::numeric_limits<float>::epsilon()))
+             == double(got);
+    };
+    CHECK(near(c.x[v], e.sx));
+    CHECK(near(c.y[v], e.sy));
+    CHECK(near(c.z[v], e.sz));
     if (c.has_intensity) CHECK(double(c.intensity[v]) == Approx(double(e.si / e.n)).margin(1e-3));
   }
 }
@@ -93,8 +99,8 @@ TEMPLATE_TEST_CASE("voxel grid centroids, counts and order match the oracle", "[
     if (n > 10) pts[3].y = std::numeric_limits<S>::quiet_NaN();  // skipped, counted
     VoxelGridParams p;
     p.leaf_size_m = 0.017;
-    VoxelGrid<S> vg(p);
-    const VoxelGridResult r = vg.downsample(make_point_view(pts));
+    VoxelGrid vg(p);
+    const VoxelGridResult r = vg.apply(make_point_view(pts));
     REQUIRE(r.ok());
     const auto expect = oracle(pts, p.leaf_size_m);
     CHECK(r.voxel_count == expect.size());
@@ -109,8 +115,8 @@ TEMPLATE_TEST_CASE("voxel grid keeps the source indices per voxel in input order
   VoxelGridParams p;
   p.leaf_size_m = 0.05;
   p.keep_source_indices = true;
-  VoxelGrid<TestType> vg(p);
-  REQUIRE(vg.downsample(make_point_view(pts)).ok());
+  VoxelGrid vg(p);
+  REQUIRE(vg.apply(make_point_view(pts)).ok());
   const auto expect = oracle(pts, p.leaf_size_m);
   REQUIRE(vg.size() == expect.size());
   REQUIRE(vg.source_offsets().size() == vg.size() + 1);
@@ -129,8 +135,8 @@ TEST_CASE("voxel grid over a subset, with a minimum point count", "[filters][vox
   p.leaf_size_m = 0.03;
   p.min_points_per_voxel = 3;
   p.keep_source_indices = true;
-  VoxelGrid<float> vg(p);
-  const VoxelGridResult r = vg.downsample(make_point_view(pts), subset);
+  VoxelGrid vg(p);
+  const VoxelGridResult r = vg.apply(make_point_view(pts), subset);
   REQUIRE(r.ok());
   auto all = oracle(pts, p.leaf_size_m, &subset);
   std::vector<OracleVoxel> kept;
@@ -149,10 +155,10 @@ TEST_CASE("voxel grid over a subset, with a minimum point count", "[filters][vox
   }
 
   SECTION("empty subset, out-of-range subset") {
-    CHECK(vg.downsample(make_point_view(pts), IndexSpan{}).ok());
+    CHECK(vg.apply(make_point_view(pts), IndexSpan{}).ok());
     CHECK(vg.size() == 0);
     std::vector<std::uint32_t> bad = {1, std::uint32_t(pts.size())};
-    CHECK(vg.downsample(make_point_view(pts), bad).status == VoxelGridStatus::index_out_of_range);
+    CHECK(vg.apply(make_point_view(pts), bad).status == VoxelGridStatus::index_out_of_range);
     CHECK(vg.size() == 0);
   }
 }
@@ -164,8 +170,8 @@ TEMPLATE_TEST_CASE("voxel grid is correct for extents PCL's int32 index cannot h
     for (std::size_t i = 0; i + 1 < pts.size(); i += 2) pts[i + 1] = pts[i];  // exact duplicates share a voxel
     VoxelGridParams p;
     p.leaf_size_m = 1e-7;
-    VoxelGrid<S> vg(p);
-    REQUIRE(vg.downsample(make_point_view(pts)).ok());
+    VoxelGrid vg(p);
+    REQUIRE(vg.apply(make_point_view(pts)).ok());
     const auto expect = oracle(pts, p.leaf_size_m);
     CHECK(expect.size() <= 250);
     check_against_oracle(vg, expect, pts, 1e-9);
@@ -180,8 +186,8 @@ TEMPLATE_TEST_CASE("voxel grid is correct for extents PCL's int32 index cannot h
     }
     VoxelGridParams p;
     p.leaf_size_m = 1e-3;
-    VoxelGrid<S> vg(p);
-    REQUIRE(vg.downsample(make_point_view(pts)).ok());
+    VoxelGrid vg(p);
+    REQUIRE(vg.apply(make_point_view(pts)).ok());
     const auto expect = oracle(pts, p.leaf_size_m);
     check_against_oracle(vg, expect, pts, 1e-6 * 1e7);
     for (std::size_t v = 0; v < vg.size(); ++v) CHECK(vg.counts()[v] % 2 == 0);
@@ -190,8 +196,8 @@ TEMPLATE_TEST_CASE("voxel grid is correct for extents PCL's int32 index cannot h
     std::vector<P4<S>> pts = {{S(1e30), S(-1e30), S(0), 1.f}, {S(1e30), S(-1e30), S(0), 3.f}, {S(-1e30), S(5), S(0), 2.f}};
     VoxelGridParams p;
     p.leaf_size_m = 1e-3;
-    VoxelGrid<S> vg(p);
-    REQUIRE(vg.downsample(make_point_view(pts)).ok());
+    VoxelGrid vg(p);
+    REQUIRE(vg.apply(make_point_view(pts)).ok());
     REQUIRE(vg.size() == 2);
     CHECK(vg.counts()[0] == 2);
     CHECK(vg.cloud().intensity[0] == 2.f);
@@ -203,12 +209,21 @@ TEST_CASE("voxel grid refuses a quotient beyond the double range, clearly", "[fi
   std::vector<P4<double>> pts = {{1e300, 0, 0, 0.f}, {1, 2, 3, 0.f}};
   VoxelGridParams p;
   p.leaf_size_m = 1e-10;  // 1e300 / 1e-10 = 1e310 > DBL_MAX
-  VoxelGrid<double> vg(p);
-  const VoxelGridResult r = vg.downsample(make_point_view(pts));
+  VoxelGrid vg(p);
+  const VoxelGridResult r = vg.apply(make_point_view(pts));
   CHECK(r.status == VoxelGridStatus::coordinate_overflow);
   CHECK(std::string(r.reason).find("double range") != std::string::npos);
   CHECK(vg.size() == 0);
   CHECK(std::string(to_string(r.status)) == "coordinate_overflow");
+
+  // A finite quotient whose centroid the float output cannot hold is refused the same way.
+  std::vector<P4<double>> far = {{1e300, 0, 0, 0.f}, {1e300, 0, 0, 0.f}};
+  p.leaf_size_m = 1e290;
+  vg.set_params(p);
+  const VoxelGridResult f = vg.apply(make_point_view(far));
+  CHECK(f.status == VoxelGridStatus::coordinate_overflow);
+  CHECK(std::string(f.reason).find("float range") != std::string::npos);
+  CHECK(vg.size() == 0);
 }
 
 TEST_CASE("voxel grid validates the leaf size and handles empty and all-NaN input", "[filters][voxel]") {
@@ -216,21 +231,21 @@ TEST_CASE("voxel grid validates the leaf size and handles empty and all-NaN inpu
   for (double leaf : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity(), 1e-320}) {
     VoxelGridParams p;
     p.leaf_size_m = leaf;
-    CHECK_FALSE(p.validate().ok());
-    VoxelGrid<float> vg(p);
-    const VoxelGridResult r = vg.downsample(make_point_view(pts));
+    CHECK(p.invalid_reason() != nullptr);
+    VoxelGrid vg(p);
+    const VoxelGridResult r = vg.apply(make_point_view(pts));
     CHECK(r.status == VoxelGridStatus::invalid_params);
     CHECK(std::string(r.reason).find("leaf_size_m") != std::string::npos);
   }
   VoxelGridParams p;
   p.min_points_per_voxel = 0;
-  CHECK(std::string(p.validate().message()).find("min_points_per_voxel") != std::string::npos);
+  CHECK(std::string(p.invalid_reason()).find("min_points_per_voxel") != std::string::npos);
 
-  VoxelGrid<float> vg;
-  CHECK(vg.downsample(PointView{}).ok());
+  VoxelGrid vg;
+  CHECK(vg.apply(PointView{}).ok());
   CHECK(vg.size() == 0);
   std::vector<P4<float>> nan(100, P4<float>{std::nanf(""), 0, 0, 1.f});
-  const VoxelGridResult r = vg.downsample(make_point_view(nan));
+  const VoxelGridResult r = vg.apply(make_point_view(nan));
   CHECK(r.ok());
   CHECK(r.non_finite_count == 100);
   CHECK(vg.size() == 0);
@@ -241,8 +256,8 @@ TEST_CASE("voxel grid: negative coordinates, boundaries and reuse across frames"
   std::vector<P4<float>> pts = {{-0.5f, 0, 0, 0}, {0.5f, 0, 0, 0}, {-0.0f, 0, 0, 0}, {0.0f, 0, 0, 0}, {1.0f, 0, 0, 0}};
   VoxelGridParams p;
   p.leaf_size_m = 1.0;
-  VoxelGrid<float> vg(p);
-  REQUIRE(vg.downsample(make_point_view(pts)).ok());
+  VoxelGrid vg(p);
+  REQUIRE(vg.apply(make_point_view(pts)).ok());
   REQUIRE(vg.size() == 3);  // {-0.5}, {0.5, -0, +0}, {1.0}
   CHECK(vg.counts()[0] == 1);
   CHECK(vg.counts()[1] == 3);
@@ -255,12 +270,12 @@ TEST_CASE("voxel grid: negative coordinates, boundaries and reuse across frames"
   VoxelGridParams pa;
   pa.leaf_size_m = 0.02;
   pa.keep_source_indices = true;
-  VoxelGrid<float> a(pa);
-  a.downsample(make_point_view(big));
+  VoxelGrid a(pa);
+  a.apply(make_point_view(big));
   const PointCloudf first = a.cloud();
-  a.downsample(make_point_view(pts));
+  a.apply(make_point_view(pts));
   CHECK(a.size() == 4);  // leaf 0.02: every point of `pts` alone, except −0 and +0
-  a.downsample(make_point_view(big));
+  a.apply(make_point_view(big));
   CHECK(a.cloud().x == first.x);
   CHECK(a.cloud().intensity == first.intensity);
 }

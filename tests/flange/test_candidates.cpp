@@ -158,11 +158,12 @@ TEMPLATE_TEST_CASE("LiDAR-depth radius filter follows the flange over the workin
     T.linear() = sp.T_cam_lidar.linear().template cast<Scalar>();
     T.translation() = sp.T_cam_lidar.translation().template cast<Scalar>();
     REQUIRE(proj.set_camera(cam, T).ok());
-    ProjectedPoints<Scalar> pts;
     ProjectionParams pw;
     pw.min_depth_m = 0.3;
     pw.max_depth_m = 4.0;
-    proj.project(f.lidar.cloud.view(), pw, pts);
+    proj.set_params(pw);
+    proj.project(f.lidar.cloud.view());
+    const ProjectedPoints<Scalar>& pts = proj.projected();
     std::vector<CircleCandidate> c = f.candidates;
     REQUIRE(c.size() == 4);
     const sim::FlangeTruth& right = f.truth.flanges[1];

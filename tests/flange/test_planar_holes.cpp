@@ -42,9 +42,9 @@ std::vector<std::uint32_t> holes_box(const PointView& v, double x0, double x1) {
   BoxFilterParams box;
   box.min_m = Eigen::Vector3d(x0, -1.0, -0.45);
   box.max_m = Eigen::Vector3d(x1, 1.0, 0.45);
-  std::vector<std::uint32_t> out;
-  box_filter(v, box, out);
-  return out;
+  BoxFilter crop(box);
+  crop.apply(v);
+  return crop.indices();
 }
 
 const Eigen::Vector3d& nearest_truth(const Eigen::Vector3d& c) {
@@ -168,8 +168,9 @@ TEST_CASE("planar holes: bad input gives a reason", "[flange][planar_holes]") {
   BoxFilterParams edge;  // z limits the rings dip in and out of along the wall
   edge.min_m = Eigen::Vector3d(2.5, -1.0, -0.5);
   edge.max_m = Eigen::Vector3d(3.5, 1.0, 0.5);
-  std::vector<std::uint32_t> roi;
-  box_filter(frame.cloud.view(), edge, roi);
+  BoxFilter crop(edge);
+  crop.apply(frame.cloud.view());
+  const std::vector<std::uint32_t> roi = crop.indices();
   const auto& r4 = finder.find(frame.cloud.view(), IndexSpan(roi.data(), roi.size()), PlanarHolesParams{}, r3);
   // Rings that dip in and out of the box's z limits leave gaps at the border: open, not holes.
   CHECK(r4.fitted() == 0);
@@ -178,8 +179,9 @@ TEST_CASE("planar holes: bad input gives a reason", "[flange][planar_holes]") {
   BoxFilterParams inner;
   inner.min_m = Eigen::Vector3d(2.5, -0.3, -0.45);
   inner.max_m = Eigen::Vector3d(3.5, 0.3, 0.45);
-  std::vector<std::uint32_t> roi2;
-  box_filter(frame.cloud.view(), inner, roi2);
+  crop.set_params(inner);
+  crop.apply(frame.cloud.view());
+  const std::vector<std::uint32_t> roi2 = crop.indices();
   const auto& r5 = finder.find(frame.cloud.view(), IndexSpan(roi2.data(), roi2.size()), PlanarHolesParams{}, r3);
   CHECK(r5.status == PlanarHolesStatus::no_holes);
   CHECK(std::string(to_string(r5.status)) == "no_holes");
@@ -239,7 +241,9 @@ TEST_CASE("planar holes: pjlab round-hole board, 16 of 64 rings, two frames", "[
     REQUIRE(cloud.ok());
     const PointView view = cloud.value().view();
     REQUIRE(view.has_ring());
-    REQUIRE(box_filter(view, box, roi).ok());
+    BoxFilter crop(box);
+    REQUIRE(crop.apply(view).ok());
+    roi = crop.indices();
     for (std::uint32_t k = 0; k < 4; ++k) {
       REQUIRE(select_rings(view, IndexSpan(roi.data(), roi.size()), 4, k, subset));
       Rng rng(1);

@@ -7,8 +7,10 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/geometry/circle.hpp"
 #include "lidarloc/geometry/circle_ransac.hpp"
+#include "geometry/ransac_test_support.hpp"
 
 using namespace lidarloc;
+using lidarloc_test::fit_into;
 
 namespace {
 /// n points on the arc [a0, a1] (radians) of a circle, radial Gaussian noise sigma.
@@ -134,7 +136,7 @@ TEMPLATE_TEST_CASE("circle fits: degenerate, small and non-finite input", "[geom
   CircleFitParams bad;
   bad.max_iterations = 0;
   CHECK(fit_circle_geometric<Scalar>(line, bad).status == FitStatus::invalid_params);
-  CHECK_FALSE(bad.validate().ok());
+  CHECK(bad.invalid_reason() != nullptr);
   // NaN points are skipped.
   Rng rng(54);
   auto pts = arc<Scalar>(rng, 10, Eigen::Vector2d(0, 0), 1, 0, 3, 0);
@@ -154,7 +156,7 @@ TEMPLATE_TEST_CASE("circle fits: degenerate, small and non-finite input", "[geom
   CHECK_FALSE(circle_through_points(Vec2(0, 0), Vec2(1, 0), Vec2(2, 0), out[0]));
 }
 
-TEMPLATE_TEST_CASE("fit_circle_ransac with 30 % outliers", "[geometry][circle][ransac]", float, double) {
+TEMPLATE_TEST_CASE("CircleRansac with 30 % outliers", "[geometry][circle][ransac]", float, double) {
   using Scalar = TestType;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   Rng rng(55);
@@ -168,13 +170,12 @@ TEMPLATE_TEST_CASE("fit_circle_ransac with 30 % outliers", "[geometry][circle][r
     pts.push_back((c + Eigen::Vector2d(ox, oy)).cast<Scalar>());
     outlier.push_back(std::abs((pts.back().template cast<double>() - c).norm() - r) > 0.004);
   }
-  CircleRansacWorkspace<Scalar> ws;
   std::vector<std::uint32_t> inliers;
   CircleRansacParams params;
   params.ransac.threshold = 0.003;
   const bool known = GENERATE(false, true);
   params.known_radius = known ? r : 0.0;
-  const auto res = fit_circle_ransac<Scalar>(pts, params, ws, inliers);
+  const auto res = fit_into(CircleRansac<Scalar>(params), inliers, pts);
   REQUIRE(res.ok());
   CHECK(res.refitted);
   CHECK((res.circle.center.template cast<double>() - c).norm() < 1.5e-3);
@@ -185,10 +186,10 @@ TEMPLATE_TEST_CASE("fit_circle_ransac with 30 % outliers", "[geometry][circle][r
   pts.push_back(Vec2(std::numeric_limits<Scalar>::quiet_NaN(), 0));
   std::vector<std::uint32_t> subset;
   for (std::uint32_t i = 0; i < pts.size(); i += 1) subset.push_back(i);
-  const auto res2 = fit_circle_ransac<Scalar>(pts, IndexSpan(subset), params, ws, inliers);
+  const auto res2 = fit_into(CircleRansac<Scalar>(params), inliers, pts, IndexSpan(subset));
   REQUIRE(res2.ok());
   CHECK(res2.n_skipped == 1);
-  CHECK(fit_circle_ransac<Scalar>(std::vector<Vec2>{}, params, ws, inliers).status == RansacStatus::empty_input);
+  CHECK(fit_into(CircleRansac<Scalar>(params), inliers, std::vector<Vec2>{}).status == RansacStatus::empty_input);
   params.known_radius = -1;
-  CHECK(fit_circle_ransac<Scalar>(pts, params, ws, inliers).status == RansacStatus::invalid_params);
+  CHECK(fit_into(CircleRansac<Scalar>(params), inliers, pts).status == RansacStatus::invalid_params);
 }

@@ -8,8 +8,10 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/geometry/line.hpp"
 #include "lidarloc/geometry/line_ransac.hpp"
+#include "geometry/ransac_test_support.hpp"
 
 using namespace lidarloc;
+using lidarloc_test::fit_into;
 
 TEMPLATE_TEST_CASE("Line2 and Segment2 distances", "[geometry][line]", float, double) {
   using Scalar = TestType;
@@ -131,7 +133,7 @@ TEMPLATE_TEST_CASE("fit_line_3d via PCA", "[geometry][line]", float, double) {
   CHECK(fit_line_3d<Scalar>(c.view(), IndexSpan(subset)).ok());
 }
 
-TEMPLATE_TEST_CASE("fit_line_ransac with 40 % outliers", "[geometry][line][ransac]", float, double) {
+TEMPLATE_TEST_CASE("LineRansac with 40 % outliers", "[geometry][line][ransac]", float, double) {
   using Scalar = TestType;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   Rng rng(43);
@@ -152,9 +154,8 @@ TEMPLATE_TEST_CASE("fit_line_ransac with 40 % outliers", "[geometry][line][ransa
   outlier.push_back(true);
   RansacParams params;
   params.threshold = 0.02;
-  LineRansacWorkspace<Scalar> ws;
   std::vector<std::uint32_t> inliers;
-  const auto r = fit_line_ransac<Scalar>(pts, params, ws, inliers);
+  const auto r = fit_into(LineRansac<Scalar>(params), inliers, pts);
   REQUIRE(r.ok());
   CHECK(r.n_skipped == 1);
   CHECK(r.refitted);
@@ -164,9 +165,9 @@ TEMPLATE_TEST_CASE("fit_line_ransac with 40 % outliers", "[geometry][line][ransa
   CHECK(std::abs(r.line.direction().template cast<double>().dot(dir)) > 0.9999);
   CHECK(std::abs(double(r.line.signed_distance(base.cast<Scalar>()))) < (std::is_same<Scalar, float>::value ? 5e-3 : 3e-3));
   std::vector<std::uint32_t> subset = {0, 1, 2, 3, 4};
-  CHECK(fit_line_ransac<Scalar>(pts, IndexSpan(subset), params, ws, inliers).ok());
+  CHECK(fit_into(LineRansac<Scalar>(params), inliers, pts, IndexSpan(subset)).ok());
   CHECK(inliers == subset);
   const std::vector<Vec2> same = {Vec2(1, 1), Vec2(1, 1), Vec2(1, 1)};
-  CHECK(fit_line_ransac<Scalar>(same, params, ws, inliers).status == RansacStatus::no_valid_sample);
-  CHECK(fit_line_ransac<Scalar>(std::vector<Vec2>{}, params, ws, inliers).status == RansacStatus::empty_input);
+  CHECK(fit_into(LineRansac<Scalar>(params), inliers, same).status == RansacStatus::no_valid_sample);
+  CHECK(fit_into(LineRansac<Scalar>(params), inliers, std::vector<Vec2>{}).status == RansacStatus::empty_input);
 }

@@ -39,13 +39,11 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
 
   PlaneRansacParams pp;
   pp.ransac.threshold = 0.02;
-  PlaneRansacWorkspace<float> pws;
-  std::vector<std::uint32_t> pin;
+  PlaneRansac<float> plane_ransac(pp);
   CircleRansacParams cp;
   cp.ransac.threshold = 0.003;
   cp.known_radius = 0.07;
-  CircleRansacWorkspace<float> cws;
-  std::vector<std::uint32_t> cin;
+  CircleRansac<float> circle_ransac(cp);
   KMeans2<float> km;
   const KMeansParams kp;
 
@@ -53,11 +51,11 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
     bool ok = true;
     ok &= compute_pca<float>(cloud.view()).ok();
     ok &= compute_pca<float>(cloud.view(), IndexSpan(subset)).ok();
-    ok &= fit_plane_ransac<float>(cloud.view(), pp, pws, pin).ok();
-    ok &= fit_plane_ransac<float>(cloud.view(), IndexSpan(subset), pp, pws, pin).ok();
+    ok &= plane_ransac.fit(cloud.view()).ok();
+    ok &= plane_ransac.fit(cloud.view(), IndexSpan(subset)).ok();
     ok &= fit_circle_fixed_radius<float>(rim, 0.07f).ok();
     ok &= fit_circle_geometric<float>(rim).ok();
-    ok &= fit_circle_ransac<float>(rim, cp, cws, cin).ok();
+    ok &= circle_ransac.fit(rim).ok();
     ok &= km.run(rim, kp).status != KMeansStatus::invalid_params;
     return ok;
   };

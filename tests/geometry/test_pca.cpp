@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "geometry_test_util.hpp"
+#include "lidarloc/core/result.hpp"
 #include "lidarloc/geometry/pca.hpp"
 
 using namespace lidarloc;
@@ -136,8 +137,8 @@ TEMPLATE_TEST_CASE("compute_pca skips NaN points and reports empty / small input
   SECTION("invalid parameters are reported by name") {
     PcaParams p;
     p.min_points = 0;
-    CHECK_FALSE(p.validate().ok());
-    CHECK(p.validate().message().find("min_points") != std::string::npos);
+    CHECK(p.invalid_reason() != nullptr);
+    CHECK(validate(p).message().find("min_points") != std::string::npos);
     CHECK(compute_pca<Scalar>(c.view(), p).status == FitStatus::invalid_params);
   }
 }

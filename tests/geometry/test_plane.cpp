@@ -9,8 +9,10 @@
 #include "geometry_test_util.hpp"
 #include "lidarloc/geometry/plane.hpp"
 #include "lidarloc/geometry/plane_ransac.hpp"
+#include "geometry/ransac_test_support.hpp"
 
 using namespace lidarloc;
+using lidarloc_test::fit_into;
 using lidarloc::test::planar_patch;
 
 TEMPLATE_TEST_CASE("Plane basics: distance, projection, orientation", "[geometry][plane]", float, double) {
@@ -120,7 +122,7 @@ PointCloud<Scalar> stripe_with_outliers(Rng& rng, std::size_t n, double outlier_
 }
 }  // namespace
 
-TEMPLATE_TEST_CASE("fit_plane_ransac rejects outliers", "[geometry][plane][ransac]", float, double) {
+TEMPLATE_TEST_CASE("PlaneRansac rejects outliers", "[geometry][plane][ransac]", float, double) {
   using Scalar = TestType;
   Rng data_rng(31);
   std::vector<bool> is_outlier;
@@ -128,9 +130,9 @@ TEMPLATE_TEST_CASE("fit_plane_ransac rejects outliers", "[geometry][plane][ransa
   const auto c = stripe_with_outliers<Scalar>(data_rng, 200, 0.1, is_outlier, origin);
   PlaneRansacParams params;
   params.ransac.threshold = 0.015;  // ~3× the 3 mm noise... and 5× here
-  PlaneRansacWorkspace<Scalar> ws;
-  std::vector<std::uint32_t> inliers;
-  const auto r = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers);
+  PlaneRansac<Scalar> fitter(params);
+  const auto r = fitter.fit(c.view());
+  const std::vector<std::uint32_t> inliers = fitter.inliers();
   REQUIRE(r.ok());
   CHECK(r.refitted);
   CHECK(r.inlier_count == inliers.size());
@@ -159,26 +161,23 @@ TEMPLATE_TEST_CASE("fit_plane_ransac rejects outliers", "[geometry][plane][ransa
   CHECK(double(r.rms) < 0.005);
   CHECK(r.iterations < 50);  // adaptive: w ≈ 0.9 needs a handful of samples
 
-  SECTION("same seed, same answer; the workspace stops allocating") {
-    std::vector<std::uint32_t> inliers2;
-    const auto r2 = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers2);
-    CHECK(inliers2 == inliers);
+  SECTION("same seed, same answer; the object's buffers are reused") {
+    const auto r2 = fitter.fit(c.view());
+    CHECK(fitter.inliers() == inliers);
     CHECK(r2.plane.normal == r.plane.normal);
-    const auto* data_before = inliers2.data();
-    const auto cap_before = ws.points.capacity();
-    fit_plane_ransac<Scalar>(c.view(), params, ws, inliers2);
-    CHECK(inliers2.data() == data_before);
-    CHECK(ws.points.capacity() == cap_before);
+    const auto* data_before = fitter.inliers().data();
+    fitter.fit(c.view());
+    CHECK(fitter.inliers().data() == data_before);
+    CHECK(fitter.inliers() == inliers);
   }
 }
 
-TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input", "[geometry][plane][ransac]",
+TEMPLATE_TEST_CASE("PlaneRansac on a subset, with NaN, and degenerate input", "[geometry][plane][ransac]",
                    float, double) {
   using Scalar = TestType;
   const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
   PlaneRansacParams params;
   params.ransac.threshold = 0.01;
-  PlaneRansacWorkspace<Scalar> ws;
   std::vector<std::uint32_t> inliers;
 
   SECTION("IndexSpan subset: other points are ignored, indices refer to the view") {
@@ -188,12 +187,12 @@ TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input
     for (int i = 0; i < 36; ++i) c.push_back(Scalar(i % 6) * Scalar(0.1), Scalar(5), Scalar(i / 6) * Scalar(0.1));
     std::vector<std::uint32_t> subset;
     for (std::uint32_t i = 36; i < 72; ++i) subset.push_back(i);  // the y = 5 plane only
-    const auto r = fit_plane_ransac<Scalar>(c.view(), IndexSpan(subset), params, ws, inliers);
+    const auto r = fit_into(PlaneRansac<Scalar>(params), inliers, c.view(), IndexSpan(subset));
     REQUIRE(r.ok());
     CHECK(std::abs(double(r.plane.normal.y())) == Approx(1).epsilon(1e-6));
     CHECK(std::abs(double(r.plane.signed_distance(Eigen::Matrix<Scalar, 3, 1>(0, 5, 0)))) < 1e-5);
     CHECK(inliers == subset);
-    CHECK(fit_plane_ransac<Scalar>(c.view(), IndexSpan{}, params, ws, inliers).status == RansacStatus::empty_input);
+    CHECK(fit_into(PlaneRansac<Scalar>(params), inliers, c.view(), IndexSpan{}).status == RansacStatus::empty_input);
   }
   SECTION("NaN points are skipped and never inliers") {
     PointCloud<Scalar> c;
@@ -201,32 +200,32 @@ TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input
       c.push_back(Scalar(i % 5), Scalar(i / 5), Scalar(0));
       c.push_back(nan, Scalar(i), Scalar(0));
     }
-    const auto r = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers);
+    const auto r = fit_into(PlaneRansac<Scalar>(params), inliers, c.view());
     REQUIRE(r.ok());
     CHECK(r.n_skipped == 30);
     CHECK(r.inlier_count == 30);
     for (const auto i : inliers) CHECK(i % 2 == 0);
     PointCloud<Scalar> all_nan;
     for (int i = 0; i < 5; ++i) all_nan.push_back(nan, nan, nan);
-    CHECK(fit_plane_ransac<Scalar>(all_nan.view(), params, ws, inliers).status == RansacStatus::empty_input);
+    CHECK(fit_into(PlaneRansac<Scalar>(params), inliers, all_nan.view()).status == RansacStatus::empty_input);
   }
   SECTION("collinear or identical points → no_valid_sample; n < 3 → too_few_points") {
     PointCloud<Scalar> line;
     for (int i = 0; i < 40; ++i) line.push_back(Scalar(i), Scalar(2 * i), Scalar(-i));
     params.ransac.max_iterations = 200;
-    const auto r = fit_plane_ransac<Scalar>(line.view(), params, ws, inliers);
+    const auto r = fit_into(PlaneRansac<Scalar>(params), inliers, line.view());
     CHECK(r.status == RansacStatus::no_valid_sample);
     CHECK(r.iterations == 200);
     CHECK(r.degenerate_samples == 200);
     CHECK(inliers.empty());
     PointCloud<Scalar> same;
     for (int i = 0; i < 10; ++i) same.push_back(1, 1, 1);
-    CHECK(fit_plane_ransac<Scalar>(same.view(), params, ws, inliers).status == RansacStatus::no_valid_sample);
+    CHECK(fit_into(PlaneRansac<Scalar>(params), inliers, same.view()).status == RansacStatus::no_valid_sample);
     PointCloud<Scalar> two;
     two.push_back(0, 0, 0);
     two.push_back(1, 0, 0);
-    CHECK(fit_plane_ransac<Scalar>(two.view(), params, ws, inliers).status == RansacStatus::too_few_points);
-    CHECK(fit_plane_ransac<Scalar>(PointView{}, params, ws, inliers).status == RansacStatus::empty_input);
+    CHECK(fit_into(PlaneRansac<Scalar>(params), inliers, two.view()).status == RansacStatus::too_few_points);
+    CHECK(fit_into(PlaneRansac<Scalar>(params), inliers, PointView{}).status == RansacStatus::empty_input);
   }
   SECTION("min_inliers not reached → too_few_inliers with the model still given") {
     Rng rng(5);
@@ -237,7 +236,7 @@ TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input
       c.push_back(Scalar(x), Scalar(y), Scalar(z));
     }
     params.ransac.min_inliers = 40;
-    const auto r = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers);
+    const auto r = fit_into(PlaneRansac<Scalar>(params), inliers, c.view());
     CHECK(r.status == RansacStatus::too_few_inliers);
     CHECK(r.inlier_count >= 3);
     CHECK(r.inlier_count < 40);
@@ -246,9 +245,9 @@ TEMPLATE_TEST_CASE("fit_plane_ransac on a subset, with NaN, and degenerate input
     params.ransac.threshold = -1;
     PointCloud<Scalar> c;
     c.push_back(0, 0, 0);
-    const auto r = fit_plane_ransac<Scalar>(c.view(), params, ws, inliers);
+    const auto r = fit_into(PlaneRansac<Scalar>(params), inliers, c.view());
     CHECK(r.status == RansacStatus::invalid_params);
     CHECK(std::string(r.reason).find("threshold") != std::string::npos);
-    CHECK_FALSE(params.validate().ok());
+    CHECK(params.invalid_reason() != nullptr);
   }
 }

@@ -151,10 +151,10 @@ TEST_CASE("write_pcd organises a view through PcdWriteParams and checks its size
   CHECK_THAT(s.message(), Catch::Contains("12 points"));
   PcdWriteParams bad;
   bad.height = 0;
-  CHECK(bad.validate().code() == ErrorCode::invalid_argument);
-  CHECK_THAT(bad.validate().message(), Catch::Contains("height"));
+  CHECK(validate(bad).code() == ErrorCode::invalid_argument);
+  CHECK_THAT(validate(bad).message(), Catch::Contains("height"));
   bad.height = 2;  // width 0 means unorganised: height must be 1
-  CHECK_FALSE(bad.validate().ok());
+  CHECK(bad.invalid_reason() != nullptr);
 }
 
 TEST_CASE("empty clouds round-trip in every format", "[io][pcd]") {

@@ -12,7 +12,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
-#include "lidarloc/odometry/timed_pose.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 
 namespace lidarloc::test {
 
@@ -33,7 +33,7 @@ struct SimOptions {
 
 struct SimRun {
   std::vector<TickSample> samples;  ///< increments; sample 0 is the start (no counts)
-  std::vector<TimedPose> truth;     ///< exact T_world_base at each sample time
+  std::vector<StampedPose2> truth;     ///< exact T_world_base at each sample time
 };
 
 /// The commanded (v, ω) of each segment is reached with bounded accelerations (1 m/s², 4 rad/s²)

@@ -1,6 +1,8 @@
 #include <cmath>
 #include <vector>
 
+#include <string>
+
 #include <catch2/catch.hpp>
 
 #include "lidarloc/odometry/calibration.hpp"
@@ -51,7 +53,9 @@ TEST_CASE("Wheelbase from an in-place rotation of known angle", "[odometry][cali
   CHECK(calibrate_wheelbase_rotation(-n, n, 0.0, p).status == OdometryCalibrationStatus::invalid_input);
   DiffDriveParams<double> bad = p;
   bad.wheel_diameter_left_m = -1;
-  CHECK(calibrate_wheelbase_rotation(-n, n, 10 * M_PI, bad).status == OdometryCalibrationStatus::invalid_input);
+  const WheelbaseCalibrationResult wb = calibrate_wheelbase_rotation(-n, n, 10 * M_PI, bad);
+  CHECK(wb.status == OdometryCalibrationStatus::invalid_params);
+  CHECK(std::string(wb.reason).find("DiffDriveParams.wheel_diameter_left_m") != std::string::npos);
 }
 
 namespace {
@@ -143,5 +147,5 @@ TEST_CASE("UMBmark rejects missing or absurd runs", "[odometry][calibration][umb
   CHECK(umbmark_calibrate(Span<const UmbmarkRun>(&huge, 1), Span<const UmbmarkRun>(&one, 1), used).status ==
         OdometryCalibrationStatus::degenerate);
   CHECK(umbmark_calibrate(Span<const UmbmarkRun>(&one, 1), Span<const UmbmarkRun>(&one, 1), used, UmbmarkParams{0}).status ==
-        OdometryCalibrationStatus::invalid_input);
+        OdometryCalibrationStatus::invalid_params);
 }

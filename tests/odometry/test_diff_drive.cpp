@@ -1,9 +1,12 @@
 #include <cmath>
 #include <cstdint>
 
+#include <string>
+
 #include <catch2/catch.hpp>
 
 #include "lidarloc/odometry/diff_drive.hpp"
+#include "lidarloc/odometry/gyro_odometry.hpp"
 
 using namespace lidarloc;
 
@@ -22,7 +25,7 @@ Scalar tol() {
 TEMPLATE_TEST_CASE("DiffDriveParams: metres per count (eq. 3.9) and validation", "[odometry][diff_drive]", float,
                    double) {
   const auto p = params<TestType>();
-  REQUIRE(p.validate().ok());
+  REQUIRE(p.invalid_reason() == nullptr);
   CHECK(p.metres_per_tick_left() == Approx(M_PI * 0.1524 / 8192).epsilon(1e-6));
   CHECK(p.counts_per_metre_right() == Approx(8192 / (M_PI * 0.1524)).epsilon(1e-6));
   const auto q = DiffDriveParams<TestType>::from_counts_per_metre(TestType(17000), TestType(17100), TestType(0.5), TestType(8192));
@@ -30,13 +33,13 @@ TEMPLATE_TEST_CASE("DiffDriveParams: metres per count (eq. 3.9) and validation",
   CHECK(q.counts_per_metre_right() == Approx(17100).epsilon(1e-6));
   auto bad = p;
   bad.wheelbase_m = 0;
-  CHECK(bad.validate().message().find("wheelbase_m") != std::string::npos);
+  CHECK(validate(bad).message().find("wheelbase_m") != std::string::npos);
   bad = p;
   bad.wheel_diameter_right_m = std::numeric_limits<TestType>::quiet_NaN();
-  CHECK(bad.validate().message().find("wheel_diameter_right_m") != std::string::npos);
+  CHECK(validate(bad).message().find("wheel_diameter_right_m") != std::string::npos);
   bad = p;
   bad.ticks_per_rev = -1;
-  CHECK(bad.validate().message().find("ticks_per_rev") != std::string::npos);
+  CHECK(validate(bad).message().find("ticks_per_rev") != std::string::npos);
 }
 
 TEMPLATE_TEST_CASE("Straight line: equal counts move along the heading", "[odometry][diff_drive]", float, double) {
@@ -151,4 +154,24 @@ TEST_CASE("update_counts across a 16-bit wrap equals update_increments", "[odome
   cumulative.update_counts(12345, 54321);
   CHECK(cumulative.pose().x == 0.0);
   CHECK(cumulative.pose().yaw == 0.0);
+}
+
+TEST_CASE("odometry with invalid parameters answers invalid_params naming the field", "[odometry][params]") {
+  DiffDriveParams<double> bad = DiffDriveParams<double>::symmetric(2048, 0.1, 0.4);
+  bad.wheelbase_m = -1;
+  DiffDriveOdometry<double> odo(bad);
+  const DiffDriveStep<double> s = odo.update_increments(100, 100);
+  CHECK(s.status == OdometryStatus::invalid_params);
+  CHECK(std::string(s.reason).find("DiffDriveParams.wheelbase_m") != std::string::npos);
+  CHECK(odo.pose().x == 0.0);  // nothing moved
+  odo.set_params(DiffDriveParams<double>::symmetric(2048, 0.1, 0.4));
+  CHECK(odo.update_increments(100, 100).ok());
+  CHECK(odo.pose().x > 0.0);
+
+  GyroOdometryParams<double> gp;
+  gp.gyro_noise_rad_s = 0;
+  GyroOdometry<double> gyro(DiffDriveParams<double>::symmetric(2048, 0.1, 0.4), gp);
+  const GyroOdometryStep<double> g = gyro.update(10, 10, 0.0, 0.01);
+  CHECK(g.status == OdometryStatus::invalid_params);
+  CHECK(std::string(g.reason).find("GyroOdometryParams.gyro_noise_rad_s") != std::string::npos);
 }

@@ -8,21 +8,21 @@ using namespace lidarloc;
 
 TEST_CASE("EncoderParams: counts per wheel revolution and validation", "[odometry][encoder]") {
   EncoderParams e;  // the paper's 2048-line encoder, x4 decoding
-  CHECK(e.validate().ok());
+  CHECK(e.invalid_reason() == nullptr);
   CHECK(e.counts_per_wheel_rev() == 8192.0);
   e.lines_per_rev = 64;
   e.gear_ratio = 43.7;  // OptiOdom's motor-side encoder
   e.quadrature = 1;
   CHECK(e.counts_per_wheel_rev() == Approx(2796.8));
   e.quadrature = 3;
-  CHECK_FALSE(e.validate().ok());
-  CHECK(e.validate().message().find("quadrature") != std::string::npos);
+  CHECK(e.invalid_reason() != nullptr);
+  CHECK(validate(e).message().find("quadrature") != std::string::npos);
   e.quadrature = 4;
   e.counter_bits = 4;
-  CHECK(e.validate().message().find("counter_bits") != std::string::npos);
+  CHECK(validate(e).message().find("counter_bits") != std::string::npos);
   e.counter_bits = 16;
   e.gear_ratio = 0;
-  CHECK(e.validate().message().find("gear_ratio") != std::string::npos);
+  CHECK(validate(e).message().find("gear_ratio") != std::string::npos);
 }
 
 TEST_CASE("tick_delta handles the wrap-around of 16-, 32- and 64-bit counters", "[odometry][encoder]") {

@@ -138,15 +138,15 @@ TEST_CASE("Gyro odometry equals wheel odometry when the wheels and an ideal gyro
 
 TEST_CASE("GyroOdometryParams validation names the field; bad dt is harmless", "[odometry][gyro]") {
   GyroOdometryParams<double> p;
-  CHECK(p.validate().ok());
+  CHECK(p.invalid_reason() == nullptr);
   p.gyro_noise_rad_s = 0;
-  CHECK(p.validate().message().find("gyro_noise_rad_s") != std::string::npos);
+  CHECK(validate(p).message().find("gyro_noise_rad_s") != std::string::npos);
   p = {};
   p.slip_threshold_rad_s = std::nan("");
-  CHECK(p.validate().message().find("slip_threshold_rad_s") != std::string::npos);
+  CHECK(validate(p).message().find("slip_threshold_rad_s") != std::string::npos);
   p = {};
   p.stationary_min_duration_s = -1;
-  CHECK(p.validate().message().find("stationary_min_duration_s") != std::string::npos);
+  CHECK(validate(p).message().find("stationary_min_duration_s") != std::string::npos);
   GyroOdometry<double> g(robot());
   const GyroOdometryStep<double> s = g.update(10, 10, 0.1, std::nan(""));
   CHECK(s.T_odom_base.is_finite());

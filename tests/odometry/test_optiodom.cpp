@@ -47,7 +47,7 @@ TEST_CASE("OptiOdom: calibrating on the circular path improves the free path", "
   const std::vector<CalibrationRun> free_path = {load_optiodom_run(f1), load_optiodom_run(f2)};
 
   const TrajectoryCalibrationResult r = calibrate_trajectory(circular, nominal());
-  REQUIRE(r.status == TrajectoryCalibrationStatus::converged);
+  REQUIRE(r.status == TrajectoryCalibrationStatus::ok);
   CHECK(r.condition_number < 1e4);  // CW + CCW: all parameters observable
   CHECK(r.params.wheel_diameter_left_m == Approx(0.084).epsilon(0.01));
   CHECK(r.params.wheel_diameter_right_m == Approx(0.084).epsilon(0.01));

@@ -3,7 +3,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/odometry/pose_log.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
 
 using namespace lidarloc;
@@ -73,13 +73,13 @@ TEST_CASE("Tick logs: malformed lines are errors with the line number", "[odomet
 }
 
 TEST_CASE("Pose logs: t x y yaw", "[odometry][pose_log]") {
-  const Result<std::vector<TimedPose>> p = parse_pose_log("t x y yaw\n0 0 0 0\n0.5,1.0,2.0,3.5\n", "gt");
+  const Result<std::vector<StampedPose2>> p = parse_pose_file("t x y yaw\n0 0 0 0\n0.5,1.0,2.0,3.5\n", "gt");
   REQUIRE(p.ok());
   REQUIRE(p->size() == 2);
   CHECK((*p)[1].pose.x == 1.0);
   CHECK((*p)[1].pose.yaw == Approx(3.5 - 2 * M_PI));  // wrapped
-  CHECK(parse_pose_log("0 0 0\n", "gt").error_message() == "gt:1: expected 4 fields (t x y yaw), found 3");
-  CHECK(parse_pose_log("0 0 0 0\n1 0 y 0\n", "gt").error_message() == "gt:2: y 'y' is not a finite number");
-  CHECK(parse_pose_log("1 0 0 0\n0 0 0 0\n", "gt").error_message() == "gt:2: time goes backwards");
-  CHECK_FALSE(parse_pose_log("", "gt").ok());
+  CHECK(parse_pose_file("0 0 0\n", "gt").error_message() == "gt:1: expected 4 fields (t x y yaw), found 3");
+  CHECK(parse_pose_file("0 0 0 0\n1 0 y 0\n", "gt").error_message() == "gt:2: y 'y' is not a finite number");
+  CHECK(parse_pose_file("1 0 0 0\n0 0 0 0\n", "gt").error_message() == "gt:2: time goes backwards");
+  CHECK_FALSE(parse_pose_file("", "gt").ok());
 }

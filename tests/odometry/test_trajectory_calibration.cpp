@@ -1,6 +1,8 @@
 #include <cmath>
 #include <vector>
 
+#include <string>
+
 #include <catch2/catch.hpp>
 
 #include "lidarloc/odometry/trajectory_calibration.hpp"
@@ -28,7 +30,7 @@ CalibrationRun make_run(const lidarloc::test::SimRun& s) {
 }
 // Ground truth of a tracked body mounted at T_base_body on the robot.
 lidarloc::test::SimRun with_mount(lidarloc::test::SimRun s, const Pose2d& T_base_body) {
-  for (TimedPose& p : s.truth) p.pose = p.pose * T_base_body;
+  for (StampedPose2& p : s.truth) p.pose = p.pose * T_base_body;
   return s;
 }
 }  // namespace
@@ -37,7 +39,7 @@ TEST_CASE("make_calibration_run aligns ticks with interpolated truth", "[odometr
   std::vector<TickSample> samples;
   for (int i = 0; i <= 20; ++i) samples.push_back({0.1 * i, 10, 12, std::nan("")});
   // Truth at 4 Hz from t = 0.25 to 1.75 s, in a world frame where the robot starts at (5, 5, π/2).
-  std::vector<TimedPose> truth;
+  std::vector<StampedPose2> truth;
   for (int k = 1; k <= 7; ++k) truth.push_back({0.25 * k, Pose2d(5.0, 5.0 + 0.1 * k, M_PI / 2)});
   Result<CalibrationRun> r = make_calibration_run(samples, truth);
   REQUIRE(r.ok());
@@ -52,16 +54,16 @@ TEST_CASE("make_calibration_run aligns ticks with interpolated truth", "[odometr
   CHECK(r->T_start_base.back().x == Approx(0.56).margin(1e-12));
   CHECK(r->steps[0].left == 10);
   // No overlap, too little overlap, unsorted truth.
-  std::vector<TimedPose> late = {{5.0, Pose2d()}, {6.0, Pose2d()}};
+  std::vector<StampedPose2> late = {{5.0, Pose2d()}, {6.0, Pose2d()}};
   CHECK(make_calibration_run(samples, late).status().code() == ErrorCode::empty_input);
-  std::vector<TimedPose> short_truth = {{0.0, Pose2d()}, {0.2, Pose2d()}};
+  std::vector<StampedPose2> short_truth = {{0.0, Pose2d()}, {0.2, Pose2d()}};
   CHECK_FALSE(make_calibration_run(samples, short_truth).ok());
-  std::vector<TimedPose> unsorted = {{1.0, Pose2d()}, {0.5, Pose2d()}};
+  std::vector<StampedPose2> unsorted = {{1.0, Pose2d()}, {0.5, Pose2d()}};
   CHECK(make_calibration_run(samples, unsorted).status().code() == ErrorCode::invalid_argument);
 }
 
 TEST_CASE("interpolate_pose takes the short way round in yaw", "[odometry][trajectory_calibration]") {
-  const TimedPose poses[] = {{0.0, Pose2d(0, 0, 3.0)}, {1.0, Pose2d(1, 2, -3.0)}};
+  const StampedPose2 poses[] = {{0.0, Pose2d(0, 0, 3.0)}, {1.0, Pose2d(1, 2, -3.0)}};
   Pose2d out;
   std::size_t hint = 0;
   REQUIRE(interpolate_pose(poses, 0.5, out, hint));
@@ -111,7 +113,7 @@ TEST_CASE("Trajectory calibration recovers wheel diameters and wheelbase from no
     const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
     INFO("seed " << seed);
     REQUIRE(r.ok());
-    CHECK(r.status == TrajectoryCalibrationStatus::converged);
+    CHECK(r.status == TrajectoryCalibrationStatus::ok);
     CHECK(r.params.wheel_diameter_left_m == Approx(0.0843).margin(1.2e-4));   // 0.14 %
     CHECK(r.params.wheel_diameter_right_m == Approx(0.0836).margin(1.2e-4));
     CHECK(r.params.wheelbase_m == Approx(0.2034).margin(3e-4));               // 0.15 %
@@ -215,12 +217,14 @@ TEST_CASE("Trajectory calibration rejects invalid input", "[odometry][trajectory
   CalibrationRun run = make_run(simulate_run(truth(), lidarloc::test::mixed_path()));
   DiffDriveParams<double> bad = nominal_drive();
   bad.wheelbase_m = 0;
-  CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), bad).status == TrajectoryCalibrationStatus::invalid_input);
+  const TrajectoryCalibrationResult rb = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), bad);
+  CHECK(rb.status == TrajectoryCalibrationStatus::invalid_params);
+  CHECK(std::string(rb.reason).find("DiffDriveParams.wheelbase_m") != std::string::npos);
   TrajectoryCalibrationParams cp;
   cp.max_iterations = 0;
-  CHECK(cp.validate().message().find("max_iterations") != std::string::npos);
+  CHECK(validate(cp).message().find("max_iterations") != std::string::npos);
   CHECK(calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive(), cp).status ==
-        TrajectoryCalibrationStatus::invalid_input);
+        TrajectoryCalibrationStatus::invalid_params);
   run.T_start_base[5].x = std::nan("");
   const TrajectoryCalibrationResult r = calibrate_trajectory(Span<const CalibrationRun>(&run, 1), nominal_drive());
   CHECK(r.status == TrajectoryCalibrationStatus::invalid_input);

@@ -9,6 +9,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/search.hpp"
 
@@ -242,13 +243,13 @@ TEST_CASE("uniform grid: any extent, any radius", "[search][grid]") {
   SECTION("invalid parameters are reported by name") {
     UniformGridSearchParams p;
     p.radius_m = 0;
-    CHECK(std::string(p.validate().message()).find("radius_m") != std::string::npos);
+    CHECK(validate(p).message().find("radius_m") != std::string::npos);
     UniformGridSearch<float> g(p);
     std::vector<P3> pts = {{0, 0, 0}};
     CHECK(g.build(make_point_view(pts)).status == SearchStatus::invalid_params);
     p = {};
     p.cell_size_factor = -1;
-    CHECK(std::string(p.validate().message()).find("cell_size_factor") != std::string::npos);
+    CHECK(validate(p).message().find("cell_size_factor") != std::string::npos);
   }
 }
 

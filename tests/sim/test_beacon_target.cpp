@@ -55,10 +55,10 @@ TEST_CASE("Beacon design equations (1)-(3) give the 6 m VLP-16 design", "[sim][b
   CHECK(sim::BeaconGeometry::for_design_range(12.0).stripe_width_m == Approx(2.0 * g.stripe_width_m));
   const sim::BeaconGeometry wide = sim::BeaconGeometry::for_design_range(6.0, deg_to_rad(0.5), deg_to_rad(1.0));
   CHECK(wide.gap_m == Approx(1.5 * wide.stripe_width_m));
-  CHECK(g.validate().ok());
+  CHECK(g.invalid_reason() == nullptr);
   sim::BeaconGeometry bad = g;
   bad.gap_m = 0.0;
-  CHECK_THAT(bad.validate().message(), Catch::Contains("gap_m"));
+  CHECK_THAT(validate(bad).message(), Catch::Contains("gap_m"));
 }
 
 TEST_CASE("Beacon frame: stripes, board, and the sensor's ground-truth pose", "[sim][beacon]") {

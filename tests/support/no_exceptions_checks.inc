@@ -14,7 +14,7 @@
   check(!vlp_dec.decode(pkt, 100, vlp_pts).ok() && vlp_pts.count == 0, "velodyne: a short packet is a status");
   LidarCheck lidar_check;
   lidar_check.add_packet(pkt, sizeof pkt);
-  check(lidar_check.result().verdict == LidarCheckVerdict::insufficient_data, "lidar_check: one packet");
+  check(lidar_check.evaluate().status == LidarCheckStatus::insufficient_data, "lidar_check: one packet");
 }
 {  // geometry + estimation: PCA, RANSAC plane, known-radius circle, K-means without exceptions
   float px[6] = {0, 1, 0, 1, 0.5f, 0.2f}, py[6] = {0, 0, 1, 1, 0.5f, 0.7f}, pz[6] = {2, 2, 2, 2, 2, 2.5f};
@@ -22,9 +22,9 @@
   check(compute_pca<float>(gv).ok(), "geometry: pca");
   PlaneRansacParams prp;
   prp.ransac.threshold = 0.01;
-  static PlaneRansacWorkspace<float> pws;
-  static std::vector<std::uint32_t> pin;
-  const auto pr = fit_plane_ransac<float>(gv, prp, pws, pin);
+  static PlaneRansac<float> plane_ransac;
+  plane_ransac.set_params(prp);
+  const auto pr = plane_ransac.fit(gv);
   check(pr.ok() && pr.inlier_count == 5 && std::abs(std::abs(pr.plane.normal.z()) - 1.f) < 1e-5f, "geometry: ransac plane");
   const Eigen::Vector2f rim[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
   const auto cf = fit_circle_fixed_radius<float>(Span<const Eigen::Vector2f>(rim, 4), 1.f);
@@ -64,10 +64,11 @@
     si[k] = k % 4 == 0 ? 50.f : 200.f;
   }
   const PointView fv = view_of_arrays<float>(64, sx, sy, sz, si);
-  static std::vector<std::uint32_t> kept;
-  check(intensity_filter(fv, IntensityFilterParams{}, kept).ok() && kept.size() == 48, "filters: intensity");
-  static VoxelGrid<float> vox(VoxelGridParams{0.015, 1, false});
-  check(vox.downsample(fv, kept).ok() && vox.size() > 0 && vox.size() < 48, "filters: voxel grid");
+  static IntensityFilter reflective;
+  check(reflective.apply(fv).ok() && reflective.indices().size() == 48, "filters: intensity");
+  const std::vector<std::uint32_t>& kept = reflective.indices();
+  static VoxelGrid vox(VoxelGridParams{0.015, 1, false});
+  check(vox.apply(fv, kept).ok() && vox.size() > 0 && vox.size() < 48, "filters: voxel grid");
   static UniformGridSearch<float> grid;
   static std::vector<std::uint32_t> nb;
   check(grid.build(vox.cloud().view()).ok() && grid.radius_search(vox.cloud().point(0), 0.1f, nb) > 0, "search: grid");

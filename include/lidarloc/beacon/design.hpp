@@ -13,10 +13,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <string>
 
 #include "lidarloc/core/angles.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/sensor/coverage.hpp"
 
 namespace lidarloc {
@@ -26,12 +24,13 @@ struct ScannerResolution {
   double vertical_rad = deg_to_rad(2.0);    ///< φ: scanline separation (VLP-16: 2°)
   double horizontal_rad = deg_to_rad(0.4);  ///< θ: azimuth step (VLP-16 datasheet bound: 0.4°)
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     if (!std::isfinite(vertical_rad) || !(vertical_rad > 0) || vertical_rad >= pi_v<double> / 4)
-      return {ErrorCode::invalid_argument, "ScannerResolution.vertical_rad must be in (0, pi/4)"};
+      return "ScannerResolution.vertical_rad must be in (0, pi/4)";
     if (!std::isfinite(horizontal_rad) || !(horizontal_rad > 0) || horizontal_rad >= pi_v<double> / 8)
-      return {ErrorCode::invalid_argument, "ScannerResolution.horizontal_rad must be in (0, pi/8)"};
-    return {};
+      return "ScannerResolution.horizontal_rad must be in (0, pi/8)";
+    return nullptr;
   }
 };
 
@@ -46,16 +45,14 @@ struct BeaconGeometry {
   /// Overall width of the reflective pattern: s + 2w.
   double overall_width_m() const { return gap_m + 2.0 * stripe_width_m; }
 
-  Status validate() const {
-    const double v[3] = {stripe_width_m, stripe_height_m, gap_m};
-    const char* names[3] = {"stripe_width_m", "stripe_height_m", "gap_m"};
-    for (int i = 0; i < 3; ++i)
-      if (!std::isfinite(v[i]) || !(v[i] > 0.0) || v[i] > 100.0)
-        return {ErrorCode::invalid_argument,
-                std::string("BeaconGeometry.") + names[i] + " must be in (0, 100] m"};
-    return {};
-  }
-};
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    const auto bad = [](double v) { return !std::isfinite(v) || !(v > 0.0) || v > 100.0; };
+    if (bad(stripe_width_m)) return "BeaconGeometry.stripe_width_m must be in (0, 100] m";
+    if (bad(stripe_height_m)) return "BeaconGeometry.stripe_height_m must be in (0, 100] m";
+    if (bad(gap_m)) return "BeaconGeometry.gap_m must be in (0, 100] m";
+    return nullptr;
+  }};
 
 /// Eq. (1)–(3): the smallest beacon that works up to `design_range_m`.
 inline BeaconGeometry design_beacon(double design_range_m, const ScannerResolution& res = {}) {

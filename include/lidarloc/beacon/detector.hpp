@@ -8,7 +8,13 @@
 /// (threshold 2–3× range accuracy) → centroid + covariance eigen-analysis (normal = smallest
 /// eigenvector, flipped toward the sensor) → per-cluster shape tests → pair tests (eq. (10),
 /// normal angle eq. (7), plane-offset difference eq. (9), plus a height test) → the
-/// best-scoring pair → pose (eq. (11)–(19), or lidarloc's refined pose: see BeaconPoseMethod).
+/// best-scoring pair → pose (beacon/pose.hpp: eq. (11)–(19), or lidarloc's refined pose; the
+/// detection's pose_method_used says which one answered).
+///
+/// Protocol: parameters at construction (BeaconDetectorParams, validated once); `detect(view)`
+/// returns a BeaconDetection by value (status, static reason, pose, covariance, counts); the
+/// per-cluster diagnostics are `clusters()` and the reflective indices `reflective_indices()`,
+/// valid until the next detect().
 ///
 /// Frames: input points in the sensor frame (REP-103). Output pose: the sensor in the beacon
 /// frame — origin at the beacon centre, x_b = face normal toward the viewer, z_b up,
@@ -33,6 +39,7 @@
 #include <Eigen/Geometry>
 
 #include "lidarloc/beacon/detector_params.hpp"
+#include "lidarloc/beacon/pose.hpp"
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
@@ -40,6 +47,7 @@
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/intensity_filter.hpp"
+#include "lidarloc/filters/range_filter.hpp"
 #include "lidarloc/filters/voxel_grid.hpp"
 #include "lidarloc/geometry/pca.hpp"
 #include "lidarloc/geometry/plane_ransac.hpp"
@@ -47,89 +55,42 @@
 
 namespace lidarloc {
 
-enum class BeaconStatus {
-  found = 0,
-  invalid_params,        ///< see reason (names the field)
-  empty_input,           ///< the cloud has no points
-  missing_intensity,     ///< the cloud has no intensity field
-  no_reflective_points,  ///< nothing at or above min_intensity (with finite coordinates)
-  no_clusters,           ///< reflective points, but no cluster of min…max points
-  no_stripe_clusters,    ///< clusters, but none passed the plane and shape tests
-  no_pair,               ///< fewer than two stripe-like clusters
-  pair_rejected,         ///< stripe-like clusters, but no pair passed every pair test
-  pose_failed,           ///< a pair passed but the pose computation degenerated
-};
-
-inline const char* to_string(BeaconStatus s) {
-  switch (s) {
-    case BeaconStatus::found: return "found";
-    case BeaconStatus::invalid_params: return "invalid_params";
-    case BeaconStatus::empty_input: return "empty_input";
-    case BeaconStatus::missing_intensity: return "missing_intensity";
-    case BeaconStatus::no_reflective_points: return "no_reflective_points";
-    case BeaconStatus::no_clusters: return "no_clusters";
-    case BeaconStatus::no_stripe_clusters: return "no_stripe_clusters";
-    case BeaconStatus::no_pair: return "no_pair";
-    case BeaconStatus::pair_rejected: return "pair_rejected";
-    case BeaconStatus::pose_failed: return "pose_failed";
-  }
-  return "unknown";
-}
+#define LIDARLOC_BEACON_STATUS(X)                                                              \
+  X(ok)                                                                                       \
+  X(invalid_params)       /* see reason (names the field) */                                 \
+  X(empty_input)          /* the cloud has no points */                                       \
+  X(missing_intensity)    /* the cloud has no intensity field */                              \
+  X(no_reflective_points) /* nothing at or above min_intensity (with finite coordinates) */  \
+  X(no_clusters)          /* reflective points, but no cluster of min…max points */          \
+  X(no_stripe_clusters)   /* clusters, but none passed the plane and shape tests */          \
+  X(no_pair)              /* fewer than two stripe-like clusters */                           \
+  X(pair_rejected)        /* stripe-like clusters, but no pair passed every pair test */     \
+  X(pose_failed)          /* a pair passed but the pose computation degenerated */
+LIDARLOC_ENUM(BeaconStatus, std::uint8_t, LIDARLOC_BEACON_STATUS)
 
 /// Why a cluster is or is not stripe-like (first failing test, in this order).
-enum class StripeVerdict {
-  stripe = 0,
-  plane_failed,      ///< RANSAC found no plane (degenerate points)
-  not_planar,        ///< the best plane holds fewer than min_inlier_ratio of the points
-  not_vertical,      ///< the face is tilted more than max_face_tilt_rad from vertical
-  lambda3_large,     ///< too much spread along the normal
-  lambda1_small,     ///< too small in its long direction
-  lambda1_large,     ///< too large in its long direction
-  lambda2_small,     ///< too small in its short direction
-  lambda2_large,     ///< too large in its short direction
-  too_wide,          ///< wider across the face than a stripe
-  too_tall,          ///< taller than a stripe
-};
+#define LIDARLOC_STRIPE_VERDICT(X)                                                             \
+  X(stripe)                                                                                   \
+  X(plane_failed)  /* RANSAC found no plane (degenerate points) */                          \
+  X(not_planar)    /* the best plane holds fewer than min_inlier_ratio of the points */      \
+  X(not_vertical)  /* the face is tilted more than max_face_tilt_rad from vertical */        \
+  X(lambda3_large) /* too much spread along the normal */                                     \
+  X(lambda1_small) /* too small in its long direction */                                      \
+  X(lambda1_large) /* too large in its long direction */                                      \
+  X(lambda2_small) /* too small in its short direction */                                     \
+  X(lambda2_large) /* too large in its short direction */                                     \
+  X(too_wide)      /* wider across the face than a stripe */                                  \
+  X(too_tall)      /* taller than a stripe */
+LIDARLOC_ENUM(StripeVerdict, std::uint8_t, LIDARLOC_STRIPE_VERDICT)
 
-inline const char* to_string(StripeVerdict v) {
-  switch (v) {
-    case StripeVerdict::stripe: return "stripe";
-    case StripeVerdict::plane_failed: return "plane_failed";
-    case StripeVerdict::not_planar: return "not_planar";
-    case StripeVerdict::not_vertical: return "not_vertical";
-    case StripeVerdict::lambda3_large: return "lambda3_large";
-    case StripeVerdict::lambda1_small: return "lambda1_small";
-    case StripeVerdict::lambda1_large: return "lambda1_large";
-    case StripeVerdict::lambda2_small: return "lambda2_small";
-    case StripeVerdict::lambda2_large: return "lambda2_large";
-    case StripeVerdict::too_wide: return "too_wide";
-    case StripeVerdict::too_tall: return "too_tall";
-  }
-  return "unknown";
-}
-
-/// The pair tests, in the order they are applied.
-enum class PairTest {
-  none = 0,        ///< every test passed
-  separation,      ///< eq. (10): |c_s − (s + w)| < t_s
-  height,          ///< the centroids' z differ by less than max_height_difference·h
-  normal_angle,    ///< eq. (7): arccos(n1·n2) < t_φ
-  /// eq. (8)–(9): o_d = |d1 − d2| < t_od, with both distances d = n̄·c measured along the pair's
-  /// mean normal n̄ — with each stripe's own (noisy) normal, as in the paper, d varies by
-  /// range × normal error and the test rejects true pairs seen obliquely.
-  plane_offset,
-};
-
-inline const char* to_string(PairTest t) {
-  switch (t) {
-    case PairTest::none: return "none";
-    case PairTest::separation: return "separation";
-    case PairTest::height: return "height";
-    case PairTest::normal_angle: return "normal_angle";
-    case PairTest::plane_offset: return "plane_offset";
-  }
-  return "unknown";
-}
+/// The pair tests, in the order they are applied: none (every test passed); separation — eq. (10),
+/// |c_s − (s + w)| < t_s; height — the centroids' z differ by less than max_height_difference·h;
+/// normal_angle — eq. (7), arccos(n1·n2) < t_φ; plane_offset — eq. (8)–(9), o_d = |d1 − d2| < t_od,
+/// with both distances d = n̄·c measured along the pair's mean normal n̄ (with each stripe's own
+/// noisy normal, as in the paper, d varies by range × normal error and the test rejects true
+/// pairs seen obliquely).
+#define LIDARLOC_PAIR_TEST(X) X(none) X(separation) X(height) X(normal_angle) X(plane_offset)
+LIDARLOC_ENUM(PairTest, std::uint8_t, LIDARLOC_PAIR_TEST)
 
 /// One reflective cluster and what the detector made of it (sensor frame).
 struct BeaconCluster {
@@ -177,7 +138,7 @@ struct BeaconStageTimes {
 
 struct BeaconDetection {
   BeaconStatus status = BeaconStatus::empty_input;
-  const char* reason = "no points";  ///< static text
+  const char* reason = "no points";  ///< static text; "" when ok
 
   Pose2d pose;  ///< T_beacon_sensor: the sensor's x, y, yaw in the beacon frame
   /// Covariance of (x, y, yaw) propagated from the stripes' point scatter (m², m·rad, rad²).
@@ -186,6 +147,11 @@ struct BeaconDetection {
   Eigen::Vector3d beacon_centre = Eigen::Vector3d::Zero();  ///< in the sensor frame
   Eigen::Vector3d beacon_normal = Eigen::Vector3d::Zero();  ///< x_b in the sensor frame
   double plane_rms_m = 0.0;  ///< refined pose: RMS distance of the stripes' raw points to the joint plane
+  /// The method whose pose this is: params.pose_method, except when the refined pose cannot be
+  /// computed (a stripe with fewer than 3 raw returns, no finite joint normal, a horizontal
+  /// joint plane) — then the paper's pose answers and pose_fallback says why.
+  BeaconPoseMethod pose_method_used = BeaconPoseMethod::refined;
+  const char* pose_fallback = "";  ///< static text; "" when the requested method answered
 
   // Diagnostics: the work done.
   std::size_t input_points = 0;
@@ -199,19 +165,25 @@ struct BeaconDetection {
   BeaconPairReport pair;  ///< the winner, or the closest rejected pair
   BeaconStageTimes times; ///< filled when params.clock is set
 
-  bool found() const { return status == BeaconStatus::found; }
+  bool ok() const { return status == BeaconStatus::ok; }
 };
 
 class BeaconDetector {
  public:
-  BeaconDetector() { set_params(BeaconDetectorParams{}); }
-  explicit BeaconDetector(const BeaconDetectorParams& params) { set_params(params); }
+  explicit BeaconDetector(const BeaconDetectorParams& params = {}) { set_params(params); }
 
-  /// Sets the parameters; check params_status() (detect() also reports invalid parameters).
+  /// Replaces and re-validates the parameters; with invalid ones every detect() returns
+  /// invalid_params with params.invalid_reason().
   void set_params(const BeaconDetectorParams& params) {
     params_ = params;
-    params_status_ = params_.validate();
-    if (!params_status_.ok()) return;
+    invalid_ = params_.invalid_reason();
+    if (invalid_) return;
+    IntensityFilterParams fp;
+    fp.min_intensity = params_.min_intensity;
+    reflective_filter_.set_params(fp);
+    RangeFilterParams rp;
+    if (params_.max_range_m > 0) rp.max_range_m = params_.max_range_m;
+    range_filter_.set_params(rp);
     VoxelGridParams vp;
     vp.leaf_size_m = params_.leaf();
     vp.keep_source_indices = true;
@@ -222,36 +194,40 @@ class BeaconDetector {
     cp.max_cluster_size = params_.max_cluster_points;
     cp.max_intensity_diff = params_.max_intensity_diff;
     cluster_.set_params(cp);
-    plane_params_ = PlaneRansacParams{};
-    plane_params_.ransac.threshold = params_.plane_threshold();
-    plane_params_.ransac.max_iterations = params_.ransac_max_iterations;
-    plane_params_.ransac.confidence = 0.995;
+    PlaneRansacParams pp;
+    pp.ransac.threshold = params_.plane_threshold();
+    pp.ransac.max_iterations = params_.ransac_max_iterations;
+    pp.ransac.confidence = 0.995;
+    plane_ransac_.set_params(pp);
+    RefinedBeaconPoseParams rp2;
+    rp2.geometry = params_.geometry;
+    rp2.azimuth_step_rad = params_.azimuth_step_rad;
+    refined_pose_.set_params(rp2);
   }
   const BeaconDetectorParams& params() const { return params_; }
-  const Status& params_status() const { return params_status_; }
 
   /// Detects the beacon in one frame (sensor frame, needs an intensity field).
   BeaconDetection detect(const PointView& cloud) {
     BeaconDetection r;
     const double t0 = now();
     r.input_points = cloud.size();
+    r.pose_method_used = params_.pose_method;
     clusters_.clear();
-    if (!params_status_.ok()) return fail(r, BeaconStatus::invalid_params, "invalid BeaconDetectorParams (see params_status())");
+    if (invalid_) return fail(r, BeaconStatus::invalid_params, invalid_);
     if (cloud.empty()) return fail(r, BeaconStatus::empty_input, "the cloud has no points");
     if (!cloud.has_intensity()) return fail(r, BeaconStatus::missing_intensity, "the cloud has no intensity field");
 
     // 1) intensity threshold filter (non-finite points dropped), optional range limit.
-    IntensityFilterParams fp;
-    fp.min_intensity = params_.min_intensity;
-    intensity_filter(cloud, fp, reflective_);
-    if (params_.max_range_m > 0) limit_range(cloud);
-    r.reflective_points = reflective_.size();
+    reflective_filter_.apply(cloud);
+    if (params_.max_range_m > 0) range_filter_.apply(cloud, reflective_filter_.indices());
+    const std::vector<std::uint32_t>& reflective = reflective_indices();
+    r.reflective_points = reflective.size();
     const double t1 = now();
     r.times.filter_s = t1 - t0;
-    if (reflective_.empty()) return finish(r, t0, BeaconStatus::no_reflective_points, "no returns at or above min_intensity");
+    if (reflective.empty()) return finish(r, t0, BeaconStatus::no_reflective_points, "no returns at or above min_intensity");
 
     // 2) voxel grid.
-    voxel_.downsample(cloud, IndexSpan(reflective_));
+    voxel_.apply(cloud, IndexSpan(reflective));
     const PointView voxels = voxel_.cloud().view();
     r.voxels = voxels.size();
     const double t2 = now();
@@ -281,16 +257,19 @@ class BeaconDetector {
     if (r.pairs_passed == 0) return finish(r, t0, BeaconStatus::pair_rejected, "no cluster pair passed every pair test");
 
     // 7) pose.
-    const bool ok = params_.pose_method == BeaconPoseMethod::paper ? paper_pose(r) : refined_pose(cloud, r);
+    const bool ok = locate(cloud, r);
     r.times.pose_s = now() - t5;
     if (!ok) return finish(r, t0, BeaconStatus::pose_failed, "the pose computation degenerated");
-    return finish(r, t0, BeaconStatus::found, "");
+    return finish(r, t0, BeaconStatus::ok, "");
   }
 
   /// Every reflective cluster of the last frame with its verdict (for diagnostics).
   const std::vector<BeaconCluster>& clusters() const { return clusters_; }
-  /// The reflective points (indices into the last frame) that passed the intensity filter.
-  const std::vector<std::uint32_t>& reflective_indices() const { return reflective_; }
+  /// The reflective points (indices into the last frame) that passed the intensity filter (and
+  /// the range limit, when max_range_m is set).
+  const std::vector<std::uint32_t>& reflective_indices() const {
+    return params_.max_range_m > 0 ? range_filter_.indices() : reflective_filter_.indices();
+  }
 
  private:
   using Vec3 = Eigen::Vector3d;
@@ -307,36 +286,21 @@ class BeaconDetector {
     return fail(r, s, why);
   }
 
-  void limit_range(const PointView& cloud) {
-    const double r2 = params_.max_range_m * params_.max_range_m;
-    std::size_t kept = 0;
-    for (const std::uint32_t i : reflective_)
-      if (cloud.point<double>(i).squaredNorm() <= r2) reflective_[kept++] = i;
-    reflective_.resize(kept);
-  }
-
-  /// Horizontal and vertical unit axes in the face of a plane with normal n (sensor z is "up").
-  static void face_axes(const Vec3& n, Vec3& horizontal, Vec3& vertical) {
-    Vec3 h = Vec3::UnitZ().cross(n);
-    if (h.squaredNorm() < 1e-12) h = Vec3::UnitY();  // a horizontal face: any axis will do
-    horizontal = h.normalized();
-    vertical = n.cross(horizontal).normalized();
-  }
-
   void analyse_cluster(const PointView& voxels, IndexSpan members) {
     BeaconCluster c;
     c.voxel_count = static_cast<std::uint32_t>(members.size());
     Rng rng(params_.seed + clusters_.size());
-    const PlaneRansacResult<double> pr = fit_plane_ransac<double>(voxels, members, plane_params_, rng, plane_ws_, inliers_);
+    const PlaneRansacResult<double> pr = plane_ransac_.fit(voxels, members, rng);
+    const std::vector<std::uint32_t>& inliers = plane_ransac_.inliers();
     c.inlier_begin = static_cast<std::uint32_t>(inliers_store_.size());
     if (pr.status != RansacStatus::ok && pr.status != RansacStatus::too_few_inliers) {
       c.verdict = StripeVerdict::plane_failed;
       clusters_.push_back(c);
       return;
     }
-    c.inlier_count = static_cast<std::uint32_t>(inliers_.size());
-    inliers_store_.insert(inliers_store_.end(), inliers_.begin(), inliers_.end());
-    const PcaResult<double> pca = compute_pca<double>(voxels, IndexSpan(inliers_));
+    c.inlier_count = static_cast<std::uint32_t>(inliers.size());
+    inliers_store_.insert(inliers_store_.end(), inliers.begin(), inliers.end());
+    const PcaResult<double> pca = compute_pca<double>(voxels, IndexSpan(inliers));
     if (!pca.ok()) {
       c.verdict = StripeVerdict::plane_failed;
       clusters_.push_back(c);
@@ -347,12 +311,12 @@ class BeaconDetector {
     c.normal = orient_toward<double>(pca.normal(), c.centroid, Vec3::Zero()).normalized();
     c.plane_distance_m = std::abs(c.normal.dot(c.centroid));  // eq. (8)
     Vec3 h_axis, v_axis;
-    face_axes(c.normal, h_axis, v_axis);
+    beacon_face_axes(c.normal, h_axis, v_axis);
     // The voxel centroids are the grid's own float cloud: read its arrays directly (a
     // PointView::point() per inlier is a type switch per coordinate).
     const PointCloud<float>& vc = voxel_.cloud();
     double hmin = 1e300, hmax = -1e300, vmin = 1e300, vmax = -1e300, isum = 0;
-    for (const std::uint32_t i : inliers_) {
+    for (const std::uint32_t i : inliers) {
       const Vec3 p(double(vc.x[i]), double(vc.y[i]), double(vc.z[i]));
       const double u = h_axis.dot(p), v = v_axis.dot(p);
       hmin = std::min(hmin, u), hmax = std::max(hmax, u);
@@ -361,7 +325,7 @@ class BeaconDetector {
     }
     c.width_m = hmax - hmin;
     c.height_m = vmax - vmin;
-    c.mean_intensity = float(isum / double(inliers_.size()));
+    c.mean_intensity = float(isum / double(inliers.size()));
     c.verdict = stripe_verdict(c, pr);
     clusters_.push_back(c);
   }
@@ -459,74 +423,54 @@ class BeaconDetector {
     fill(r.right, clusters_[std::size_t(right)]);
   }
 
-  /// Orders the pair as (left, right) by eq. (12)–(14): c_1 is left when θ_1 − θ_b > 0.
-  void order_pair(const BeaconDetection& r, int& left, int& right) const {
-    const Vec3& c1 = clusters_[std::size_t(r.pair.cluster_a)].centroid;
-    const Vec3& c2 = clusters_[std::size_t(r.pair.cluster_b)].centroid;
-    const Vec3 cb = 0.5 * (c1 + c2);                                   // eq. (11)
-    const double theta_b = std::atan2(cb.y(), cb.x());                 // eq. (12)
-    const double theta_1 = std::atan2(c1.y(), c1.x());                 // eq. (13)
-    const bool first_is_left = angle_diff(theta_1, theta_b) > 0;
-    left = first_is_left ? r.pair.cluster_a : r.pair.cluster_b;
-    right = first_is_left ? r.pair.cluster_b : r.pair.cluster_a;
+  static StripePlane stripe_plane(const BeaconCluster& c) {
+    StripePlane s;
+    s.centroid = c.centroid;
+    s.normal = c.normal;
+    s.eigenvalues = c.eigenvalues;
+    s.inlier_count = c.inlier_count;
+    return s;
   }
 
-  /// The paper's eq. (11)–(19).
-  bool paper_pose(BeaconDetection& r) const {
-    int li, ri;
-    order_pair(r, li, ri);
+  /// The pose of the winning pair (beacon/pose.hpp): the stripes ordered as (left, right) by eq.
+  /// (12)–(14), then the requested method; the refined pose falls back to the paper's when it
+  /// cannot be computed, and the detection says so.
+  bool locate(const PointView& cloud, BeaconDetection& r) {
+    const bool a_left = first_stripe_is_left(clusters_[std::size_t(r.pair.cluster_a)].centroid,
+                                             clusters_[std::size_t(r.pair.cluster_b)].centroid);
+    const int li = a_left ? r.pair.cluster_a : r.pair.cluster_b;
+    const int ri = a_left ? r.pair.cluster_b : r.pair.cluster_a;
     fill_stripes(r, li, ri);
     const BeaconCluster& L = clusters_[std::size_t(li)];
     const BeaconCluster& R = clusters_[std::size_t(ri)];
-    const Vec3 cb = 0.5 * (L.centroid + R.centroid);  // eq. (11)
-    const Vec3 cd = R.centroid - L.centroid;          // eq. (15)
-    Vec3 nb = L.normal + R.normal;                    // eq. (16)
-    if (nb.norm() < 1e-9 || cd.norm() < 1e-9) return false;
-    nb.normalize();
-    const double x = -nb.dot(cb);                                   // eq. (17)
-    const double y = -cd.dot(cb) / cd.norm();                       // eq. (18)
-    const double yaw = pi_v<double> / 2 - std::atan2(cd.y(), cd.x());       // eq. (19)
-    r.pose = Pose2d(x, y, yaw);
-    r.beacon_centre = cb;
-    r.beacon_normal = nb;
-    // Uncertainty: each stripe normal from its own scatter; the centroids' standard errors.
-    const double var_a = 0.5 * (normal_angle_variance(L) + normal_angle_variance(R));
-    const double var_d = 0.25 * (L.eigenvalues[2] / L.inlier_count + R.eigenvalues[2] / R.inlier_count);
-    const double var_u = 0.25 * (L.eigenvalues[1] / L.inlier_count + R.eigenvalues[1] / R.inlier_count);
-    Vec3 yb, zb;
-    face_axes(nb, yb, zb);
-    r.covariance = propagate(nb, yb, cb, var_a, var_d, var_u);
-    return r.pose.is_finite();
-  }
-
-  static double normal_angle_variance(const BeaconCluster& c) {
-    // Plane-fit normal tilt about the vertical: σ² ≈ λ3 / (n·λ_horizontal); the horizontal spread of
-    // a stripe is its smaller in-plane eigenvalue (the stripe is taller than wide).
-    const double spread = std::max(c.eigenvalues[1], 1e-12);
-    return c.eigenvalues[2] / (double(std::max<std::uint32_t>(c.inlier_count, 1)) * spread);
-  }
-
-  /// Covariance of (x, y, yaw) from the variances of the frame's rotation about z (var_a, rad²),
-  /// the plane's offset along the normal (var_d, m²) and the centre along the face (var_u, m²),
-  /// by central differences of the pose as a function of those three perturbations.
-  static Eigen::Matrix3d propagate(const Vec3& n, const Vec3& y_axis, const Vec3& centre, double var_a,
-                                   double var_d, double var_u) {
-    auto pose_of = [&](double da, double dd, double du) {
-      const Eigen::Matrix3d rot = Eigen::AngleAxisd(da, Vec3::UnitZ()).toRotationMatrix();
-      const Vec3 n2 = rot * n, y2 = rot * y_axis;
-      const Vec3 c2 = centre + dd * n2 + du * y2;
-      return Eigen::Vector3d(-n2.dot(c2), -y2.dot(c2), std::atan2(y2.x(), n2.x()));
-    };
-    const double eps = 1e-6;
-    Eigen::Matrix3d J;
-    for (int k = 0; k < 3; ++k) {
-      const double d[3] = {k == 0 ? eps : 0, k == 1 ? eps : 0, k == 2 ? eps : 0};
-      Eigen::Vector3d diff = pose_of(d[0], d[1], d[2]) - pose_of(-d[0], -d[1], -d[2]);
-      diff[2] = wrap_angle(diff[2]);
-      J.col(k) = diff / (2 * eps);
+    BeaconPoseResult pose;
+    if (params_.pose_method == BeaconPoseMethod::refined) {
+      raw_.clear();
+      raw_index_.clear();
+      std::size_t nl = 0, nr = 0;
+      gather_raw(cloud, L, nl);
+      gather_raw(cloud, R, nr);
+      gather_rings(cloud, 0, nl + nr);
+      r.left.raw_point_count = static_cast<std::uint32_t>(nl);
+      r.right.raw_point_count = static_cast<std::uint32_t>(nr);
+      const StripePoints lp{{raw_.data(), nl}, {raw_ring_.data(), nl}};
+      const StripePoints rp{{raw_.data() + nl, nr}, {raw_ring_.data() + nl, nr}};
+      pose = refined_pose_.locate(lp, rp);
+      if (pose.status == BeaconPoseStatus::too_few_points || pose.status == BeaconPoseStatus::degenerate) {
+        r.pose_fallback = pose.reason;
+        pose = paper_beacon_pose(stripe_plane(L), stripe_plane(R));
+      }
+    } else {
+      pose = paper_beacon_pose(stripe_plane(L), stripe_plane(R));
     }
-    const Eigen::Vector3d var(var_a, var_d, var_u);
-    return J * var.asDiagonal() * J.transpose();
+    r.pose_method_used = pose.method;
+    if (pose.status == BeaconPoseStatus::degenerate) return false;
+    r.pose = pose.pose;
+    r.covariance = pose.covariance;
+    r.beacon_centre = pose.centre;
+    r.beacon_normal = pose.normal;
+    r.plane_rms_m = pose.plane_rms_m;
+    return pose.ok();
   }
 
   /// Collects the raw returns of a stripe: the frame points of its inlier voxels that lie within
@@ -563,156 +507,19 @@ class BeaconDetector {
     });
   }
 
-  /// Mean over rings of each ring's extreme face coordinates (all points when there is no ring).
-  void ring_extremes(std::size_t begin, std::size_t end, const Vec3& axis, double& lo, double& hi) {
-    ring_lo_.clear();
-    for (std::size_t k = begin; k < end; ++k) {
-      const double u = axis.dot(raw_[k]);
-      const std::int32_t ring = raw_ring_[k];
-      // Rings 0…255 (every sensor lidarloc knows) find their entry through a slot table; a
-      // linear search per return was a loop exit the predictor missed on every point.
-      const bool small = ring >= 0 && ring < std::int32_t(kRingSlots);
-      RingExtent* e = nullptr;
-      if (small) {
-        if (ring_slot_[std::size_t(ring)] >= 0) e = &ring_lo_[std::size_t(ring_slot_[std::size_t(ring)])];
-      } else {
-        auto it = std::find_if(ring_lo_.begin(), ring_lo_.end(), [&](const RingExtent& x) { return x.ring == ring; });
-        if (it != ring_lo_.end()) e = &*it;
-      }
-      if (e == nullptr) {
-        if (small) ring_slot_[std::size_t(ring)] = static_cast<std::int16_t>(ring_lo_.size());
-        ring_lo_.push_back({ring, u, u, 1});
-      } else {
-        e->lo = std::min(e->lo, u);
-        e->hi = std::max(e->hi, u);
-        ++e->n;
-      }
-    }
-    for (const RingExtent& x : ring_lo_)
-      if (x.ring >= 0 && x.ring < std::int32_t(kRingSlots)) ring_slot_[std::size_t(x.ring)] = -1;
-    // Rings with a single return say little about the edges; use them only if nothing else.
-    double slo = 0, shi = 0;
-    int used = 0;
-    for (int pass = 0; pass < 2 && used == 0; ++pass)
-      for (const RingExtent& e : ring_lo_)
-        if (e.n >= 2 || pass == 1) {
-          slo += e.lo;
-          shi += e.hi;
-          ++used;
-        }
-    lo = used ? slo / used : 0.0;
-    hi = used ? shi / used : 0.0;
-  }
-
-  /// lidarloc's refined pose: joint plane of both stripes' raw returns, orthonormal beacon frame,
-  /// beacon centre along the face from the stripes' edges.
-  bool refined_pose(const PointView& cloud, BeaconDetection& r) {
-    int li, ri;
-    order_pair(r, li, ri);
-    fill_stripes(r, li, ri);
-    const BeaconCluster& L = clusters_[std::size_t(li)];
-    const BeaconCluster& R = clusters_[std::size_t(ri)];
-    raw_.clear();
-    raw_index_.clear();
-    std::size_t nl = 0, nr = 0;
-    gather_raw(cloud, L, nl);
-    gather_raw(cloud, R, nr);
-    gather_rings(cloud, 0, nl + nr);
-    r.left.raw_point_count = static_cast<std::uint32_t>(nl);
-    r.right.raw_point_count = static_cast<std::uint32_t>(nr);
-    if (nl < 3 || nr < 3) return paper_pose(r);
-
-    // Joint plane: each stripe weighted equally (an occluded stripe must not lose its say).
-    MomentAccumulator3<double> acc_l, acc_r;
-    for (std::size_t k = 0; k < nl; ++k) acc_l.add(raw_[k]);
-    for (std::size_t k = nl; k < nl + nr; ++k) acc_r.add(raw_[k]);
-    const Vec3 ml = acc_l.mean(), mr = acc_r.mean();
-    const Vec3 centroid = 0.5 * (ml + mr);
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (std::size_t k = 0; k < nl + nr; ++k) {
-      const Vec3 q = raw_[k] - centroid;
-      scatter += (k < nl ? 1.0 / double(nl) : 1.0 / double(nr)) * (q * q.transpose());
-    }
-    scatter *= 0.5;
-    const SymmetricEigen3<double> eig = symmetric_eigen3(scatter, Eigen3Method::jacobi);
-    Vec3 n = orient_toward<double>(eig.vectors.col(2), centroid, Vec3::Zero()).normalized();
-    if (!n.allFinite()) return paper_pose(r);
-
-    // Beacon frame in the sensor frame: x_b = n, z_b = sensor z made orthogonal to n, y_b = z_b × x_b.
-    Vec3 zb = Vec3::UnitZ() - Vec3::UnitZ().dot(n) * n;
-    if (zb.norm() < 1e-6) return paper_pose(r);
-    zb.normalize();
-    const Vec3 yb = zb.cross(n);
-
-    // Centre along the face from the four stripe edges. Each ring's outermost return lies on
-    // average half a point spacing inside the true edge; correct for it.
-    double l_lo, l_hi, r_lo, r_hi;
-    ring_extremes(0, nl, yb, l_lo, l_hi);
-    ring_extremes(nl, nl + nr, yb, r_lo, r_hi);
-    auto half_spacing = [&](const Vec3& m) {
-      const double range = m.norm();
-      const double cos_inc = std::max(0.25, std::abs(n.dot(m)) / std::max(range, 1e-9));
-      return 0.5 * range * params_.azimuth_step_rad / cos_inc;
-    };
-    const double hl = half_spacing(ml), hr = half_spacing(mr);
-    const double s = params_.geometry.gap_m, w = params_.geometry.stripe_width_m;
-    std::array<double, 4> centres = {(l_lo - hl) + 0.5 * s + w, (l_hi + hl) + 0.5 * s, (r_lo - hr) - 0.5 * s,
-                                     (r_hi + hr) - 0.5 * s - w};
-    std::sort(centres.begin(), centres.end());
-    const double u_centre = 0.5 * (centres[1] + centres[2]);
-
-    // Beacon centre: on the joint plane, at u_centre along the face, at the stripes' mean height.
-    const Vec3 centre = centroid + (u_centre - yb.dot(centroid)) * yb;
-    r.beacon_centre = centre;
-    r.beacon_normal = n;
-    r.pose = Pose2d(-n.dot(centre), -yb.dot(centre), std::atan2(yb.x(), n.x()));
-
-    // Uncertainty from the point scatter: normal tilt about z from the residual variance over the
-    // horizontal spread; plane offset from the residual variance; centre from the edge spacing.
-    const double n_total = double(nl + nr);
-    const double lambda3 = std::max(eig.values[2], 0.0);
-    double spread_u = 0;
-    for (std::size_t k = 0; k < nl + nr; ++k) {
-      const double u = yb.dot(raw_[k] - centroid);
-      spread_u += u * u;
-    }
-    spread_u = std::max(spread_u / n_total, 1e-12);
-    const double var_a = lambda3 / (n_total * spread_u);
-    const double var_d = lambda3 / n_total;
-    const double var_u = ((hl * hl + hr * hr) / 3.0 + lambda3) / 4.0;  // edge quantisation of 2 edges
-    r.covariance = propagate(n, yb, centre, var_a, var_d, var_u);
-    r.plane_rms_m = std::sqrt(lambda3);
-    return r.pose.is_finite();
-  }
-
-  struct RingExtent {
-    std::int32_t ring;
-    double lo, hi;
-    int n;
-  };
-
   BeaconDetectorParams params_;
-  Status params_status_;
-  PlaneRansacParams plane_params_;
-  VoxelGrid<float> voxel_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  IntensityFilter reflective_filter_;
+  RangeFilter range_filter_;
+  VoxelGrid voxel_;
   EuclideanCluster<float> cluster_;
-  PlaneRansacWorkspace<double> plane_ws_;
-  std::vector<std::uint32_t> reflective_;
-  std::vector<std::uint32_t> inliers_;
+  PlaneRansac<double> plane_ransac_;
+  RefinedBeaconPose refined_pose_;
   std::vector<std::uint32_t> inliers_store_;
   std::vector<BeaconCluster> clusters_;
   std::vector<Vec3> raw_;
   std::vector<std::uint32_t> raw_index_;  // view index of raw_[k]
   std::vector<std::int32_t> raw_ring_;
-  std::vector<RingExtent> ring_lo_;
-  static constexpr std::size_t kRingSlots = 256;
-  std::array<std::int16_t, kRingSlots> ring_slot_ = filled_slots();  // ring → index in ring_lo_, −1: none
-
-  static std::array<std::int16_t, kRingSlots> filled_slots() {
-    std::array<std::int16_t, kRingSlots> a{};
-    a.fill(-1);
-    return a;
-  }
 };
 
 }  // namespace lidarloc

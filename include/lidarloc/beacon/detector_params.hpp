@@ -2,31 +2,19 @@
 /// @file
 /// BeaconDetectorParams — every threshold of the reflective-beacon pipeline (paper 000, §III-A),
 /// each with a default derived from the beacon geometry and the sensor's range accuracy as the
-/// paper prescribes. A field left at 0 means "derive it"; `resolved()` returns the parameters with
-/// every derived value filled in, and `validate()` says which field is wrong.
+/// paper prescribes. A field left at 0 means "derive it" (the accessors below return the value in
+/// use), and `invalid_reason()` says which field is wrong. Units: metres, radians, the sensor's
+/// intensity units, squared metres for the eigenvalue bounds. Heap: none. Thread safety: a value type.
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <string>
 
 #include "lidarloc/beacon/design.hpp"
+#include "lidarloc/beacon/pose.hpp"
 #include "lidarloc/core/angles.hpp"
-#include "lidarloc/core/result.hpp"
 
 namespace lidarloc {
-
-/// How the final pose is computed from the identified stripe pair.
-enum class BeaconPoseMethod {
-  /// The paper's eq. (11)–(19): n_b = mean of the two stripes' normals, c_b = mean of the two
-  /// centroids, x = −n_b·c_b, y = −c_d·c_b/|c_d|, yaw = π/2 − atan2(c_dy, c_dx).
-  paper,
-  /// lidarloc's refinement (default): one plane fitted to both stripes' raw inlier points (a
-  /// 0.8 m lever arm instead of each stripe's 0.17 m width, so a far better normal), an
-  /// orthonormal beacon frame from it, and the beacon centre along the face from the stripes'
-  /// edges (median of the four edge-implied centres), which is robust to a partly occluded stripe.
-  refined,
-};
 
 struct BeaconDetectorParams {
   /// The beacon (default: the paper's 6 m VLP-16 design, eq. (1)–(3)).
@@ -86,6 +74,7 @@ struct BeaconDetectorParams {
   /// this covers the sensor's roll/pitch plus mounting tolerance.
   double max_face_tilt_rad = deg_to_rad(20.0);
 
+  /// The pose from the identified pair (beacon/pose.hpp): refined (default) or the paper's.
   BeaconPoseMethod pose_method = BeaconPoseMethod::refined;
 
   /// Optional clock for stage timings (seconds, monotonic). nullptr: no timing — firmware need not
@@ -105,41 +94,47 @@ struct BeaconDetectorParams {
   double lambda3_max() const { return max_lambda3 > 0 ? max_lambda3 : 1.5 * sq(range_accuracy_m); }
   double separation() const { return geometry.centre_separation_m(); }
 
-  Status validate() const {
-    if (Status s = geometry.validate(); !s.ok()) return s;
-    auto bad = [](const char* field, const char* why) {
-      return Status(ErrorCode::invalid_argument, std::string("BeaconDetectorParams.") + field + " " + why);
-    };
-    if (std::isnan(min_intensity)) return bad("min_intensity", "is NaN");
+  /// nullptr when every field is valid, else static text naming the first bad field (the
+  /// geometry's own text for a bad BeaconGeometry).
+  const char* invalid_reason() const {
+    if (const char* why = geometry.invalid_reason()) return why;
+    if (std::isnan(min_intensity)) return "BeaconDetectorParams.min_intensity must not be NaN";
     if (!std::isfinite(range_accuracy_m) || !(range_accuracy_m > 0) || range_accuracy_m > 1.0)
-      return bad("range_accuracy_m", "must be in (0, 1] m");
+      return "BeaconDetectorParams.range_accuracy_m must be in (0, 1] m";
     if (!std::isfinite(azimuth_step_rad) || azimuth_step_rad < 0 || azimuth_step_rad > 0.2)
-      return bad("azimuth_step_rad", "must be in [0, 0.2] rad");
-    if (!std::isfinite(max_range_m) || max_range_m < 0) return bad("max_range_m", "must be >= 0 (0: no limit)");
-    const double derived[] = {voxel_leaf_m, cluster_distance_m, ransac_threshold_m, min_lambda1,
-                              max_lambda1,  min_lambda2,        max_lambda2,        max_lambda3};
-    const char* names[] = {"voxel_leaf_m", "cluster_distance_m", "ransac_threshold_m", "min_lambda1",
-                           "max_lambda1",  "min_lambda2",        "max_lambda2",        "max_lambda3"};
-    for (int i = 0; i < 8; ++i)
-      if (!std::isfinite(derived[i]) || derived[i] < 0) return bad(names[i], "must be >= 0 (0: derive)");
-    if (leaf() >= link_distance()) return bad("voxel_leaf_m", "must be smaller than the cluster distance");
-    if (std::isnan(max_intensity_diff) || max_intensity_diff < 0) return bad("max_intensity_diff", "must be >= 0");
-    if (min_cluster_points < 3) return bad("min_cluster_points", "must be >= 3 (a plane needs three points)");
-    if (max_cluster_points < min_cluster_points) return bad("max_cluster_points", "must be >= min_cluster_points");
-    if (!(min_inlier_ratio > 0 && min_inlier_ratio <= 1)) return bad("min_inlier_ratio", "must be in (0, 1]");
-    if (ransac_max_iterations < 1) return bad("ransac_max_iterations", "must be >= 1");
-    if (!(separation_tolerance > 0 && separation_tolerance < 1)) return bad("separation_tolerance", "must be in (0, 1)");
+      return "BeaconDetectorParams.azimuth_step_rad must be in [0, 0.2] rad";
+    if (!std::isfinite(max_range_m) || max_range_m < 0) return "BeaconDetectorParams.max_range_m must be >= 0 (0: no limit)";
+    const auto derived_bad = [](double v) { return !std::isfinite(v) || v < 0; };
+    if (derived_bad(voxel_leaf_m)) return "BeaconDetectorParams.voxel_leaf_m must be >= 0 (0: derive)";
+    if (derived_bad(cluster_distance_m)) return "BeaconDetectorParams.cluster_distance_m must be >= 0 (0: derive)";
+    if (derived_bad(ransac_threshold_m)) return "BeaconDetectorParams.ransac_threshold_m must be >= 0 (0: derive)";
+    if (derived_bad(min_lambda1)) return "BeaconDetectorParams.min_lambda1 must be >= 0 (0: derive)";
+    if (derived_bad(max_lambda1)) return "BeaconDetectorParams.max_lambda1 must be >= 0 (0: derive)";
+    if (derived_bad(min_lambda2)) return "BeaconDetectorParams.min_lambda2 must be >= 0 (0: derive)";
+    if (derived_bad(max_lambda2)) return "BeaconDetectorParams.max_lambda2 must be >= 0 (0: derive)";
+    if (derived_bad(max_lambda3)) return "BeaconDetectorParams.max_lambda3 must be >= 0 (0: derive)";
+    if (leaf() >= link_distance()) return "BeaconDetectorParams.voxel_leaf_m must be smaller than the cluster distance";
+    if (std::isnan(max_intensity_diff) || max_intensity_diff < 0) return "BeaconDetectorParams.max_intensity_diff must be >= 0";
+    if (min_cluster_points < 3)
+      return "BeaconDetectorParams.min_cluster_points must be >= 3 (a plane needs three points)";
+    if (max_cluster_points < min_cluster_points)
+      return "BeaconDetectorParams.max_cluster_points must be >= min_cluster_points";
+    if (!(min_inlier_ratio > 0 && min_inlier_ratio <= 1)) return "BeaconDetectorParams.min_inlier_ratio must be in (0, 1]";
+    if (ransac_max_iterations < 1) return "BeaconDetectorParams.ransac_max_iterations must be >= 1";
+    if (!(separation_tolerance > 0 && separation_tolerance < 1))
+      return "BeaconDetectorParams.separation_tolerance must be in (0, 1)";
     if (!(max_normal_angle_rad > 0 && max_normal_angle_rad < pi_v<double> / 2))
-      return bad("max_normal_angle_rad", "must be in (0, pi/2)");
-    if (!(offset_tolerance > 0 && offset_tolerance < 2)) return bad("offset_tolerance", "must be in (0, 2)");
+      return "BeaconDetectorParams.max_normal_angle_rad must be in (0, pi/2)";
+    if (!(offset_tolerance > 0 && offset_tolerance < 2)) return "BeaconDetectorParams.offset_tolerance must be in (0, 2)";
     if (!(max_height_difference > 0) || !std::isfinite(max_height_difference))
-      return bad("max_height_difference", "must be > 0");
+      return "BeaconDetectorParams.max_height_difference must be > 0";
     if (!(max_face_tilt_rad > 0 && max_face_tilt_rad < pi_v<double> / 2))
-      return bad("max_face_tilt_rad", "must be in (0, pi/2)");
-    if (!(max_width_excess >= 0) || !std::isfinite(max_width_excess)) return bad("max_width_excess", "must be >= 0");
-    if (lambda1_min() >= lambda1_max()) return bad("min_lambda1", "must be below max_lambda1");
-    if (lambda2_min() >= lambda2_max()) return bad("min_lambda2", "must be below max_lambda2");
-    return {};
+      return "BeaconDetectorParams.max_face_tilt_rad must be in (0, pi/2)";
+    if (!(max_width_excess >= 0) || !std::isfinite(max_width_excess))
+      return "BeaconDetectorParams.max_width_excess must be >= 0";
+    if (lambda1_min() >= lambda1_max()) return "BeaconDetectorParams.min_lambda1 must be below max_lambda1";
+    if (lambda2_min() >= lambda2_max()) return "BeaconDetectorParams.min_lambda2 must be below max_lambda2";
+    return nullptr;
   }
 
  private:

@@ -84,7 +84,7 @@ struct BrickColourParams {
 
   const char* invalid_reason() const {
     if (const char* w = cluster.invalid_reason()) return w;
-    if (const char* w = projection.first_invalid_field()) return w;
+    if (const char* w = projection.invalid_reason()) return w;
     if (!(min_coloured_fraction >= 0.0 && min_coloured_fraction <= 1.0)) return "BrickColourParams::min_coloured_fraction must be in [0, 1]";
     if (!(partial_min_length_m >= 0.0)) return "BrickColourParams::partial_min_length_m must be >= 0";
     return nullptr;
@@ -152,7 +152,9 @@ class BrickColourStage {
     if (image.empty() || image.width != cam.width || image.height != cam.height)
       return "the image size differs from the camera's";
     if (image.samples.size() != std::size_t(image.width) * image.height * image.channels) return "inconsistent image";
-    projector_.project(view, subset, params.projection, projected_);
+    projector_.set_params(params.projection);
+    projector_.project(view, subset);
+    projected_ = projector_.projected();
     for (std::size_t k = 0; k < projected_.size(); ++k) {
       const Vec2& px = projected_.pixel[k];
       const std::uint32_t u = std::min(image.width - 1, std::uint32_t(std::max(Scalar(0), px.x() + Scalar(0.5))));

@@ -33,14 +33,10 @@ struct UndistortParams {
   /// Scalar's resolution (≈ 1e-4 px for float at f ≈ 1400).
   double tolerance_px = 1e-6;
 
-  const char* first_invalid_field() const {
-    if (max_iterations < 1) return "UndistortParams::max_iterations must be >= 1";
-    if (!(tolerance_px > 0.0) || !std::isfinite(tolerance_px)) return "UndistortParams::tolerance_px must be > 0";
+  const char* invalid_reason() const {
+    if (max_iterations < 1) return "UndistortParams.max_iterations must be >= 1";
+    if (!(tolerance_px > 0.0) || !std::isfinite(tolerance_px)) return "UndistortParams.tolerance_px must be > 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -75,17 +71,13 @@ struct PinholeCamera {
     return c;
   }
 
-  const char* first_invalid_field() const {
-    if (!(fx > 0) || !std::isfinite(fx)) return "PinholeCamera::fx must be > 0 and finite";
-    if (!(fy > 0) || !std::isfinite(fy)) return "PinholeCamera::fy must be > 0 and finite";
-    if (!std::isfinite(cx) || !std::isfinite(cy)) return "PinholeCamera::cx/cy must be finite";
-    if (width == 0 || height == 0) return "PinholeCamera::width/height must be > 0";
-    if (!distortion.all_finite()) return "PinholeCamera::distortion coefficients must be finite";
+  const char* invalid_reason() const {
+    if (!(fx > 0) || !std::isfinite(fx)) return "PinholeCamera.fx must be > 0 and finite";
+    if (!(fy > 0) || !std::isfinite(fy)) return "PinholeCamera.fy must be > 0 and finite";
+    if (!std::isfinite(cx) || !std::isfinite(cy)) return "PinholeCamera.cx/cy must be finite";
+    if (width == 0 || height == 0) return "PinholeCamera.width/height must be > 0";
+    if (!distortion.all_finite()) return "PinholeCamera.distortion coefficients must be finite";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 
   Mat3 K() const {
@@ -125,7 +117,7 @@ struct PinholeCamera {
     UndistortResult<Scalar> out;
     const Vec2 xd = distorted_normalized_from_pixel(px);
     out.normalized = xd;
-    if (!xd.allFinite() || params.first_invalid_field()) return out;
+    if (!xd.allFinite() || params.invalid_reason()) return out;
     if (distortion.is_zero()) {
       out.converged = true;
       return out;

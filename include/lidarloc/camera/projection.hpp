@@ -11,9 +11,12 @@
 /// polynomial. Points past the distortion model's fold radius are rejected (they would wrap into
 /// the image).
 ///
-/// Output: `ProjectedPoints` (structure of arrays: the view index, the pixel, the camera-frame
-/// point), owned by the caller and reused: after a frame of the same size, no allocation.
-/// Heap: the projector itself holds no buffers. Thread safety: const functions are safe.
+/// Protocol: the window (ProjectionParams) at construction, the camera and extrinsics by
+/// set_camera(); `project(view[, subset])` returns a ProjectionResult by value and the kept points
+/// are `projected()` (structure of arrays: the view index, the pixel, the camera-frame point)
+/// until the next call.
+/// Heap: the projected points' buffers grow to the largest frame, then no allocation.
+/// Thread safety: one projector per thread for project(); project_point() is const and pure.
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +29,7 @@
 
 #include "lidarloc/camera/extrinsics.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rigid3.hpp"
@@ -39,26 +43,32 @@ struct ProjectionParams {
   bool image_bounds = true;    ///< keep only pixels inside the image
   double image_margin_px = 0;  ///< > 0 shrinks the image by this on every side; < 0 widens it
 
-  const char* first_invalid_field() const {
-    if (!(min_depth_m > 0.0) || !std::isfinite(min_depth_m)) return "ProjectionParams::min_depth_m must be > 0";
-    if (!(max_depth_m >= min_depth_m)) return "ProjectionParams::max_depth_m must be >= min_depth_m";
-    if (!std::isfinite(image_margin_px)) return "ProjectionParams::image_margin_px must be finite";
+  const char* invalid_reason() const {
+    if (!(min_depth_m > 0.0) || !std::isfinite(min_depth_m)) return "ProjectionParams.min_depth_m must be > 0";
+    if (!(max_depth_m >= min_depth_m)) return "ProjectionParams.max_depth_m must be >= min_depth_m";
+    if (!std::isfinite(image_margin_px)) return "ProjectionParams.image_margin_px must be finite";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
-/// Why the input points were dropped (counts; they sum to `input` with `projected`).
-struct ProjectionStats {
+#define LIDARLOC_PROJECTION_STATUS(X)                                                         \
+  X(ok)                                                                                       \
+  X(invalid_params) /* the ProjectionParams are invalid (the reason names the field) */       \
+  X(no_camera)      /* set_camera() was not called, or refused the camera or extrinsics */
+LIDARLOC_ENUM(ProjectionStatus, std::uint8_t, LIDARLOC_PROJECTION_STATUS)
+
+/// One project() call: its status and why the input points were dropped (the counts sum to
+/// `input` with `projected`).
+struct ProjectionResult {
+  ProjectionStatus status = ProjectionStatus::ok;
+  const char* reason = "";         ///< static text; "" when ok
   std::size_t input = 0;
   std::size_t non_finite = 0;
   std::size_t outside_depth = 0;   ///< z_cam outside the window (including behind the camera)
   std::size_t outside_image = 0;   ///< outside the field of view or the image bounds
   std::size_t projected = 0;
-  bool ok = true;                  ///< false: the projector has no valid camera (nothing projected)
+
+  bool ok() const { return status == ProjectionStatus::ok; }
 };
 
 /// Projected points, structure of arrays; entry k is view point index[k].
@@ -89,17 +99,27 @@ class LidarCameraProjector {
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
 
-  LidarCameraProjector() = default;
-  LidarCameraProjector(const PinholeCamera<Scalar>& camera, const Rigid3<Scalar>& T_cam_lidar) {
+  explicit LidarCameraProjector(const ProjectionParams& params = {}) { set_params(params); }
+  LidarCameraProjector(const PinholeCamera<Scalar>& camera, const Rigid3<Scalar>& T_cam_lidar,
+                       const ProjectionParams& params = {}) {
+    set_params(params);
     set_camera(camera, T_cam_lidar);
   }
 
+  /// Replaces and re-validates the window and bounds.
+  void set_params(const ProjectionParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const ProjectionParams& params() const { return params_; }
+
   /// Sets the camera and the extrinsics and precomputes the field-of-view box. An invalid camera
-  /// or extrinsics is reported here; project() then projects nothing (stats.ok = false).
+  /// or extrinsics is reported here (with the deviation, for extrinsics); project() then returns
+  /// no_camera.
   Status set_camera(const PinholeCamera<Scalar>& camera, const Rigid3<Scalar>& T_cam_lidar) {
     camera_ = camera;
     T_ = T_cam_lidar;
-    status_ = camera.validate();
+    status_ = validate(camera);
     if (status_.ok()) status_ = validate_extrinsics(T_cam_lidar, std::is_same<Scalar, float>::value ? 1e-3 : 1e-6);
     if (!status_.ok()) return status_;
     R_ = T_cam_lidar.linear();
@@ -123,15 +143,14 @@ class LidarCameraProjector {
     return camera_.project(pc, px, fold2_);
   }
 
-  /// Projects every point of the view that passes the filters; `out` is cleared first.
-  ProjectionStats project(const PointView& cloud, const ProjectionParams& params, ProjectedPoints<Scalar>& out) const {
-    return run(cloud, nullptr, cloud.size(), params, out);
-  }
+  /// Projects every point of the view that passes the filters into projected().
+  ProjectionResult project(const PointView& cloud) { return run(cloud, nullptr, cloud.size()); }
   /// The same over the points `subset` of the view.
-  ProjectionStats project(const PointView& cloud, IndexSpan subset, const ProjectionParams& params,
-                          ProjectedPoints<Scalar>& out) const {
-    return run(cloud, subset.data(), subset.size(), params, out);
+  ProjectionResult project(const PointView& cloud, IndexSpan subset) {
+    return run(cloud, subset.data(), subset.size());
   }
+  /// The points the last project() kept, valid until the next call.
+  const ProjectedPoints<Scalar>& projected() const { return projected_; }
 
  private:
   void compute_fov_box() {
@@ -174,13 +193,20 @@ class LidarCameraProjector {
     box_ = {x0, x1, y0, y1};
   }
 
-  ProjectionStats run(const PointView& cloud, const std::uint32_t* idx, std::size_t n, const ProjectionParams& params,
-                      ProjectedPoints<Scalar>& out) const {
-    ProjectionStats st;
+  ProjectionResult run(const PointView& cloud, const std::uint32_t* idx, std::size_t n) {
+    ProjectionResult st;
+    ProjectedPoints<Scalar>& out = projected_;
+    const ProjectionParams& params = params_;
     out.clear();
     st.input = n;
-    if (!status_.ok() || params.first_invalid_field()) {
-      st.ok = false;
+    if (invalid_) {
+      st.status = ProjectionStatus::invalid_params;
+      st.reason = invalid_;
+      return st;
+    }
+    if (!status_.ok()) {
+      st.status = ProjectionStatus::no_camera;
+      st.reason = "no valid camera (see set_camera())";
       return st;
     }
     if (n == 0 || cloud.empty()) return st;
@@ -239,6 +265,9 @@ class LidarCameraProjector {
     Scalar x0 = 0, x1 = 0, y0 = 0, y1 = 0;
   };
 
+  ProjectionParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  ProjectedPoints<Scalar> projected_;
   PinholeCamera<Scalar> camera_;
   Rigid3<Scalar> T_ = Rigid3<Scalar>::Identity();
   Mat3 R_ = Mat3::Identity();
@@ -247,5 +276,8 @@ class LidarCameraProjector {
   Box box_;
   Status status_{ErrorCode::invalid_argument, "LidarCameraProjector: no camera set"};
 };
+
+using LidarCameraProjectorf = LidarCameraProjector<float>;
+using LidarCameraProjectord = LidarCameraProjector<double>;
 
 }  // namespace lidarloc

@@ -21,11 +21,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "lidarloc/core/assert.hpp"
 #include "lidarloc/core/point_view.hpp"
+#include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
 
-template <typename Scalar = float, typename Intensity = float>
+template <typename Scalar, typename Intensity = float>
 class PointCloud {
   static_assert(std::is_same_v<Intensity, float> || std::is_same_v<Intensity, std::uint8_t>,
                 "lidarloc: PointCloud intensities are float or std::uint8_t");
@@ -105,22 +107,19 @@ inline Intensity to_intensity(T value) {
 }
 }  // namespace detail
 
-/// Copies a view into an owning cloud (keeps the optional fields the view has). `out` is cleared
-/// first and reuses its capacity. One type dispatch per field, not per point. Into a byte column
-/// (Intensity = std::uint8_t) intensities are rounded and saturated to [0, 255]; Vlp16Frame::assign
-/// refuses a view whose intensities a byte would not hold exactly instead.
-template <typename Scalar, typename Intensity>
-void copy_to_cloud(const PointView& v, PointCloud<Scalar, Intensity>& out) {
+namespace detail {
+// Copies the points ids[0, n) of `v` into `out` (see copy_to_cloud).
+template <typename Scalar, typename Intensity, typename Ids>
+void copy_points(const PointView& v, const Ids& ids, std::size_t n, PointCloud<Scalar, Intensity>& out) {
   out.clear();
   out.has_intensity = v.has_intensity();
   out.has_ring = v.has_ring();
   out.has_time = v.has_time();
-  const std::size_t n = v.size();
   out.resize(n);
   if (n == 0) return;
   visit_xyz(v, [&](const auto& acc) {
     for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Matrix<Scalar, 3, 1> p = acc.template operator[]<Scalar>(i);
+      const Eigen::Matrix<Scalar, 3, 1> p = acc.template operator[]<Scalar>(ids(i));
       out.x[i] = p.x();
       out.y[i] = p.y();
       out.z[i] = p.z();
@@ -128,10 +127,33 @@ void copy_to_cloud(const PointView& v, PointCloud<Scalar, Intensity>& out) {
   });
   if (out.has_intensity)
     visit_field(v.intensity, [&](const auto& f) {
-      for (std::size_t i = 0; i < n; ++i) out.intensity[i] = detail::to_intensity<Intensity>(f[i]);
+      for (std::size_t i = 0; i < n; ++i) out.intensity[i] = detail::to_intensity<Intensity>(f[ids(i)]);
     });
-  for (std::size_t i = 0; out.has_ring && i < n; ++i) out.ring[i] = static_cast<std::uint16_t>(v.ring_at(i));
-  for (std::size_t i = 0; out.has_time && i < n; ++i) out.time[i] = v.time_at(i);
+  for (std::size_t i = 0; out.has_ring && i < n; ++i) out.ring[i] = static_cast<std::uint16_t>(v.ring_at(ids(i)));
+  for (std::size_t i = 0; out.has_time && i < n; ++i) out.time[i] = v.time_at(ids(i));
+}
+}  // namespace detail
+
+/// Copies a view into an owning cloud (keeps the optional fields the view has). `out` is cleared
+/// first and reuses its capacity (a container fill, like std::vector::assign: the caller owns the
+/// storage so a stream of frames stops allocating). One type dispatch per field, not per point.
+/// Into a byte column (Intensity = std::uint8_t) intensities are rounded and saturated to
+/// [0, 255]; Vlp16Frame::assign refuses a view whose intensities a byte would not hold exactly
+/// instead.
+template <typename Scalar, typename Intensity>
+void copy_to_cloud(const PointView& v, PointCloud<Scalar, Intensity>& out) {
+  detail::copy_points(v, [](std::size_t i) { return i; }, v.size(), out);
+}
+
+/// The same for the points `subset` of `v` (view indices, in subset order; each must be < v.size(),
+/// asserted): e.g. a filter's kept indices into an unorganised cloud.
+template <typename Scalar, typename Intensity>
+void copy_to_cloud(const PointView& v, IndexSpan subset, PointCloud<Scalar, Intensity>& out) {
+  const auto ids = [&](std::size_t k) {
+    LIDARLOC_ASSERT(subset[k] < v.size(), "copy_to_cloud: index outside the view");
+    return std::size_t(subset[k]);
+  };
+  detail::copy_points(v, ids, subset.size(), out);
 }
 
 }  // namespace lidarloc

@@ -17,8 +17,15 @@
 ///    (byte-identical to one of the last few), packets out of time order, malformed packets.
 /// The same rate / sweep test runs on a decoded cloud with per-point time (check_cloud_rotation).
 ///
-/// Heap: the check keeps one sample per packet (O(packets)) and its result holds vectors and a
-/// reason string — it is a diagnostic, not a per-frame path. Never throws or prints; malformed
+/// Protocol: parameters at construction (invalid ones make evaluate() return invalid_params
+/// naming the field); add_packet()/add_sample() feed it; evaluate() (or evaluate_cloud()) returns
+/// a LidarCheckResult by value — status (the most severe problem), static reason, counts and
+/// figures — and the detailed outputs (every problem, per-revolution rates, the rate histogram,
+/// the driver scans, the gaps, and message(): every problem in words with its figures) are
+/// accessors valid until the next evaluate().
+///
+/// Heap: the check keeps one sample per packet (O(packets)) and evaluate() fills vectors and a
+/// message string — it is a diagnostic, not a per-frame path. Never throws or prints; malformed
 /// input is counted, never fatal. Not thread-safe.
 
 #include <algorithm>
@@ -31,6 +38,7 @@
 #include <vector>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/io/velodyne.hpp"
@@ -45,44 +53,43 @@ struct LidarCheckParams {
   double histogram_bin_hz = 0.5;    ///< width of the rate histogram's bins, Hz (centred on multiples of it)
   std::uint8_t product_id = vlp16_product_id;  ///< expected factory product id (0 = any)
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
   const char* invalid_reason() const {
-    if (!(expected_hz > 0.0 && expected_hz <= 100.0)) return "LidarCheckParams::expected_hz must be in (0, 100]";
-    if (!(rate_tolerance > 0.0 && rate_tolerance < 1.0)) return "LidarCheckParams::rate_tolerance must be in (0, 1)";
+    if (!(expected_hz > 0.0 && expected_hz <= 100.0)) return "LidarCheckParams.expected_hz must be in (0, 100]";
+    if (!(rate_tolerance > 0.0 && rate_tolerance < 1.0)) return "LidarCheckParams.rate_tolerance must be in (0, 1)";
     if (!(sweep_tolerance > 0.0 && sweep_tolerance < 0.5))
-      return "LidarCheckParams::sweep_tolerance must be in (0, 0.5)";
-    if (!(gap_factor > 1.0 && gap_factor < 100.0)) return "LidarCheckParams::gap_factor must be in (1, 100)";
+      return "LidarCheckParams.sweep_tolerance must be in (0, 0.5)";
+    if (!(gap_factor > 1.0 && gap_factor < 100.0)) return "LidarCheckParams.gap_factor must be in (1, 100)";
     if (!(histogram_bin_hz > 0.0 && histogram_bin_hz <= 100.0))
-      return "LidarCheckParams::histogram_bin_hz must be in (0, 100]";
+      return "LidarCheckParams.histogram_bin_hz must be in (0, 100]";
     return nullptr;
   }
 };
 
-/// The check's outcome, most severe first (the verdict is the first problem found in this order).
-enum class LidarCheckVerdict {
-  pass = 0,
-  insufficient_data,  ///< fewer than 3 usable packets, or less than one driver scan of data
-  malformed_packets,  ///< some packets are not valid VLP-16 data packets
-  sweep_mismatch,     ///< a driver scan sweeps ≠ 2π: driver and firmware disagree on the rate
-  rate_mismatch,      ///< the measured rotation rate is not the expected one
-  packet_loss,        ///< gaps in time / azimuth: packets were dropped
-  duplicate_packets,  ///< byte-identical packets repeated
-  out_of_order,       ///< packets whose timestamp is before their predecessor's
-};
+/// The check's outcome: ok, or the most severe problem found (most severe first).
+#define LIDARLOC_LIDAR_CHECK_STATUS(X)                                                        \
+  X(ok)                                                                                       \
+  X(invalid_params)    /* the LidarCheckParams are invalid (the reason names the field) */   \
+  X(insufficient_data) /* fewer than 3 usable packets, or less than one driver scan of data */ \
+  X(malformed_packets) /* some packets are not valid VLP-16 data packets */                  \
+  X(sweep_mismatch)    /* a driver scan sweeps != 2 pi: driver and firmware disagree on the rate */ \
+  X(rate_mismatch)     /* the measured rotation rate is not the expected one */              \
+  X(packet_loss)       /* gaps in time / azimuth: packets were dropped */                    \
+  X(duplicate_packets) /* byte-identical packets repeated */                                 \
+  X(out_of_order)      /* packets whose timestamp is before their predecessor's */
+LIDARLOC_ENUM(LidarCheckStatus, std::uint8_t, LIDARLOC_LIDAR_CHECK_STATUS)
 
-inline const char* to_string(LidarCheckVerdict v) {
-  switch (v) {
-    case LidarCheckVerdict::pass: return "pass";
-    case LidarCheckVerdict::insufficient_data: return "insufficient_data";
-    case LidarCheckVerdict::malformed_packets: return "malformed_packets";
-    case LidarCheckVerdict::sweep_mismatch: return "sweep_mismatch";
-    case LidarCheckVerdict::rate_mismatch: return "rate_mismatch";
-    case LidarCheckVerdict::packet_loss: return "packet_loss";
-    case LidarCheckVerdict::duplicate_packets: return "duplicate_packets";
-    case LidarCheckVerdict::out_of_order: return "out_of_order";
+/// The static reason of each status (the result's `reason`; message() adds the figures).
+inline const char* lidar_check_reason(LidarCheckStatus s) {
+  switch (s) {
+    case LidarCheckStatus::ok: return "";
+    case LidarCheckStatus::invalid_params: return "invalid LidarCheckParams";
+    case LidarCheckStatus::insufficient_data: return "fewer than 3 usable packets, or less than one driver scan of data";
+    case LidarCheckStatus::malformed_packets: return "some packets are not valid VLP-16 data packets";
+    case LidarCheckStatus::sweep_mismatch: return "a driver scan does not sweep one turn: driver and firmware disagree on the rate";
+    case LidarCheckStatus::rate_mismatch: return "the measured rotation rate is not the expected one";
+    case LidarCheckStatus::packet_loss: return "gaps in time or azimuth: packets were dropped";
+    case LidarCheckStatus::duplicate_packets: return "byte-identical packets are repeated";
+    case LidarCheckStatus::out_of_order: return "packets have a timestamp before their predecessor's";
   }
   return "unknown";
 }
@@ -111,10 +118,11 @@ struct LidarGap {
   std::size_t missing = 0;      ///< estimated packets lost
 };
 
+/// One evaluate(): the status and the figures (the lists are accessors of LidarCheck).
 struct LidarCheckResult {
-  LidarCheckVerdict verdict = LidarCheckVerdict::insufficient_data;
-  std::string reason;                         ///< every problem found, most severe first; or why it passed
-  std::vector<LidarCheckVerdict> problems;    ///< all failed tests, most severe first (empty = pass)
+  LidarCheckStatus status = LidarCheckStatus::insufficient_data;
+  const char* reason = "";                    ///< static text of the status ("" when ok)
+  std::size_t problem_count = 0;              ///< failed tests (see LidarCheck::problems())
 
   std::size_t packets = 0;             ///< packets (or samples) given
   std::size_t valid_packets = 0;       ///< used for the measurement
@@ -133,13 +141,9 @@ struct LidarCheckResult {
   double azimuth_step_rad = 0.0;       ///< median azimuth step between packets
   double expected_hz = 0.0;
   double measured_hz = 0.0;            ///< unwrapped azimuth / (2π · duration)
-  std::vector<double> revolution_hz;   ///< 1 / time between consecutive crossings of azimuth 0
-  std::vector<LidarRateBin> rate_histogram;
   bool scans_from_index = false;       ///< scans are the recorded scan index (else windows of 1/expected_hz)
-  std::vector<LidarScanSweep> scans;
-  std::vector<LidarGap> gaps;
 
-  bool ok() const { return verdict == LidarCheckVerdict::pass; }
+  bool ok() const { return status == LidarCheckStatus::ok; }
 };
 
 namespace detail {
@@ -159,15 +163,10 @@ inline std::string fmt(const char* f, double a, double b = 0.0, double c = 0.0, 
 
 }  // namespace detail
 
-LidarCheckResult check_cloud_rotation(const PointView& cloud, const LidarCheckParams& params);
-
 /// Accumulates packets (or time/azimuth samples), then result() analyses them.
 class LidarCheck {
  public:
-  /// `params` must validate() (asserted).
-  explicit LidarCheck(const LidarCheckParams& params = {}) : params_(params) {
-    LIDARLOC_ASSERT(params.validate().ok(), "LidarCheck: invalid LidarCheckParams (call validate())");
-  }
+  explicit LidarCheck(const LidarCheckParams& params = {}) : params_(params), invalid_(params.invalid_reason()) {}
 
   const LidarCheckParams& params() const { return params_; }
 
@@ -220,10 +219,39 @@ class LidarCheck {
     push(time_s, a, scan_id, index);
   }
 
-  void reset() { *this = LidarCheck(params_); }
+  /// Forgets everything added (the parameters stay).
+  void reset() {
+    samples_.clear();
+    arrivals_ = malformed_ = duplicates_ = out_of_order_ = 0;
+    first_malformed_ = first_malformed_byte_ = first_duplicate_ = 0;
+    first_malformed_status_ = Vlp16PacketStatus::ok;
+    have_ts_ = dual_ = false;
+    last_ts_ = 0;
+    recent_count_ = recent_next_ = 0;
+    signed_steps_ = false;
+  }
 
   /// Analyses everything added so far.
-  LidarCheckResult result() const;
+  LidarCheckResult evaluate();
+
+  /// The rate / sweep test on one decoded scan with per-point time (e.g. a published cloud), in
+  /// place of the packets added so far (reset() first): the whole cloud is one driver scan; its
+  /// sweep should be 2π and its rate the expected one. Points are taken in time order; azimuth is
+  /// the Velodyne azimuth of (x, y) (REP-103: α = atan2(−y, x)). Gap and duplicate tests do not
+  /// apply to points (missing returns are normal). A cloud without a time field, or with fewer
+  /// than 3 finite points, is insufficient_data.
+  LidarCheckResult evaluate_cloud(const PointView& cloud);
+
+  /// Every failed test of the last evaluate(), most severe first (empty when ok).
+  const std::vector<LidarCheckStatus>& problems() const { return problems_; }
+  /// 1 / time between consecutive crossings of azimuth 0, Hz.
+  const std::vector<double>& revolution_hz() const { return revolution_hz_; }
+  const std::vector<LidarRateBin>& rate_histogram() const { return rate_histogram_; }
+  /// The driver scans: recorded scan indices, or windows of 1 / expected_hz.
+  const std::vector<LidarScanSweep>& scans() const { return scans_; }
+  const std::vector<LidarGap>& gaps() const { return gaps_; }
+  /// Every problem found in words with its figures, most severe first; or why it passed.
+  const std::string& message() const { return message_; }
 
  private:
   struct Sample {
@@ -257,6 +285,7 @@ class LidarCheck {
   }
 
   LidarCheckParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   std::vector<Sample> samples_;
   std::size_t arrivals_ = 0, malformed_ = 0, duplicates_ = 0, out_of_order_ = 0;
   std::size_t first_malformed_ = 0, first_malformed_byte_ = 0, first_duplicate_ = 0;
@@ -267,12 +296,30 @@ class LidarCheck {
   std::size_t recent_count_ = 0, recent_next_ = 0;
 
   bool signed_steps_ = false;  // point samples: allow small backward steps, no gap tests
-  friend LidarCheckResult check_cloud_rotation(const PointView& cloud, const LidarCheckParams& params);
+  // Outputs of the last evaluate().
+  std::vector<LidarCheckStatus> problems_;
+  std::vector<double> revolution_hz_;
+  std::vector<LidarRateBin> rate_histogram_;
+  std::vector<LidarScanSweep> scans_;
+  std::vector<LidarGap> gaps_;
+  std::string message_;
 };
 
-inline LidarCheckResult LidarCheck::result() const {
+inline LidarCheckResult LidarCheck::evaluate() {
   using detail::fmt;
   LidarCheckResult r;
+  problems_.clear();
+  revolution_hz_.clear();
+  rate_histogram_.clear();
+  scans_.clear();
+  gaps_.clear();
+  message_.clear();
+  if (invalid_) {
+    r.status = LidarCheckStatus::invalid_params;
+    r.reason = invalid_;
+    message_ = invalid_;
+    return r;
+  }
   r.packets = arrivals_;
   r.valid_packets = samples_.size();
   r.malformed_packets = malformed_;
@@ -327,7 +374,7 @@ inline LidarCheckResult LidarCheck::result() const {
       const double m = std::max(by_t, by_a) - 1.0;
       g.missing = m >= 1.0 ? std::size_t(m) : 1;
       r.missing_packets += g.missing;
-      r.gaps.push_back(g);
+      gaps_.push_back(g);
     }
     U[k] = U[k - 1] + d;
   }
@@ -362,7 +409,7 @@ inline LidarCheckResult LidarCheck::result() const {
       }
     }
     for (std::size_t j = 1; j < crossings.size(); ++j)
-      if (crossings[j] > crossings[j - 1]) r.revolution_hz.push_back(1.0 / (crossings[j] - crossings[j - 1]));
+      if (crossings[j] > crossings[j - 1]) revolution_hz_.push_back(1.0 / (crossings[j] - crossings[j - 1]));
 
     // Histogram of the step-to-step rate (scans per second), gaps excluded.
     const double w = params_.histogram_bin_hz;
@@ -376,7 +423,7 @@ inline LidarCheckResult LidarCheck::result() const {
       else ++it->second;
     }
     std::sort(bins.begin(), bins.end());
-    for (const auto& b : bins) r.rate_histogram.push_back({double(b.first) * w, b.second});
+    for (const auto& b : bins) rate_histogram_.push_back({double(b.first) * w, b.second});
 
     // Driver scans.
     bool any_index = false;
@@ -396,7 +443,7 @@ inline LidarCheckResult LidarCheck::result() const {
         s.duration_s = samples_[b].t - samples_[a].t + med_dt;
         s.sweep_rad = U[b] - U[a] + med_dth;
         s.wraps = int(std::floor((absolute(b) + med_dth) / two_pi) - std::floor(absolute(a) / two_pi));
-        r.scans.push_back(s);
+        scans_.push_back(s);
         a = b + 1;
       }
     } else {
@@ -416,32 +463,32 @@ inline LidarCheckResult LidarCheck::result() const {
         const double a0 = absolute_at(t0), a1 = absolute_at(t1);
         s.sweep_rad = a1 - a0;
         s.wraps = int(std::floor(a1 / two_pi) - std::floor(a0 / two_pi));
-        r.scans.push_back(s);
+        scans_.push_back(s);
       }
     }
   }
 
-  // Verdict.
-  std::string& why = r.reason;
-  auto problem = [&](LidarCheckVerdict v, const std::string& text) {
-    r.problems.push_back(v);
+  // Status: the most severe problem.
+  std::string& why = message_;
+  auto problem = [&](LidarCheckStatus v, const std::string& text) {
+    problems_.push_back(v);
     if (!why.empty()) why += "; ";
     why += text;
   };
-  if (!enough || r.scans.empty()) {
-    problem(LidarCheckVerdict::insufficient_data,
+  if (!enough || scans_.empty()) {
+    problem(LidarCheckStatus::insufficient_data,
             n < 3 ? fmt("only %.0f usable packets (need at least 3 and one driver scan of data)", double(n))
                   : fmt("%.3f s of data is less than one driver scan (%.3f s at %.4g Hz)", r.duration_s,
                         1.0 / params_.expected_hz, params_.expected_hz));
   }
   if (malformed_ > 0)
-    problem(LidarCheckVerdict::malformed_packets,
+    problem(LidarCheckStatus::malformed_packets,
             fmt("%.0f malformed packets (first: packet %.0f, ", double(malformed_), double(first_malformed_)) +
                 to_string(first_malformed_status_) + fmt(" at byte %.0f)", double(first_malformed_byte_)));
-  if (enough && !r.scans.empty()) {
+  if (enough && !scans_.empty()) {
     std::size_t bad = 0;
     double worst = two_pi, worst_err = 0.0;
-    for (const auto& s : r.scans) {
+    for (const auto& s : scans_) {
       const double e = std::abs(s.sweep_rad - two_pi);
       if (e > params_.sweep_tolerance * two_pi) ++bad;
       if (e > worst_err) worst_err = e, worst = s.sweep_rad;
@@ -449,7 +496,7 @@ inline LidarCheckResult LidarCheck::result() const {
     if (bad > 0) {
       const double turns = worst / two_pi;
       std::string text = fmt("%.0f of %.0f driver scans sweep %.2f turns (%.2f pi) instead of 1 (2 pi)", double(bad),
-                             double(r.scans.size()), turns, 2 * turns);
+                             double(scans_.size()), turns, 2 * turns);
       if (std::abs(turns - 2.0) <= 2 * params_.sweep_tolerance)
         text += ": the firmware spins at twice the rate the driver assumes (paper 004 sec. 3.1.1: driver at "
                 "10 Hz, firmware at 20 Hz) - set the same rate in both";
@@ -457,50 +504,47 @@ inline LidarCheckResult LidarCheck::result() const {
         text += ": the driver assumes twice the firmware's rate - set the same rate in both";
       else
         text += ": driver and firmware disagree on the rotation rate";
-      problem(LidarCheckVerdict::sweep_mismatch, text);
+      problem(LidarCheckStatus::sweep_mismatch, text);
     }
     const double rel = std::abs(r.measured_hz - params_.expected_hz) / params_.expected_hz;
     if (rel > params_.rate_tolerance)
-      problem(LidarCheckVerdict::rate_mismatch,
+      problem(LidarCheckStatus::rate_mismatch,
               fmt("measured rotation %.3f Hz (%.0f rpm) differs from the expected %.4g Hz by %.1f %%", r.measured_hz,
                   r.measured_hz * 60.0, params_.expected_hz, 100.0 * rel));
   }
-  if (!r.gaps.empty())
-    problem(LidarCheckVerdict::packet_loss,
-            fmt("%.0f gaps, about %.0f packets missing (first before packet %.0f: %.3f ms", double(r.gaps.size()),
-                double(r.missing_packets), double(r.gaps[0].packet), r.gaps[0].dt_s * 1e3) +
-                fmt(", %.2f deg)", r.gaps[0].azimuth_step_rad * 180.0 / pi_v<double>));
+  if (!gaps_.empty())
+    problem(LidarCheckStatus::packet_loss,
+            fmt("%.0f gaps, about %.0f packets missing (first before packet %.0f: %.3f ms", double(gaps_.size()),
+                double(r.missing_packets), double(gaps_[0].packet), gaps_[0].dt_s * 1e3) +
+                fmt(", %.2f deg)", gaps_[0].azimuth_step_rad * 180.0 / pi_v<double>));
   if (duplicates_ > 0)
-    problem(LidarCheckVerdict::duplicate_packets,
+    problem(LidarCheckStatus::duplicate_packets,
             fmt("%.0f duplicated packets (first: packet %.0f)", double(duplicates_), double(first_duplicate_)));
   if (out_of_order_ > 0)
-    problem(LidarCheckVerdict::out_of_order,
+    problem(LidarCheckStatus::out_of_order,
             fmt("%.0f packets with a timestamp before their predecessor's", double(out_of_order_)));
 
-  if (r.problems.empty()) {
-    r.verdict = LidarCheckVerdict::pass;
+  r.problem_count = problems_.size();
+  if (problems_.empty()) {
+    r.status = LidarCheckStatus::ok;
     why = fmt("rotation %.3f Hz matches the expected %.4g Hz; %.0f driver scans sweep one turn each", r.measured_hz,
-              params_.expected_hz, double(r.scans.size())) +
+              params_.expected_hz, double(scans_.size())) +
           fmt("; no gaps, duplicates or malformed packets in %.0f packets", double(r.packets));
   } else {
-    r.verdict = *std::min_element(r.problems.begin(), r.problems.end(), [](LidarCheckVerdict a, LidarCheckVerdict b) {
+    r.status = *std::min_element(problems_.begin(), problems_.end(), [](LidarCheckStatus a, LidarCheckStatus b) {
       return int(a) < int(b);
     });
   }
+  r.reason = lidar_check_reason(r.status);
   return r;
 }
 
-/// The rate / sweep test on one decoded scan with per-point time (e.g. a published cloud): the
-/// whole cloud is one driver scan; its sweep should be 2π and its rate the expected one. Points are
-/// taken in time order; azimuth is the Velodyne azimuth of (x, y) (REP-103: α = atan2(−y, x)).
-/// Gap and duplicate tests do not apply to points (missing returns are normal). A cloud without a
-/// time field, or with fewer than 3 finite points, is insufficient_data. `params` must validate().
-inline LidarCheckResult check_cloud_rotation(const PointView& cloud, const LidarCheckParams& params) {
-  LidarCheck check(params);
-  check.signed_steps_ = true;
+inline LidarCheckResult LidarCheck::evaluate_cloud(const PointView& cloud) {
+  reset();
+  signed_steps_ = true;
   if (!cloud.has_time()) {
-    LidarCheckResult r = check.result();
-    r.reason = "the cloud has no per-point time field";
+    LidarCheckResult r = evaluate();
+    if (!invalid_) message_ = "the cloud has no per-point time field";
     return r;
   }
   std::vector<std::pair<double, double>> tp;  // (time, azimuth)
@@ -513,8 +557,8 @@ inline LidarCheckResult check_cloud_rotation(const PointView& cloud, const Lidar
     tp.push_back({t, std::atan2(-p.y(), p.x())});
   }
   std::stable_sort(tp.begin(), tp.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& s : tp) check.add_sample(s.first, s.second, 0);
-  return check.result();
+  for (const auto& s : tp) add_sample(s.first, s.second, 0);
+  return evaluate();
 }
 
 }  // namespace lidarloc

@@ -71,7 +71,7 @@ struct RansacParams {
   RansacScore score = RansacScore::inlier_count;
   std::uint64_t seed = 0x2545F4914F6CDD1DULL;  ///< Rng seed for the overload without an Rng
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(threshold > 0.0) || !std::isfinite(threshold)) return "RansacParams::threshold must be > 0 and finite";
     if (!(confidence > 0.0 && confidence < 1.0)) return "RansacParams::confidence must be in (0, 1)";
     if (max_iterations < 1) return "RansacParams::max_iterations must be >= 1";
@@ -79,7 +79,7 @@ struct RansacParams {
     return nullptr;
   }
   Status validate() const {
-    const char* bad = first_invalid_field();
+    const char* bad = invalid_reason();
     return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
@@ -268,7 +268,7 @@ auto run_ransac(const Problem& problem, const RansacParams& params, Rng& rng,
   RansacResult<Model, Scalar> res;
   inliers.clear();
   res.candidates = problem.size();
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     res.status = RansacStatus::invalid_params;
     res.reason = bad;
     return res;

@@ -14,22 +14,28 @@
 /// `time_tolerance_s`; a relation whose either end has no pose within the tolerance is unmatched
 /// (counted, not scored).
 ///
-/// Also: readers for the relation files of the Freiburg SLAM-evaluation page
-/// (`t1 t2 x y z roll pitch yaw`) and for trajectories in the `scan_match` output format
-/// (`t x y yaw`). Heap: the vectors returned. Thread safety: reentrant.
+/// Also: the reader of the relation files of the Freiburg SLAM-evaluation page
+/// (`t1 t2 x y z roll pitch yaw`); trajectories (`t x y yaw`, the scan_match output) are pose files
+/// (core/stamped_pose.hpp) read with trajectory_file_rules().
+///
+/// Heap: the evaluator's per-relation error vectors (grow to the largest call, then reused), the
+/// parsed relations. Thread safety: one evaluator per thread; the readers are reentrant.
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstdlib>
-#include <fstream>
+#include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/detail/text_lines.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 
 namespace lidarloc {
 
@@ -38,21 +44,25 @@ struct Relation2 {
   Pose2d delta;           ///< ground truth T_{x(t1)}_{x(t2)}
 };
 
-struct StampedPose2 {
-  double t = 0;  ///< s
-  Pose2d pose;   ///< T_world_base
-};
-
 struct RelationErrorParams {
-  double time_tolerance_s = 1e-3;  ///< max |t_relation − t_pose| for a match
-  Status validate() const {
+  double time_tolerance_s = 1e-3;  ///< s, max |t_relation − t_pose| for a match, ≥ 0
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     if (!(time_tolerance_s >= 0) || !std::isfinite(time_tolerance_s))
-      return {ErrorCode::invalid_argument, "RelationErrorParams.time_tolerance_s must be finite and >= 0"};
-    return {};
+      return "RelationErrorParams.time_tolerance_s must be finite and >= 0";
+    return nullptr;
   }
 };
 
+#define LIDARLOC_RELATION_ERROR_STATUS(X)                                                     \
+  X(ok)                                                                                       \
+  X(invalid_params) /* the RelationErrorParams are invalid (the reason names the field) */   \
+  X(no_match)       /* no relation has a trajectory pose within the tolerance at both ends */
+LIDARLOC_ENUM(RelationErrorStatus, std::uint8_t, LIDARLOC_RELATION_ERROR_STATUS)
+
 struct RelationErrorResult {
+  RelationErrorStatus status = RelationErrorStatus::no_match;
+  const char* reason = "no relation matched";  ///< static text; "" when ok
   std::size_t relations = 0;   ///< given
   std::size_t matched = 0;     ///< scored
   std::size_t unmatched = 0;   ///< an end had no pose within the tolerance
@@ -60,20 +70,20 @@ struct RelationErrorResult {
   double rot_mean_deg = 0, rot_std_deg = 0, rot_max_deg = 0;
   double trans2_mean_m2 = 0, trans2_std_m2 = 0;      ///< squared translational error
   double rot2_mean_deg2 = 0, rot2_std_deg2 = 0;      ///< squared rotational error
-  std::vector<double> trans_errors_m;                ///< per matched relation, in input order
-  std::vector<double> rot_errors_deg;
+
+  bool ok() const { return status == RelationErrorStatus::ok; }
 };
 
 namespace detail {
 // Index of the pose nearest in time to t in a trajectory sorted by time, or −1 beyond tolerance.
 inline long nearest_pose(Span<const StampedPose2> traj, double t, double tol) {
   const auto it = std::lower_bound(traj.begin(), traj.end(), t,
-                                   [](const StampedPose2& p, double v) { return p.t < v; });
+                                   [](const StampedPose2& p, double v) { return p.t_s < v; });
   long best = -1;
   double best_dt = tol;
   for (const StampedPose2* c : {it, it == traj.begin() ? traj.end() : it - 1}) {
     if (c == traj.end()) continue;
-    const double dt = std::abs(c->t - t);
+    const double dt = std::abs(c->t_s - t);
     if (dt <= best_dt) {
       best_dt = dt;
       best = long(c - traj.begin());
@@ -92,101 +102,109 @@ inline void mean_std(const std::vector<double>& v, double& mean, double& sd) {
 }
 }  // namespace detail
 
-/// Scores `trajectory` (sorted by time; see sort_by_time) against `relations`.
-inline RelationErrorResult evaluate_relations(Span<const StampedPose2> trajectory,
-                                              Span<const Relation2> relations,
-                                              const RelationErrorParams& params = {}) {
-  RelationErrorResult r;
-  r.relations = relations.size();
-  for (const Relation2& rel : relations) {
-    const long i = detail::nearest_pose(trajectory, rel.t1, params.time_tolerance_s);
-    const long j = detail::nearest_pose(trajectory, rel.t2, params.time_tolerance_s);
-    if (i < 0 || j < 0) {
-      ++r.unmatched;
-      continue;
-    }
-    const Pose2d est = trajectory[std::size_t(i)].pose.between(trajectory[std::size_t(j)].pose);
-    const Pose2d err = rel.delta.inverse() * est;
-    r.trans_errors_m.push_back(std::hypot(err.x, err.y));
-    r.rot_errors_deg.push_back(std::abs(rad_to_deg(err.yaw)));
+/// The metric: parameters at construction, `evaluate` per trajectory; the per-relation errors of
+/// the last call are trans_errors_m() / rot_errors_deg() (matched relations, in input order).
+class RelationErrorEvaluator {
+ public:
+  explicit RelationErrorEvaluator(const RelationErrorParams& params = {}) { set_params(params); }
+  /// Replaces and re-validates the parameters.
+  void set_params(const RelationErrorParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
   }
-  r.matched = r.trans_errors_m.size();
-  detail::mean_std(r.trans_errors_m, r.trans_mean_m, r.trans_std_m);
-  detail::mean_std(r.rot_errors_deg, r.rot_mean_deg, r.rot_std_deg);
-  std::vector<double> sq;
-  sq.reserve(r.matched);
-  for (double e : r.trans_errors_m) sq.push_back(e * e);
-  detail::mean_std(sq, r.trans2_mean_m2, r.trans2_std_m2);
-  sq.clear();
-  for (double e : r.rot_errors_deg) sq.push_back(e * e);
-  detail::mean_std(sq, r.rot2_mean_deg2, r.rot2_std_deg2);
-  for (double e : r.trans_errors_m) r.trans_max_m = std::max(r.trans_max_m, e);
-  for (double e : r.rot_errors_deg) r.rot_max_deg = std::max(r.rot_max_deg, e);
-  return r;
-}
+  const RelationErrorParams& params() const { return params_; }
 
-inline void sort_by_time(std::vector<StampedPose2>& traj) {
-  std::stable_sort(traj.begin(), traj.end(), [](const StampedPose2& a, const StampedPose2& b) { return a.t < b.t; });
-}
-
-namespace detail {
-// Reads whitespace/comma separated numeric lines; `min_fields` numbers per line. '#' comments.
-template <typename OnLine>
-Status read_numeric_lines(const std::string& path, std::size_t min_fields, OnLine on_line) {
-  std::ifstream in(path);
-  if (!in) return {ErrorCode::io_error, path + ": cannot open"};
-  std::string line;
-  std::size_t line_no = 0;
-  std::vector<double> f;
-  while (std::getline(in, line)) {
-    ++line_no;
-    for (char& ch : line)
-      if (ch == ',') ch = ' ';
-    std::size_t b = line.find_first_not_of(" \t\r");
-    if (b == std::string::npos || line[b] == '#') continue;
-    f.clear();
-    const char* p = line.c_str();
-    char* end = nullptr;
-    bool bad = false;
-    while (true) {
-      while (*p == ' ' || *p == '\t' || *p == '\r') ++p;
-      if (*p == '\0') break;
-      const double v = std::strtod(p, &end);
-      if (end == p || !std::isfinite(v)) {
-        bad = true;
-        break;
+  /// Scores `trajectory` (sorted by time; see sort_by_time) against `relations`.
+  RelationErrorResult evaluate(Span<const StampedPose2> trajectory, Span<const Relation2> relations) {
+    RelationErrorResult r;
+    trans_.clear();
+    rot_.clear();
+    r.relations = relations.size();
+    if (invalid_) {
+      r.status = RelationErrorStatus::invalid_params;
+      r.reason = invalid_;
+      return r;
+    }
+    for (const Relation2& rel : relations) {
+      const long i = detail::nearest_pose(trajectory, rel.t1, params_.time_tolerance_s);
+      const long j = detail::nearest_pose(trajectory, rel.t2, params_.time_tolerance_s);
+      if (i < 0 || j < 0) {
+        ++r.unmatched;
+        continue;
       }
-      f.push_back(v);
-      p = end;
+      const Pose2d est = trajectory[std::size_t(i)].pose.between(trajectory[std::size_t(j)].pose);
+      const Pose2d err = rel.delta.inverse() * est;
+      trans_.push_back(std::hypot(err.x, err.y));
+      rot_.push_back(std::abs(rad_to_deg(err.yaw)));
     }
-    if (bad || f.size() < min_fields)
-      return {ErrorCode::parse_error, path + ":" + std::to_string(line_no) + ": expected at least " +
-                                          std::to_string(min_fields) + " finite numbers"};
-    on_line(f);
+    r.matched = trans_.size();
+    detail::mean_std(trans_, r.trans_mean_m, r.trans_std_m);
+    detail::mean_std(rot_, r.rot_mean_deg, r.rot_std_deg);
+    sq_.clear();
+    for (double e : trans_) sq_.push_back(e * e);
+    detail::mean_std(sq_, r.trans2_mean_m2, r.trans2_std_m2);
+    sq_.clear();
+    for (double e : rot_) sq_.push_back(e * e);
+    detail::mean_std(sq_, r.rot2_mean_deg2, r.rot2_std_deg2);
+    for (double e : trans_) r.trans_max_m = std::max(r.trans_max_m, e);
+    for (double e : rot_) r.rot_max_deg = std::max(r.rot_max_deg, e);
+    if (r.matched > 0) {
+      r.status = RelationErrorStatus::ok;
+      r.reason = "";
+    }
+    return r;
   }
-  return {};
-}
-}  // namespace detail
 
-/// Reads a Freiburg relations file: `t1 t2 x y z roll pitch yaw` per line (z, roll, pitch ignored).
-inline Result<std::vector<Relation2>> read_relations(const std::string& path) {
+  /// |trans(ε)| (m) per matched relation of the last evaluate(), in input order.
+  const std::vector<double>& trans_errors_m() const { return trans_; }
+  /// |rot(ε)| (deg) per matched relation of the last evaluate(), in input order.
+  const std::vector<double>& rot_errors_deg() const { return rot_; }
+
+ private:
+  RelationErrorParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  std::vector<double> trans_, rot_, sq_;
+};
+
+/// Parses a Freiburg relations file held in `text`: `t1 t2 x y z roll pitch yaw` per data line (z,
+/// roll, pitch ignored; further columns too), the numeric-line rules of core/detail/text_lines.hpp.
+inline Result<std::vector<Relation2>> parse_relations(std::string_view text, std::string_view source = "<relations>") {
+  using namespace text_detail;
+  static const char* const kNames[8] = {"t1", "t2", "x", "y", "z", "roll", "pitch", "yaw"};
   std::vector<Relation2> out;
-  Status st = detail::read_numeric_lines(path, 8, [&](const std::vector<double>& f) {
-    out.push_back({f[0], f[1], Pose2d(f[2], f[3], f[7])});
-  });
-  if (!st.ok()) return st;
+  DataLineReader lines(text, source);
+  LineFields f;
+  while (lines.next(f)) {
+    const std::size_t n = lines.line_number();
+    if (f.count < 8)
+      return Status(ErrorCode::parse_error, where(source, n) +
+                                                "expected at least 8 fields (t1 t2 x y z roll pitch yaw), found " +
+                                                std::to_string(f.count));
+    double v[8];
+    for (std::size_t k = 0; k < 8; ++k)
+      if (!parse_double(f.field[k], v[k]))
+        return Status(ErrorCode::parse_error, where(source, n) + kNames[k] + " '" + std::string(f.field[k]) +
+                                                  "' is not a finite number");
+    out.push_back({v[0], v[1], Pose2d(v[2], v[3], v[7])});
+  }
+  if (!lines.status().ok()) return lines.status();
   return out;
 }
 
-/// Reads a trajectory `t x y yaw` per line (the scan_match output), sorted by time.
-inline Result<std::vector<StampedPose2>> read_trajectory(const std::string& path) {
-  std::vector<StampedPose2> out;
-  Status st = detail::read_numeric_lines(path, 4, [&](const std::vector<double>& f) {
-    out.push_back({f[0], Pose2d(f[1], f[2], f[3])});
-  });
-  if (!st.ok()) return st;
-  sort_by_time(out);
-  return out;
+/// Reads a Freiburg relations file (see parse_relations).
+inline Result<std::vector<Relation2>> read_relations(const std::string& path) {
+  Result<std::string> text = text_detail::read_text_file(path);
+  if (!text.ok()) return text.status();
+  return parse_relations(text.value(), path);
+}
+
+/// The rules of a trajectory to score: `t x y yaw` lines (the scan_match output), further columns
+/// ignored, in any order (read_pose_file sorts them).
+inline PoseFileRules trajectory_file_rules() {
+  PoseFileRules r;
+  r.extra_fields = true;
+  r.any_order = true;
+  return r;
 }
 
 }  // namespace lidarloc

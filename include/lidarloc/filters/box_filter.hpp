@@ -1,12 +1,12 @@
 #pragma once
 /// @file
-/// box_filter — axis-aligned box crop: keeps the points inside [min_m, max_m] (bounds inclusive),
+/// BoxFilter — axis-aligned box crop: keeps the points inside [min_m, max_m] (bounds inclusive),
 /// or with keep_inside = false the points outside it (e.g. to cut out the robot's own body).
-/// Frame: the view's frame; the box is given in it.
+/// Frame: the view's frame; the box is given in it. Units: metres.
 ///
-/// Same shapes as intensity_filter: PointView (+ optional IndexSpan subset), output as reused
-/// indices (input order) or an owning cloud. Non-finite points are always dropped (in either
-/// mode). Heap: only the output's growth. Pure function.
+/// Same shape as IntensityFilter: `apply(view[, subset])` → FilterResult, kept view indices in
+/// `indices()`. Non-finite points are always dropped (in either mode). Heap: only the index
+/// vector's growth. Thread safety: one object per thread.
 
 #include <cmath>
 #include <cstdint>
@@ -15,9 +15,7 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/detail/select.hpp"
 #include "lidarloc/filters/filter_result.hpp"
@@ -31,15 +29,11 @@ struct BoxFilterParams {
   Eigen::Vector3d max_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   bool keep_inside = true;  ///< false: keep the points outside the box instead
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  /// Static text naming the bad field, or nullptr when valid.
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
-    if (min_m.hasNaN()) return "BoxFilterParams::min_m has a NaN";
-    if (max_m.hasNaN()) return "BoxFilterParams::max_m has a NaN";
-    if ((max_m.array() < min_m.array()).any()) return "BoxFilterParams: max_m must be >= min_m on every axis";
+    if (min_m.hasNaN()) return "BoxFilterParams.min_m must not contain NaN";
+    if (max_m.hasNaN()) return "BoxFilterParams.max_m must not contain NaN";
+    if ((max_m.array() < min_m.array()).any()) return "BoxFilterParams.max_m must be >= min_m on every axis";
     return nullptr;
   }
 };
@@ -55,35 +49,20 @@ struct BoxPred {
   }
 };
 
-template <typename Out>
-FilterResult box_filter_impl(const PointView& v, const IndexSpan* subset, const BoxFilterParams& p, Out& out) {
-  if (const char* why = p.invalid_reason()) {
-    out.clear();
-    return FilterResult::failure(FilterStatus::invalid_params, why, subset ? subset->size() : v.size());
-  }
-  const BoxPred pred{p.min_m.x(), p.min_m.y(), p.min_m.z(), p.max_m.x(), p.max_m.y(), p.max_m.z(), p.keep_inside};
-  return filter_any(v, subset, xyz_keep(v, pred), out);
-}
 }  // namespace detail
 
-inline FilterResult box_filter(const PointView& v, const BoxFilterParams& params,
-                               std::vector<std::uint32_t>& out_indices) {
-  return detail::box_filter_impl(v, nullptr, params, out_indices);
-}
+class BoxFilter : public detail::PointFilterBase<BoxFilter, BoxFilterParams> {
+ public:
+  explicit BoxFilter(const BoxFilterParams& params = {}) : PointFilterBase(params) {}
 
-inline FilterResult box_filter(const PointView& v, IndexSpan subset, const BoxFilterParams& params,
-                               std::vector<std::uint32_t>& out_indices) {
-  return detail::box_filter_impl(v, &subset, params, out_indices);
-}
-
-template <typename Scalar>
-FilterResult box_filter(const PointView& v, const BoxFilterParams& params, PointCloud<Scalar>& out) {
-  return detail::box_filter_impl(v, nullptr, params, out);
-}
-
-template <typename Scalar>
-FilterResult box_filter(const PointView& v, IndexSpan subset, const BoxFilterParams& params, PointCloud<Scalar>& out) {
-  return detail::box_filter_impl(v, &subset, params, out);
-}
+ private:
+  friend class detail::PointFilterBase<BoxFilter, BoxFilterParams>;
+  FilterResult select(const PointView& v, const IndexSpan* subset, std::vector<std::uint32_t>& out) const {
+    const BoxFilterParams& p = params_;
+    const detail::BoxPred pred{p.min_m.x(), p.min_m.y(), p.min_m.z(), p.max_m.x(), p.max_m.y(), p.max_m.z(),
+                               p.keep_inside};
+    return detail::filter_to_indices(v, subset, false, detail::xyz_keep(v, pred), out);
+  }
+};
 
 }  // namespace lidarloc

@@ -1,16 +1,16 @@
 #pragma once
 /// @file
-/// remove_non_finite — keeps the points whose x, y and z are all finite (organised clouds and
+/// FiniteFilter — keeps the points whose x, y and z are all finite (organised clouds and
 /// PointCloud2 buffers mark missing returns with NaN; some drivers use ±inf).
 ///
-/// Same shapes as intensity_filter: PointView (+ optional IndexSpan subset), output as reused
-/// indices (input order) or an owning cloud. Branch-free per point. Heap: only the output's
-/// growth. Thread safety: pure function.
+/// `apply(view)` or `apply(view, subset)` → FilterResult; the kept view indices, in input order,
+/// are `indices()` until the next call (copy_to_cloud(view, filter.indices(), cloud) makes an
+/// owning cloud of them). Branch-free per point. Heap: only the index vector's growth (none once
+/// it has seen a frame of the size). Thread safety: one object per thread.
 
 #include <cstdint>
 #include <vector>
 
-#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/detail/select.hpp"
@@ -24,22 +24,20 @@ struct FinitePred {
 };
 }  // namespace detail
 
-inline FilterResult remove_non_finite(const PointView& v, std::vector<std::uint32_t>& out_indices) {
-  return detail::filter_any(v, nullptr, detail::xyz_keep(v, detail::FinitePred{}), out_indices);
-}
+class FiniteFilter {
+ public:
+  FilterResult apply(const PointView& v) { return detail::filter_to_indices(v, nullptr, false, keep(v), indices_); }
+  FilterResult apply(const PointView& v, IndexSpan subset) {
+    return detail::filter_to_indices(v, &subset, false, keep(v), indices_);
+  }
+  /// The kept view indices of the last apply(), valid until the next one.
+  const std::vector<std::uint32_t>& indices() const { return indices_; }
 
-inline FilterResult remove_non_finite(const PointView& v, IndexSpan subset, std::vector<std::uint32_t>& out_indices) {
-  return detail::filter_any(v, &subset, detail::xyz_keep(v, detail::FinitePred{}), out_indices);
-}
-
-template <typename Scalar>
-FilterResult remove_non_finite(const PointView& v, PointCloud<Scalar>& out) {
-  return detail::filter_any(v, nullptr, detail::xyz_keep(v, detail::FinitePred{}), out);
-}
-
-template <typename Scalar>
-FilterResult remove_non_finite(const PointView& v, IndexSpan subset, PointCloud<Scalar>& out) {
-  return detail::filter_any(v, &subset, detail::xyz_keep(v, detail::FinitePred{}), out);
-}
+ private:
+  static detail::XyzKeep<detail::FinitePred> keep(const PointView& v) {
+    return detail::xyz_keep(v, detail::FinitePred{});
+  }
+  std::vector<std::uint32_t> indices_;
+};
 
 }  // namespace lidarloc

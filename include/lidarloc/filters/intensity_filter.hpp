@@ -1,23 +1,21 @@
 #pragma once
 /// @file
-/// intensity_filter — keeps the points whose intensity is at least a threshold: the first stage
-/// of the reflective-beacon segmentation (paper 000, §III-A.1 "intensity threshold filter": only
-/// returns as bright as the retro-reflective stripes survive, which isolates them spatially and
-/// shrinks the frame from ~29k points to tens … a few thousand).
+/// IntensityFilter — keeps the points whose intensity is at least a threshold, I ≥ min_intensity:
+/// the first stage of the reflective-beacon segmentation (paper 000, §III-A.1 "intensity
+/// threshold filter": only returns as bright as the retro-reflective stripes survive, which
+/// isolates them spatially and shrinks the frame from ~29k points to tens … a few thousand).
 ///
-/// Input: a PointView (+ optional IndexSpan subset: only those points are examined, and an empty
-/// subset examines nothing). Output: the kept view indices in input order, written to a reused
-/// std::vector (cleared, then reserved for the input size, so once it has seen a frame of this
-/// size it never reallocates), or an owning PointCloud (unorganised copy with the view's
-/// optional fields). A non-empty view without an intensity field is an error result
-/// (FilterStatus::missing_field), never a silent pass-through.
+/// `apply(view)` or `apply(view, subset)` (only those points are examined; an empty subset
+/// examines nothing) → FilterResult by value; the kept view indices, in input order, are
+/// `indices()` until the next call. A non-empty view without an intensity field is an error
+/// result (FilterStatus::missing_field), never a silent pass-through.
 ///
 /// Cost: one pass, branch-free per point, one field-type dispatch per call (any intensity type:
 /// float, uint8, uint16, ...). x, y, z are read only for the points that pass. A contiguous float
 /// or uint8 column (PointCloud, Vlp16Frame) skips 64 points per test where nothing passes; a
 /// uint8 column is compared as bytes against ceil(min_intensity), the same kept set as comparing
-/// the bytes converted to float. Heap: only the
-/// output's growth. Thread safety: pure function.
+/// the bytes converted to float. Heap: only the index vector's growth (none once it has seen a
+/// frame of the size). Thread safety: one object per thread.
 
 #include <cmath>
 #include <cstdint>
@@ -29,9 +27,7 @@
 #include <emmintrin.h>
 #endif
 
-#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/detail/select.hpp"
 #include "lidarloc/filters/filter_result.hpp"
@@ -46,24 +42,13 @@ struct IntensityFilterParams {
   /// Also drop kept points whose x, y or z is NaN/inf (organised clouds mark missing returns so).
   bool drop_non_finite = true;
 
-  Status validate() const {
-    if (std::isnan(min_intensity))
-      return {ErrorCode::invalid_argument, "IntensityFilterParams::min_intensity is NaN"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    return std::isnan(min_intensity) ? "IntensityFilterParams.min_intensity must not be NaN" : nullptr;
   }
 };
 
 namespace detail {
-inline FilterResult check_intensity_input(const PointView& v, const IntensityFilterParams& p,
-                                          std::size_t n) {
-  if (std::isnan(p.min_intensity))
-    return FilterResult::failure(FilterStatus::invalid_params,
-                                 "intensity filter: IntensityFilterParams::min_intensity is NaN", n);
-  if (!v.empty() && !v.has_intensity())
-    return FilterResult::failure(FilterStatus::missing_field,
-                                 "intensity filter: the point view has no intensity field", n);
-  return {};
-}
 
 /// Typed predicate "intensity ≥ threshold" over a field of stored type T (NaN intensities fail
 /// the comparison, so are dropped). Values are compared as float, whatever T is.
@@ -145,7 +130,7 @@ inline int byte_threshold(float t) {
 /// The predicate for a uint8 intensity (a VLP-16's native one-byte reflectivity): the same kept
 /// set as the primary template's (each byte converted to float, then compared), but a contiguous
 /// column (stride 1) is compared 16 bytes per instruction and skipped 64 bytes per test: a
-/// 29k-point frame is a 29 KB stream instead of the float column's 116 KB (speed round 7).
+/// 29k-point frame is a 29 KB stream instead of the float column's 116 KB.
 template <>
 struct IntensityPred<std::uint8_t> {
   TypedField<std::uint8_t> f;
@@ -206,45 +191,23 @@ struct IntensityKeep {
   }
 };
 
-template <typename Out>
-FilterResult intensity_filter_impl(const PointView& v, const IndexSpan* subset,
-                                   const IntensityFilterParams& p, Out& out) {
-  const std::size_t n = subset ? subset->size() : v.size();
-  FilterResult bad = check_intensity_input(v, p, n);
-  if (!bad.ok()) {
-    out.clear();
-    return bad;
-  }
-  const IntensityKeep keep{&v, p.min_intensity};
-  if constexpr (std::is_same_v<Out, std::vector<std::uint32_t>>)
-    return filter_to_indices(v, subset, p.drop_non_finite, keep, out);
-  else
-    return filter_to_cloud(v, subset, p.drop_non_finite, keep, out);
-}
 }  // namespace detail
 
-/// Indices (into `v`) of the points with intensity ≥ params.min_intensity, in input order.
-inline FilterResult intensity_filter(const PointView& v, const IntensityFilterParams& params,
-                                     std::vector<std::uint32_t>& out_indices) {
-  return detail::intensity_filter_impl(v, nullptr, params, out_indices);
-}
+class IntensityFilter : public detail::PointFilterBase<IntensityFilter, IntensityFilterParams> {
+ public:
+  explicit IntensityFilter(const IntensityFilterParams& params = {}) : PointFilterBase(params) {}
 
-/// As above over the points `subset` of `v` (indices into `v`; kept ones stay in subset order).
-inline FilterResult intensity_filter(const PointView& v, IndexSpan subset, const IntensityFilterParams& params,
-                                     std::vector<std::uint32_t>& out_indices) {
-  return detail::intensity_filter_impl(v, &subset, params, out_indices);
-}
-
-/// The kept points copied into `out` (cleared first; keeps its capacity).
-template <typename Scalar>
-FilterResult intensity_filter(const PointView& v, const IntensityFilterParams& params, PointCloud<Scalar>& out) {
-  return detail::intensity_filter_impl(v, nullptr, params, out);
-}
-
-template <typename Scalar>
-FilterResult intensity_filter(const PointView& v, IndexSpan subset, const IntensityFilterParams& params,
-                              PointCloud<Scalar>& out) {
-  return detail::intensity_filter_impl(v, &subset, params, out);
-}
+ private:
+  friend class detail::PointFilterBase<IntensityFilter, IntensityFilterParams>;
+  FilterResult select(const PointView& v, const IndexSpan* subset, std::vector<std::uint32_t>& out) const {
+    if (!v.empty() && !v.has_intensity()) {
+      out.clear();
+      return FilterResult::failure(FilterStatus::missing_field, "intensity filter: the point view has no intensity field",
+                                   subset ? subset->size() : v.size());
+    }
+    const detail::IntensityKeep keep{&v, params_.min_intensity};
+    return detail::filter_to_indices(v, subset, params_.drop_non_finite, keep, out);
+  }
+};
 
 }  // namespace lidarloc

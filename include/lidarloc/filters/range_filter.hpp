@@ -1,12 +1,13 @@
 #pragma once
 /// @file
-/// range_filter — keeps the points whose Euclidean distance from a centre (default: the sensor
-/// origin) lies in [min_range_m, max_range_m]. Typical uses: drop returns from the robot's own
-/// body (min) and far, sparse returns (max). Frame: the view's frame; the centre is given in it.
+/// RangeFilter — keeps the points whose Euclidean distance from a centre (default: the sensor
+/// origin) lies in [min_range_m, max_range_m]: ‖p − c‖² ∈ [min², max²]. Typical uses: drop
+/// returns from the robot's own body (min) and far, sparse returns (max). Frame: the view's
+/// frame; the centre is given in it. Units: metres.
 ///
-/// Same shapes as intensity_filter: PointView (+ optional IndexSpan subset), output as reused
-/// indices (input order) or an owning cloud. Non-finite points are always dropped. Compares
-/// squared distances (no sqrt), in double. Heap: only the output's growth. Pure function.
+/// Same shape as IntensityFilter: `apply(view[, subset])` → FilterResult, kept view indices in
+/// `indices()`. Non-finite points are always dropped. Compares squared distances (no sqrt), in
+/// double. Heap: only the index vector's growth. Thread safety: one object per thread.
 
 #include <cmath>
 #include <cstdint>
@@ -15,9 +16,7 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/detail/select.hpp"
 #include "lidarloc/filters/filter_result.hpp"
@@ -29,17 +28,13 @@ struct RangeFilterParams {
   double max_range_m = std::numeric_limits<double>::infinity();  ///< m, ≥ min, inclusive; +inf = no limit
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();            ///< m, in the view's frame
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  /// Static text naming the bad field, or nullptr when valid.
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
     if (!std::isfinite(min_range_m) || min_range_m < 0.0)
-      return "RangeFilterParams::min_range_m must be finite and >= 0";
+      return "RangeFilterParams.min_range_m must be finite and >= 0";
     if (std::isnan(max_range_m) || max_range_m < min_range_m)
-      return "RangeFilterParams::max_range_m must be >= min_range_m (may be +inf)";
-    if (!centre_m.allFinite()) return "RangeFilterParams::centre_m must be finite";
+      return "RangeFilterParams.max_range_m must be >= min_range_m (may be +inf)";
+    if (!centre_m.allFinite()) return "RangeFilterParams.centre_m must be finite";
     return nullptr;
   }
 };
@@ -55,37 +50,20 @@ struct RangePred {
   }
 };
 
-template <typename Out>
-FilterResult range_filter_impl(const PointView& v, const IndexSpan* subset, const RangeFilterParams& p, Out& out) {
-  if (const char* why = p.invalid_reason()) {
-    out.clear();
-    return FilterResult::failure(FilterStatus::invalid_params, why, subset ? subset->size() : v.size());
-  }
-  const RangePred pred{p.centre_m.x(), p.centre_m.y(), p.centre_m.z(), p.min_range_m * p.min_range_m,
-                       p.max_range_m * p.max_range_m};
-  return filter_any(v, subset, xyz_keep(v, pred), out);
-}
 }  // namespace detail
 
-inline FilterResult range_filter(const PointView& v, const RangeFilterParams& params,
-                                 std::vector<std::uint32_t>& out_indices) {
-  return detail::range_filter_impl(v, nullptr, params, out_indices);
-}
+class RangeFilter : public detail::PointFilterBase<RangeFilter, RangeFilterParams> {
+ public:
+  explicit RangeFilter(const RangeFilterParams& params = {}) : PointFilterBase(params) {}
 
-inline FilterResult range_filter(const PointView& v, IndexSpan subset, const RangeFilterParams& params,
-                                 std::vector<std::uint32_t>& out_indices) {
-  return detail::range_filter_impl(v, &subset, params, out_indices);
-}
-
-template <typename Scalar>
-FilterResult range_filter(const PointView& v, const RangeFilterParams& params, PointCloud<Scalar>& out) {
-  return detail::range_filter_impl(v, nullptr, params, out);
-}
-
-template <typename Scalar>
-FilterResult range_filter(const PointView& v, IndexSpan subset, const RangeFilterParams& params,
-                          PointCloud<Scalar>& out) {
-  return detail::range_filter_impl(v, &subset, params, out);
-}
+ private:
+  friend class detail::PointFilterBase<RangeFilter, RangeFilterParams>;
+  FilterResult select(const PointView& v, const IndexSpan* subset, std::vector<std::uint32_t>& out) const {
+    const RangeFilterParams& p = params_;
+    const detail::RangePred pred{p.centre_m.x(), p.centre_m.y(), p.centre_m.z(), p.min_range_m * p.min_range_m,
+                                 p.max_range_m * p.max_range_m};
+    return detail::filter_to_indices(v, subset, false, detail::xyz_keep(v, pred), out);
+  }
+};
 
 }  // namespace lidarloc

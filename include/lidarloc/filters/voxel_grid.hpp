@@ -12,12 +12,18 @@
 /// quotient beyond the double range (|p| / leaf > 1.8e308) is refused, with a clear status.
 /// Non-finite points are skipped and counted.
 ///
-/// Output order is deterministic: voxels in order of their first point in the input (scan order
-/// is preserved). Per voxel: the centroid (cloud()), the number of points (counts()), and, when
-/// params.keep_source_indices, the view indices of its points in input order (source_indices(v)).
+/// `apply(view)` or `apply(view, subset)` → VoxelGridResult by value. The outputs stay valid until
+/// the next apply(): the centroids (cloud()), the points per voxel (counts()) and, when
+/// params.keep_source_indices, the view indices of each voxel's points in input order
+/// (source_indices(v)). Voxels come in order of their first point in the input (scan order is
+/// preserved), so the output is deterministic.
 ///
-/// Method: hash-based (one table probe per point, O(n)); a sort-based variant (radix sort of packed
-/// keys) was measured slower on 2k and 20k points — see docs/algorithms/filters.md.
+/// Precision: any view (float or double coordinates); sums and means in double; the centroids
+/// stored as float (a LiDAR's own precision). A centroid beyond the float range is refused with
+/// coordinate_overflow, like a quotient beyond the double range.
+///
+/// Method: hash-based (one table probe per point, O(n)); the sort-based alternative and its
+/// figures are in docs/algorithms/filters.md.
 /// Heap: the object owns every buffer; after a frame of n points, frames of ≤ n points allocate
 /// nothing. Thread safety: one object per thread; const accessors are safe.
 
@@ -29,7 +35,7 @@
 
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/detail/select.hpp"
 #include "lidarloc/filters/detail/voxel_hash.hpp"
@@ -45,37 +51,23 @@ struct VoxelGridParams {
   /// Also record, per voxel, the view indices of its points (source_indices()).
   bool keep_source_indices = false;
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  /// Static text naming the bad field, or nullptr when valid.
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
     if (!std::isfinite(leaf_size_m) || !(leaf_size_m > 0.0))
-      return "VoxelGridParams::leaf_size_m must be finite and > 0";
+      return "VoxelGridParams.leaf_size_m must be finite and > 0";
     if (!std::isfinite(1.0 / leaf_size_m))
-      return "VoxelGridParams::leaf_size_m is so small that 1 / leaf overflows";
-    if (min_points_per_voxel < 1) return "VoxelGridParams::min_points_per_voxel must be >= 1";
+      return "VoxelGridParams.leaf_size_m must be large enough that 1 / leaf is finite";
+    if (min_points_per_voxel < 1) return "VoxelGridParams.min_points_per_voxel must be >= 1";
     return nullptr;
   }
 };
 
-enum class VoxelGridStatus {
-  ok = 0,
-  invalid_params,      ///< a parameter is out of range (the reason names the field)
-  index_out_of_range,  ///< the index subset names a point the view does not have
-  coordinate_overflow, ///< |p| / leaf exceeds the double range for some point
-};
-
-inline const char* to_string(VoxelGridStatus s) {
-  switch (s) {
-    case VoxelGridStatus::ok: return "ok";
-    case VoxelGridStatus::invalid_params: return "invalid_params";
-    case VoxelGridStatus::index_out_of_range: return "index_out_of_range";
-    case VoxelGridStatus::coordinate_overflow: return "coordinate_overflow";
-  }
-  return "unknown";
-}
+#define LIDARLOC_VOXEL_GRID_STATUS(X)                                                         \
+  X(ok)                                                                                       \
+  X(invalid_params)      /* a parameter is out of range (the reason names the field) */      \
+  X(index_out_of_range)  /* the index subset names a point the view does not have */         \
+  X(coordinate_overflow) /* |p| / leaf exceeds the double range, or a centroid the float one */
+LIDARLOC_ENUM(VoxelGridStatus, std::uint8_t, LIDARLOC_VOXEL_GRID_STATUS)
 
 struct VoxelGridResult {
   VoxelGridStatus status = VoxelGridStatus::ok;
@@ -87,7 +79,6 @@ struct VoxelGridResult {
   std::size_t dropped_point_count = 0;   ///< points in those voxels
 
   bool ok() const { return status == VoxelGridStatus::ok; }
-  explicit operator bool() const { return ok(); }
 };
 
 namespace detail {
@@ -100,20 +91,22 @@ inline double fast_floor(double q) {
 }
 }  // namespace detail
 
-template <typename Scalar = float>
 class VoxelGrid {
  public:
-  VoxelGrid() = default;
-  explicit VoxelGrid(const VoxelGridParams& params) : params_(params) {}
+  explicit VoxelGrid(const VoxelGridParams& params = {}) { set_params(params); }
 
   const VoxelGridParams& params() const { return params_; }
-  void set_params(const VoxelGridParams& params) { params_ = params; }
+  /// Replaces and re-validates the parameters.
+  void set_params(const VoxelGridParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
 
   /// Downsamples every point of `v`.
-  VoxelGridResult downsample(const PointView& v) { return run(v, detail::AllIndices{v.size()}); }
+  VoxelGridResult apply(const PointView& v) { return run(v, detail::AllIndices{v.size()}); }
 
   /// Downsamples the points `subset` of `v` (view indices); an empty subset gives no voxels.
-  VoxelGridResult downsample(const PointView& v, IndexSpan subset) {
+  VoxelGridResult apply(const PointView& v, IndexSpan subset) {
     if (!detail::subset_in_range(subset, v.size())) {
       clear_output(v);
       VoxelGridResult r;
@@ -125,14 +118,14 @@ class VoxelGrid {
     return run(v, detail::SubsetIndices{subset.data(), subset.size()});
   }
 
-  /// Centroids of the last downsample (has_intensity when the input view had intensity).
-  const PointCloud<Scalar>& cloud() const { return cloud_; }
+  /// Centroids of the last apply() (has_intensity when the input view had intensity).
+  const PointCloud<float>& cloud() const { return cloud_; }
   std::size_t size() const { return cloud_.size(); }
   /// Points per output voxel.
   Span<const std::uint32_t> counts() const { return {counts_.data(), counts_.size()}; }
   /// View indices of voxel `v`'s points, in input order (needs params.keep_source_indices).
   IndexSpan source_indices(std::size_t v) const {
-    LIDARLOC_ASSERT(params_.keep_source_indices, "source_indices() needs VoxelGridParams::keep_source_indices");
+    LIDARLOC_ASSERT(params_.keep_source_indices, "source_indices() needs VoxelGridParams.keep_source_indices");
     LIDARLOC_ASSERT(v + 1 < source_offsets_.size(), "voxel index out of range");
     return {source_indices_.data() + source_offsets_[v], source_offsets_[v + 1] - source_offsets_[v]};
   }
@@ -142,6 +135,7 @@ class VoxelGrid {
 
  private:
   static constexpr std::uint32_t kNone = 0xffffffffu;
+  static constexpr double kFloatMax = double(std::numeric_limits<float>::max());
 
   struct Cell {
     double sx = 0, sy = 0, sz = 0, si = 0;
@@ -255,10 +249,8 @@ class VoxelGrid {
   Pass accumulate_general(const PointView& v, const Ids& ids, double inv_leaf, std::size_t& non_finite) {
     Pass pass = Pass::done;
     general_table_.begin_frame(ids.size());
-    if (general_keys_.size() < ids.size()) general_keys_.resize(ids.size());
     num_cells_ = 0;
     non_finite = 0;
-    const auto key_of = [this](std::uint32_t id) -> const detail::VoxelKey& { return general_keys_[id]; };
     visit_xyzi(v, [&](const auto& acc, const auto& in) {
       for (std::size_t k = 0; k < ids.size(); ++k) {
         const std::uint32_t idx = ids[k];
@@ -277,11 +269,8 @@ class VoxelGrid {
         }
         const detail::VoxelKey key = detail::voxel_key(qx, qy, qz);
         const auto fresh = static_cast<std::uint32_t>(num_cells_);
-        const std::uint32_t id = general_table_.find_or_insert(key, detail::hash_voxel_key(key), key_of, fresh);
-        if (id == fresh) {
-          cells_[num_cells_++] = Cell{};
-          general_keys_[id] = key;
-        }
+        const std::uint32_t id = general_table_.find_or_insert(key, fresh);
+        if (id == fresh) cells_[num_cells_++] = Cell{};
         Cell& c = cells_[id];
         c.sx += p.x();
         c.sy += p.y();
@@ -299,9 +288,9 @@ class VoxelGrid {
     VoxelGridResult r;
     r.input_count = ids.size();
     clear_output(v);
-    if (const char* why = params_.invalid_reason()) {
+    if (invalid_) {
       r.status = VoxelGridStatus::invalid_params;
-      r.reason = why;
+      r.reason = invalid_;
       return r;
     }
     const std::size_t n = ids.size();
@@ -339,9 +328,19 @@ class VoxelGrid {
       }
       if (remap) out_of_cell_[c] = static_cast<std::uint32_t>(o);
       const double inv_n = 1.0 / cell.count;
-      cloud_.x[o] = static_cast<Scalar>(cell.sx * inv_n);
-      cloud_.y[o] = static_cast<Scalar>(cell.sy * inv_n);
-      cloud_.z[o] = static_cast<Scalar>(cell.sz * inv_n);
+      const double cx = cell.sx * inv_n, cy = cell.sy * inv_n, cz = cell.sz * inv_n;
+      if (!(std::abs(cx) <= kFloatMax && std::abs(cy) <= kFloatMax && std::abs(cz) <= kFloatMax)) {
+        clear_output(v);
+        num_cells_ = 0;
+        r = VoxelGridResult{};
+        r.input_count = ids.size();
+        r.status = VoxelGridStatus::coordinate_overflow;
+        r.reason = "voxel grid: a centroid exceeds the float range of the output cloud";
+        return r;
+      }
+      cloud_.x[o] = static_cast<float>(cx);
+      cloud_.y[o] = static_cast<float>(cy);
+      cloud_.z[o] = static_cast<float>(cz);
       if (cloud_.has_intensity) cloud_.intensity[o] = static_cast<float>(cell.si * inv_n);
       counts_[o] = cell.count;
       ++o;
@@ -370,14 +369,14 @@ class VoxelGrid {
   }
 
   VoxelGridParams params_;
-  PointCloud<Scalar> cloud_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  PointCloud<float> cloud_;
   std::vector<std::uint32_t> counts_;
   std::vector<std::uint32_t> source_indices_;
   std::vector<std::uint32_t> source_offsets_ = {0u};
   // Work buffers (kept between frames).
   detail::PackedKeyTable packed_table_;
   detail::VoxelIdTable general_table_;
-  std::vector<detail::VoxelKey> general_keys_;
   std::vector<Cell> cells_;  // grow-only; the first num_cells_ are this frame's
   std::size_t num_cells_ = 0;
   std::vector<std::uint32_t> point_cell_;  // grow-only; cell of each input point (or kNone)

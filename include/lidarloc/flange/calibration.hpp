@@ -233,7 +233,7 @@ inline Result<FlangeCalibration> parse_flange_calibration(const std::string& tex
   c.camera.distortion.p1 = get("p1");
   c.camera.distortion.p2 = get("p2");
   c.camera.distortion.k3 = get("k3");
-  if (Status s = c.camera.validate(); !s.ok()) return error(line_of("fx"), s.message());
+  if (Status s = lidarloc::validate(c.camera); !s.ok()) return error(line_of("fx"), s.message());
   Eigen::Matrix3d R;
   for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = get("R", std::size_t(i));
   c.rotation_error = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();

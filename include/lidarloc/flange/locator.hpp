@@ -169,11 +169,11 @@ struct FlangeLocatorParams {
 
   const char* first_invalid_field() const {
     if (const char* bad = candidates.first_invalid_field()) return bad;
-    if (const char* bad = roi_window.first_invalid_field()) return bad;
+    if (const char* bad = roi_window.invalid_reason()) return bad;
     if (!(roi_radius_px > 0.0)) return "FlangeLocatorParams::roi_radius_px must be > 0";
     if (!(roi_radius_outer_radii >= 0.0)) return "FlangeLocatorParams::roi_radius_outer_radii must be >= 0";
     if (min_roi_points < 3) return "FlangeLocatorParams::min_roi_points must be >= 3";
-    if (const char* bad = plane.first_invalid_field()) return bad;
+    if (const char* bad = plane.invalid_reason()) return bad;
     if (!(face_band_sigmas > 0.0)) return "FlangeLocatorParams::face_band_sigmas must be > 0";
     if (!(rim_search_outer_radii > 1.0)) return "FlangeLocatorParams::rim_search_outer_radii must be > 1";
     if (!(rim_min_depth_m > 0.0) || !(rim_depth_margin_m >= 0.0)) return "FlangeLocatorParams::rim depth window is invalid";
@@ -272,7 +272,9 @@ class FlangeLocator {
     ProjectionParams pw = params_.roi_window;
     pw.min_depth_m = std::min(params_.rim_min_depth_m, params_.roi_window.min_depth_m);
     pw.max_depth_m = params_.roi_window.max_depth_m + params_.rim_depth_margin_m;
-    projector_.project(cloud, pw, projected_);
+    projector_.set_params(pw);
+    projector_.project(cloud);
+    projected_ = projector_.projected();
 
     // 2. Candidates.
     const PinholeCamera<Scalar>& cam_s = projector_.camera();
@@ -320,8 +322,9 @@ class FlangeLocator {
     if (roi_.size() < params_.min_roi_points) return fail(FlangeStatus::too_few_roi_points, "too few LiDAR points in the ROI");
 
     // 4. RANSAC plane (paper §3.5.3).
-    const PlaneRansacResult<Scalar> pr = fit_plane_ransac<Scalar>(cloud, IndexSpan(roi_.data(), roi_.size()), params_.plane,
-                                                                  ransac_ws_, inliers_);
+    plane_ransac_.set_params(params_.plane);
+    const PlaneRansacResult<Scalar> pr = plane_ransac_.fit(cloud, IndexSpan(roi_.data(), roi_.size()));
+    inliers_ = plane_ransac_.inliers();
     r.plane_inliers = pr.inlier_count;
     if (!pr.ok()) return fail(FlangeStatus::plane_failed, pr.reason);
     Plane<double> plane = pr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
@@ -362,8 +365,9 @@ class FlangeLocator {
     PlaneRansacParams sp = params_.plane;
     sp.ransac.threshold = 2.0 * sigma;
     sp.ransac.score = RansacScore::msac;
-    const PlaneRansacResult<Scalar> spr = fit_plane_ransac<Scalar>(cloud, IndexSpan(seed_.data(), seed_.size()), sp,
-                                                                   ransac_ws_, seed_inliers_);
+    plane_ransac_.set_params(sp);
+    const PlaneRansacResult<Scalar> spr = plane_ransac_.fit(cloud, IndexSpan(seed_.data(), seed_.size()));
+    seed_inliers_ = plane_ransac_.inliers();
     const std::size_t seed_rings =
         spr.ok() ? count_rings(cloud, IndexSpan(seed_inliers_.data(), seed_inliers_.size()), params_.rim.ring_gap_rad, depth_scratch_)
                  : count_rings(cloud, IndexSpan(seed_.data(), seed_.size()), params_.rim.ring_gap_rad, depth_scratch_);
@@ -735,7 +739,7 @@ class FlangeLocator {
   LidarCameraProjector<Scalar> projector_;
   FlangeCandidateSelector<Scalar> selector_;
   ProjectedPoints<Scalar> projected_;
-  PlaneRansacWorkspace<Scalar> ransac_ws_;
+  PlaneRansac<Scalar> plane_ransac_;
   RimExtractor<Scalar> rim_;
   std::vector<std::uint32_t> roi_, wide_, wide_k_, inliers_, face_, seed_, seed_inliers_;
   std::vector<double> depth_scratch_;

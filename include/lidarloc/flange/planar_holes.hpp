@@ -123,9 +123,9 @@ struct PlanarHolesParams {
   }
 
   const char* first_invalid_field() const {
-    if (const char* bad = plane.first_invalid_field()) return bad;
+    if (const char* bad = plane.invalid_reason()) return bad;
     if (const char* bad = rim.first_invalid_field()) return bad;
-    if (const char* bad = circle.first_invalid_field()) return bad;
+    if (const char* bad = circle.invalid_reason()) return bad;
     if (min_plane_points < 3) return "PlanarHolesParams::min_plane_points must be >= 3";
     if (!(min_chord_m >= 0.0) || !std::isfinite(min_chord_m)) return "PlanarHolesParams::min_chord_m must be >= 0";
     if (!(max_chord_m > min_chord_m) || !std::isfinite(max_chord_m))
@@ -228,7 +228,9 @@ class PlanarHoleFinder {
     // 1. The plane.
     PlaneRansacParams pp = params.plane;
     if (pp.ransac.min_inliers == 0) pp.ransac.min_inliers = params.min_plane_points;
-    const PlaneRansacResult<Scalar> pr = fit_plane_ransac<Scalar>(view, subset, pp, rng, plane_ws_, inliers_);
+    plane_ransac_.set_params(pp);
+    const PlaneRansacResult<Scalar> pr = plane_ransac_.fit(view, subset, rng);
+    inliers_ = plane_ransac_.inliers();
     res.candidates = pr.candidates;
     if (pr.candidates < params.min_plane_points) {
       res.status = PlanarHolesStatus::too_few_points;
@@ -536,7 +538,7 @@ class PlanarHoleFinder {
   }
 
   PlanarHolesResult<Scalar> result_;
-  PlaneRansacWorkspace<Scalar> plane_ws_;
+  PlaneRansac<Scalar> plane_ransac_;
   std::vector<std::uint32_t> inliers_, refined_, face_;
   std::vector<Vec2> face_pts_;
   RimExtractor<Scalar> rim_;

@@ -45,14 +45,10 @@ struct CircleFitParams {
   /// Relative step / cost-decrease tolerance; 0 = √ε of the Scalar (≈1.5e-8 double, 3.5e-4 float).
   double tolerance = 0.0;
 
-  const char* first_invalid_field() const {
-    if (max_iterations < 1) return "CircleFitParams::max_iterations must be >= 1";
-    if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) return "CircleFitParams::tolerance must be >= 0";
+  const char* invalid_reason() const {
+    if (max_iterations < 1) return "CircleFitParams.max_iterations must be >= 1";
+    if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) return "CircleFitParams.tolerance must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -182,7 +178,7 @@ CircleFitResult<Scalar> geometric_impl(const CirclePoints<Scalar>& cp, const Cir
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     CircleFitResult<Scalar> res;
     res.status = FitStatus::invalid_params;
     res.reason = bad;
@@ -229,7 +225,7 @@ CircleFitResult<Scalar> fixed_radius_impl(const CirclePoints<Scalar>& cp, Scalar
   using Mat2 = Eigen::Matrix<Scalar, 2, 2>;
   CircleFitResult<Scalar> res;
   res.n_used = cp.used;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     res.status = FitStatus::invalid_params;
     res.reason = bad;
     return res;

@@ -6,8 +6,8 @@
 /// (fit_circle_geometric) or the known-radius fit (fit_circle_fixed_radius) on the inliers, whose
 /// set is then collected once more. Built on estimation/ransac.hpp.
 ///
-/// Heap: workspace buffers and `inliers` grow to the largest input, then no allocation.
-/// Thread safety: one workspace per thread.
+/// Heap: the object's buffers grow to the largest input, then no allocation.
+/// Thread safety: one object per thread.
 
 #include <cmath>
 #include <cstddef>
@@ -17,7 +17,6 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
@@ -89,15 +88,11 @@ struct CircleRansacParams {
   double max_radius = std::numeric_limits<double>::infinity();
   CircleFitParams refine{};   ///< for the least-squares refit on the inliers
 
-  const char* first_invalid_field() const {
-    if (const char* bad = ransac.first_invalid_field()) return bad;
-    if (!(known_radius >= 0.0) || !std::isfinite(known_radius)) return "CircleRansacParams::known_radius must be >= 0";
-    if (!(min_radius >= 0.0) || !(max_radius >= min_radius)) return "CircleRansacParams::min_radius/max_radius: need 0 <= min <= max";
-    return refine.first_invalid_field();
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
+  const char* invalid_reason() const {
+    if (const char* bad = ransac.invalid_reason()) return bad;
+    if (!(known_radius >= 0.0) || !std::isfinite(known_radius)) return "CircleRansacParams.known_radius must be >= 0";
+    if (!(min_radius >= 0.0) || !(max_radius >= min_radius)) return "CircleRansacParams.min_radius/max_radius: need 0 <= min <= max";
+    return refine.invalid_reason();
   }
 };
 
@@ -106,91 +101,77 @@ struct CircleRansacResult : RansacFitReport<Scalar> {
   Circle2<Scalar> circle;
 };
 
+/// RANSAC circle over 2D points: parameters at construction, `fit` per point set, the inliers of
+/// the returned circle (indices into the points) in `inliers()` until the next fit.
 template <typename Scalar>
-struct CircleRansacWorkspace {
-  std::vector<Eigen::Matrix<Scalar, 2, 1>> points;  ///< finite points − reference
-  std::vector<std::uint32_t> ids;                   ///< caller index of points[k]
-  std::vector<std::uint32_t> local_inliers;
-  Eigen::Matrix<Scalar, 2, 1> reference = Eigen::Matrix<Scalar, 2, 1>::Zero();
+class CircleRansac : public geometry_detail::RansacFitterBase<CircleRansacParams, Eigen::Matrix<Scalar, 2, 1>> {
+  using Base = geometry_detail::RansacFitterBase<CircleRansacParams, Eigen::Matrix<Scalar, 2, 1>>;
+
+ public:
+  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+
+  explicit CircleRansac(const CircleRansacParams& params = {}) : Base(params) {}
+
+  /// The circle of all points; the generator is seeded from params.ransac.seed (deterministic).
+  CircleRansacResult<Scalar> fit(Span<const Vec2> points) {
+    Rng rng(params_.ransac.seed);
+    return run(points, nullptr, points.size(), rng);
+  }
+  /// The same over points[subset[k]].
+  CircleRansacResult<Scalar> fit(Span<const Vec2> points, IndexSpan subset) {
+    Rng rng(params_.ransac.seed);
+    return run(points, subset.data(), subset.size(), rng);
+  }
+  /// With the caller's generator (its state advances).
+  CircleRansacResult<Scalar> fit(Span<const Vec2> points, IndexSpan subset, Rng& rng) {
+    return run(points, subset.data(), subset.size(), rng);
+  }
+
+ private:
+  using Base::params_, Base::points_, Base::ids_, Base::local_inliers_, Base::inliers_;
+
+  template <typename Problem>
+  void run_problem(const Problem& problem, Rng& rng, CircleRansacResult<Scalar>& out) {
+    const auto r = run_ransac(problem, params_.ransac, rng, local_inliers_);
+    geometry_detail::take_ransac_outcome(r, nullptr, local_inliers_, ids_, out, inliers_);
+    out.circle = r.model;
+    out.circle.center += reference_;
+  }
+
+  CircleRansacResult<Scalar> run(Span<const Vec2> points, const std::uint32_t* idx, std::size_t n, Rng& rng) {
+    CircleRansacResult<Scalar> out;
+    if (this->refuse(out)) return out;
+    out.n_skipped = geometry_detail::gather_finite_relative(points, idx, n, points_, ids_, reference_);
+    out.candidates = points_.size();
+    if (points_.empty()) {
+      out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
+      return out;
+    }
+    inliers_.reserve(points_.size());
+    if (params_.known_radius > 0.0) {
+      FixedRadiusCircleRansacProblem<Scalar> problem;
+      problem.points = points_.data();
+      problem.count = points_.size();
+      problem.radius = Scalar(params_.known_radius);
+      problem.refine = params_.refine;
+      run_problem(problem, rng, out);
+    } else {
+      CircleRansacProblem<Scalar> problem;
+      problem.points = points_.data();
+      problem.count = points_.size();
+      problem.min_radius = Scalar(params_.min_radius);
+      problem.max_radius = std::isfinite(params_.max_radius) ? Scalar(params_.max_radius)
+                                                             : std::numeric_limits<Scalar>::infinity();
+      problem.refine = params_.refine;
+      run_problem(problem, rng, out);
+    }
+    return out;
+  }
+
+  Vec2 reference_ = Vec2::Zero();
 };
 
-namespace detail {
-template <typename Scalar, typename Problem>
-void circle_ransac_run(const Problem& problem, const CircleRansacParams& params, Rng& rng,
-                       CircleRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers,
-                       CircleRansacResult<Scalar>& out) {
-  const auto r = run_ransac(problem, params.ransac, rng, ws.local_inliers);
-  geometry_detail::take_ransac_outcome(r, nullptr, ws.local_inliers, ws.ids, out, inliers);
-  out.circle = r.model;
-  out.circle.center += ws.reference;
-}
-
-template <typename Scalar>
-CircleRansacResult<Scalar> circle_ransac_impl(Span<const Eigen::Matrix<Scalar, 2, 1>> points,
-                                              const std::uint32_t* idx, std::size_t n,
-                                              const CircleRansacParams& params, Rng& rng,
-                                              CircleRansacWorkspace<Scalar>& ws,
-                                              std::vector<std::uint32_t>& inliers) {
-  CircleRansacResult<Scalar> out;
-  inliers.clear();
-  if (const char* bad = params.first_invalid_field()) {
-    out.status = RansacStatus::invalid_params;
-    out.reason = bad;
-    return out;
-  }
-  out.n_skipped = geometry_detail::gather_finite_relative(points, idx, n, ws.points, ws.ids, ws.reference);
-  out.candidates = ws.points.size();
-  if (ws.points.empty()) {
-    out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
-    return out;
-  }
-  inliers.reserve(ws.points.size());
-  if (params.known_radius > 0.0) {
-    FixedRadiusCircleRansacProblem<Scalar> problem;
-    problem.points = ws.points.data();
-    problem.count = ws.points.size();
-    problem.radius = Scalar(params.known_radius);
-    problem.refine = params.refine;
-    circle_ransac_run(problem, params, rng, ws, inliers, out);
-  } else {
-    CircleRansacProblem<Scalar> problem;
-    problem.points = ws.points.data();
-    problem.count = ws.points.size();
-    problem.min_radius = Scalar(params.min_radius);
-    problem.max_radius = std::isfinite(params.max_radius) ? Scalar(params.max_radius)
-                                                          : std::numeric_limits<Scalar>::infinity();
-    problem.refine = params.refine;
-    circle_ransac_run(problem, params, rng, ws, inliers, out);
-  }
-  return out;
-}
-}  // namespace detail
-
-/// RANSAC circle over all points; `inliers` gets indices into `points`. Seeded from
-/// params.ransac.seed (deterministic per call).
-template <typename Scalar>
-CircleRansacResult<Scalar> fit_circle_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points,
-                                             const CircleRansacParams& params, CircleRansacWorkspace<Scalar>& ws,
-                                             std::vector<std::uint32_t>& inliers) {
-  Rng rng(params.ransac.seed);
-  return detail::circle_ransac_impl(points, nullptr, points.size(), params, rng, ws, inliers);
-}
-
-/// The same over points[subset[k]]; `inliers` gets indices into `points`.
-template <typename Scalar>
-CircleRansacResult<Scalar> fit_circle_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points, IndexSpan subset,
-                                             const CircleRansacParams& params, CircleRansacWorkspace<Scalar>& ws,
-                                             std::vector<std::uint32_t>& inliers) {
-  Rng rng(params.ransac.seed);
-  return detail::circle_ransac_impl(points, subset.data(), subset.size(), params, rng, ws, inliers);
-}
-
-/// With the caller's generator (its state advances).
-template <typename Scalar>
-CircleRansacResult<Scalar> fit_circle_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points, IndexSpan subset,
-                                             const CircleRansacParams& params, Rng& rng,
-                                             CircleRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers) {
-  return detail::circle_ransac_impl(points, subset.data(), subset.size(), params, rng, ws, inliers);
-}
+using CircleRansacf = CircleRansac<float>;
+using CircleRansacd = CircleRansac<double>;
 
 }  // namespace lidarloc

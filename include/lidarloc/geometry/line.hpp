@@ -187,7 +187,7 @@ LineFit2Result<Scalar> fit_line_2d(Span<const Eigen::Matrix<Scalar, 2, 1>> point
 }
 
 /// The same over the x, y of a view's points (z ignored): a scan line in the sensor's xy plane.
-template <typename Scalar = float>
+template <typename Scalar>
 LineFit2Result<Scalar> fit_line_2d(const PointView& view, IndexSpan subset) {
   return detail::fit_line_2d_impl<Scalar>(subset.size(), [&](std::size_t k) {
     LIDARLOC_ASSERT(subset[k] < view.size(), "point index out of range");
@@ -238,14 +238,14 @@ LineFit3Result<Scalar> line3_from_pca(const PcaResult<Scalar>& pca) {
 }  // namespace detail
 
 /// Least-squares 3D line (direction = largest-variance eigenvector) of the view's finite points.
-template <typename Scalar = float>
+template <typename Scalar>
 LineFit3Result<Scalar> fit_line_3d(const PointView& view) {
   PcaParams p;
   p.min_points = 2;
   return detail::line3_from_pca(compute_pca<Scalar>(view, p));
 }
 
-template <typename Scalar = float>
+template <typename Scalar>
 LineFit3Result<Scalar> fit_line_3d(const PointView& view, IndexSpan subset) {
   PcaParams p;
   p.min_points = 2;

@@ -4,8 +4,8 @@
 /// the inliers, inliers collected once more). Built on estimation/ransac.hpp; the problem type
 /// is public for use with run_ransac directly.
 ///
-/// Heap: workspace buffers and `inliers` grow to the largest input, then no allocation.
-/// Thread safety: one workspace per thread.
+/// Heap: the object's buffers grow to the largest input, then no allocation.
+/// Thread safety: one object per thread.
 
 #include <cmath>
 #include <cstddef>
@@ -14,7 +14,6 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
@@ -50,59 +49,52 @@ struct LineRansacResult : RansacFitReport<Scalar> {
   Line2<Scalar> line;
 };
 
+/// RANSAC 2D line: parameters at construction (RansacParams: threshold in metres), `fit` per point
+/// set (seeded from params.seed: deterministic), the inliers (indices into the points) in
+/// `inliers()` until the next fit.
 template <typename Scalar>
-struct LineRansacWorkspace {
-  std::vector<Eigen::Matrix<Scalar, 2, 1>> points;  ///< finite points − reference
-  std::vector<std::uint32_t> ids;
-  std::vector<std::uint32_t> local_inliers;
+class LineRansac : public geometry_detail::RansacFitterBase<RansacParams, Eigen::Matrix<Scalar, 2, 1>> {
+  using Base = geometry_detail::RansacFitterBase<RansacParams, Eigen::Matrix<Scalar, 2, 1>>;
+
+ public:
+  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+
+  explicit LineRansac(const RansacParams& params = {}) : Base(params) {}
+
+  LineRansacResult<Scalar> fit(Span<const Vec2> points) { return run(points, nullptr, points.size()); }
+  /// The same over points[subset[k]].
+  LineRansacResult<Scalar> fit(Span<const Vec2> points, IndexSpan subset) {
+    return run(points, subset.data(), subset.size());
+  }
+
+ private:
+  using Base::params_, Base::points_, Base::ids_, Base::local_inliers_, Base::inliers_;
+
+  LineRansacResult<Scalar> run(Span<const Vec2> points, const std::uint32_t* idx, std::size_t n) {
+    LineRansacResult<Scalar> out;
+    if (this->refuse(out)) return out;
+    Vec2 ref = Vec2::Zero();
+    out.n_skipped = geometry_detail::gather_finite_relative(points, idx, n, points_, ids_, ref);
+    out.candidates = points_.size();
+    if (points_.empty()) {
+      out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
+      return out;
+    }
+    Line2RansacProblem<Scalar> problem;
+    problem.points = points_.data();
+    problem.count = points_.size();
+    Rng rng(params_.seed);
+    const auto r = run_ransac(problem, params_, rng, local_inliers_);
+    geometry_detail::take_ransac_outcome(r, "all points coincide", local_inliers_, ids_, out, inliers_);
+    // n·(p − ref) + c = 0  ⇒  n·p + (c − n·ref) = 0.
+    out.line.normal = r.model.normal;
+    out.line.offset = r.model.offset - r.model.normal.dot(ref);
+    return out;
+  }
+
 };
 
-/// RANSAC line over points[subset[k]] (all points when `subset` is null); `inliers` gets indices
-/// into `points`. Threshold: params.threshold (m). Seeded from params.seed.
-template <typename Scalar>
-LineRansacResult<Scalar> fit_line_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points, const IndexSpan* subset,
-                                         const RansacParams& params, LineRansacWorkspace<Scalar>& ws,
-                                         std::vector<std::uint32_t>& inliers) {
-  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
-  LineRansacResult<Scalar> out;
-  inliers.clear();
-  if (const char* bad = params.first_invalid_field()) {
-    out.status = RansacStatus::invalid_params;
-    out.reason = bad;
-    return out;
-  }
-  const std::size_t n = subset ? subset->size() : points.size();
-  Vec2 ref = Vec2::Zero();
-  out.n_skipped = geometry_detail::gather_finite_relative(points, subset ? subset->data() : nullptr, n, ws.points,
-                                                          ws.ids, ref);
-  out.candidates = ws.points.size();
-  if (ws.points.empty()) {
-    out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
-    return out;
-  }
-  Line2RansacProblem<Scalar> problem;
-  problem.points = ws.points.data();
-  problem.count = ws.points.size();
-  Rng rng(params.seed);
-  const auto r = run_ransac(problem, params, rng, ws.local_inliers);
-  geometry_detail::take_ransac_outcome(r, "all points coincide", ws.local_inliers, ws.ids, out, inliers);
-  // n·(p − ref) + c = 0  ⇒  n·p + (c − n·ref) = 0.
-  out.line.normal = r.model.normal;
-  out.line.offset = r.model.offset - r.model.normal.dot(ref);
-  return out;
-}
-
-template <typename Scalar>
-LineRansacResult<Scalar> fit_line_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points, const RansacParams& params,
-                                         LineRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers) {
-  return fit_line_ransac(points, static_cast<const IndexSpan*>(nullptr), params, ws, inliers);
-}
-
-template <typename Scalar>
-LineRansacResult<Scalar> fit_line_ransac(Span<const Eigen::Matrix<Scalar, 2, 1>> points, IndexSpan subset,
-                                         const RansacParams& params, LineRansacWorkspace<Scalar>& ws,
-                                         std::vector<std::uint32_t>& inliers) {
-  return fit_line_ransac(points, &subset, params, ws, inliers);
-}
+using LineRansacf = LineRansac<float>;
+using LineRansacd = LineRansac<double>;
 
 }  // namespace lidarloc

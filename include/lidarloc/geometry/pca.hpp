@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
@@ -27,10 +28,10 @@
 
 namespace lidarloc {
 
-enum class CovarianceNormalization {
-  population,  ///< 1/n, as in paper 000 eq. (6); λ3 is then the mean squared plane distance
-  sample,      ///< 1/(n − 1), the unbiased estimate
-};
+/// The covariance's divisor: population (1/n, as in paper 000 eq. (6); λ3 is then the mean
+/// squared plane distance) or sample (1/(n − 1), the unbiased estimate).
+#define LIDARLOC_COVARIANCE_NORMALIZATION(X) X(population) X(sample)
+LIDARLOC_ENUM(CovarianceNormalization, std::uint8_t, LIDARLOC_COVARIANCE_NORMALIZATION)
 
 struct PcaParams {
   CovarianceNormalization normalization = CovarianceNormalization::population;
@@ -38,16 +39,12 @@ struct PcaParams {
   /// Fewer finite points than this → FitStatus::too_few_points (≥ 1; 3 spans a plane).
   std::size_t min_points = 3;
 
-  /// Name of the first invalid field, or nullptr.
-  const char* first_invalid_field() const {
-    if (min_points < 1) return "PcaParams::min_points must be >= 1";
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    if (min_points < 1) return "PcaParams.min_points must be >= 1";
     if (normalization == CovarianceNormalization::sample && min_points < 2)
-      return "PcaParams::min_points must be >= 2 with the 1/(n-1) normalization";
+      return "PcaParams.min_points must be >= 2 with the 1/(n-1) normalization";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -149,7 +146,7 @@ PcaResult<Scalar> pca_finish(const MomentAccumulator3<Scalar>& acc, std::size_t 
                              const PcaParams& params) {
   PcaResult<Scalar> r;
   r.n_skipped = skipped;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     r.status = FitStatus::invalid_params;
     r.reason = bad;
     return r;
@@ -168,7 +165,7 @@ PcaResult<Scalar> pca_finish(const MomentAccumulator3<Scalar>& acc, std::size_t 
   if (r.n_used < params.min_points ||
       (params.normalization == CovarianceNormalization::sample && r.n_used < 2)) {
     r.status = FitStatus::too_few_points;
-    r.reason = "fewer finite points than PcaParams::min_points";
+    r.reason = "fewer finite points than PcaParams.min_points";
     return r;
   }
   r.status = FitStatus::ok;
@@ -231,14 +228,14 @@ PcaResult<Scalar> pca_impl(const PointView& view, const std::uint32_t* idx, std:
 /// (fewer than params.min_points; centroid/covariance/eigen are still filled when n_used ≥ 1),
 /// invalid_params. Degenerate clouds (collinear, identical) are *not* an error here: they come
 /// back as ok with λ2 = λ3 = 0 or all λ = 0; callers judge planarity from the eigenvalues.
-template <typename Scalar = float>
+template <typename Scalar>
 PcaResult<Scalar> compute_pca(const PointView& view, const PcaParams& params = {}) {
   return detail::pca_impl<Scalar>(view, nullptr, view.size(), params);
 }
 
 /// PCA of the points `subset` of the view (indices into the view; an empty subset gives
 /// empty_input).
-template <typename Scalar = float>
+template <typename Scalar>
 PcaResult<Scalar> compute_pca(const PointView& view, IndexSpan subset, const PcaParams& params = {}) {
   return detail::pca_impl<Scalar>(view, subset.data(), subset.size(), params);
 }
@@ -274,13 +271,13 @@ Eigen::Matrix<Scalar, 3, 1> centroid_impl(const PointView& view, const std::uint
 
 /// Centroid of the finite points (paper 000 eq. (4)); zero, with *count = 0, when there are none.
 /// Cheaper than compute_pca when only c is needed.
-template <typename Scalar = float>
+template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> compute_centroid(const PointView& view, IndexSpan subset,
                                              std::size_t* count = nullptr) {
   return detail::centroid_impl<Scalar>(view, subset.data(), subset.size(), count);
 }
 
-template <typename Scalar = float>
+template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> compute_centroid(const PointView& view, std::size_t* count = nullptr) {
   return detail::centroid_impl<Scalar>(view, nullptr, view.size(), count);
 }

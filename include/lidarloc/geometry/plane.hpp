@@ -143,16 +143,12 @@ struct PlaneFitParams {
   /// rounding floor of the covariance: exactly collinear float points give λ2 ≈ ε·λ1, not 0.
   double collinear_ratio = 1e-10;
 
-  const char* first_invalid_field() const {
-    if (const char* bad = pca.first_invalid_field()) return bad;
-    if (pca.min_points < 3) return "PlaneFitParams::pca.min_points must be >= 3";
+  const char* invalid_reason() const {
+    if (const char* bad = pca.invalid_reason()) return bad;
+    if (pca.min_points < 3) return "PlaneFitParams.pca.min_points must be >= 3";
     if (!(collinear_ratio >= 0.0 && collinear_ratio < 1.0))
-      return "PlaneFitParams::collinear_ratio must be in [0, 1)";
+      return "PlaneFitParams.collinear_ratio must be in [0, 1)";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -174,7 +170,7 @@ PlaneFitResult<Scalar> plane_from_pca(const PcaResult<Scalar>& pca, const PlaneF
   PlaneFitResult<Scalar> r;
   r.pca = pca;
   r.n_used = pca.n_used;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     r.status = FitStatus::invalid_params;
     r.reason = bad;
     return r;
@@ -206,13 +202,13 @@ PlaneFitResult<Scalar> plane_from_pca(const PcaResult<Scalar>& pca, const PlaneF
 
 /// Least-squares (total, orthogonal-distance) plane of the view's finite points: through the
 /// centroid, normal = smallest-eigenvalue eigenvector of the covariance (paper 000 §III-B).
-template <typename Scalar = float>
+template <typename Scalar>
 PlaneFitResult<Scalar> fit_plane(const PointView& view, const PlaneFitParams& params = {}) {
   return detail::plane_from_pca(compute_pca<Scalar>(view, params.pca), params);
 }
 
 /// The same over the points `subset` of the view.
-template <typename Scalar = float>
+template <typename Scalar>
 PlaneFitResult<Scalar> fit_plane(const PointView& view, IndexSpan subset, const PlaneFitParams& params = {}) {
   return detail::plane_from_pca(compute_pca<Scalar>(view, subset, params.pca), params);
 }

@@ -1,17 +1,17 @@
 #pragma once
 /// @file
-/// RANSAC plane fit over a PointView (+ optional IndexSpan subset): the beacon detector's
+/// PlaneRansac — RANSAC plane fit over a PointView (+ optional IndexSpan subset): the beacon detector's
 /// per-cluster outlier rejection (paper 000 §III-B, threshold 2–3× the sensor's range accuracy)
 /// and the flange locator's plane (paper 003 §3.5.3, 0.01 m). Built on estimation/ransac.hpp.
 ///
-/// The finite points are first gathered into the workspace relative to a reference point (the
+/// The finite points are first gathered into the object's buffers relative to a reference point (the
 /// first finite point), so distances are computed on small numbers: a float cloud far from the
 /// origin keeps millimetre resolution. Non-finite points are skipped (counted). Samples whose
 /// three points are (nearly) collinear or coincident are rejected. The winning plane is refitted
 /// by least squares (PCA) on its inliers, whose set is then collected once more.
 ///
-/// Heap: the workspace's buffers and `inliers` grow to the largest input seen, then no
-/// allocation. Thread safety: one workspace per thread.
+/// Heap: the object's buffers grow to the largest input seen, then no allocation.
+/// Thread safety: one object per thread.
 
 #include <cstddef>
 #include <cstdint>
@@ -20,7 +20,6 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/ransac.hpp"
@@ -39,15 +38,11 @@ struct PlaneRansacParams {
   double min_sample_sine = 1e-3;
   Eigen3Method eigen_method = Eigen3Method::closed_form;  ///< for the least-squares refit
 
-  const char* first_invalid_field() const {
-    if (const char* bad = ransac.first_invalid_field()) return bad;
+  const char* invalid_reason() const {
+    if (const char* bad = ransac.invalid_reason()) return bad;
     if (!(min_sample_sine >= 0.0 && min_sample_sine < 1.0))
-      return "PlaneRansacParams::min_sample_sine must be in [0, 1)";
+      return "PlaneRansacParams.min_sample_sine must be in [0, 1)";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -83,93 +78,77 @@ struct PlaneRansacProblem {
   }
 };
 
-/// Buffers reused across calls: the gathered points (relative to `reference`) and their indices.
+/// RANSAC plane over a view: parameters at construction, `fit` per point set, the inliers of the
+/// returned plane in `inliers()` until the next fit. Scalar is the precision of the gathered
+/// points and of every residual.
 template <typename Scalar>
-struct PlaneRansacWorkspace {
-  std::vector<Eigen::Matrix<Scalar, 3, 1>> points;
-  std::vector<std::uint32_t> ids;  ///< view index of points[k]
-  std::vector<std::uint32_t> local_inliers;
-  Eigen::Matrix<Scalar, 3, 1> reference = Eigen::Matrix<Scalar, 3, 1>::Zero();
+class PlaneRansac : public geometry_detail::RansacFitterBase<PlaneRansacParams, Eigen::Matrix<Scalar, 3, 1>> {
+  using Base = geometry_detail::RansacFitterBase<PlaneRansacParams, Eigen::Matrix<Scalar, 3, 1>>;
+
+ public:
+  explicit PlaneRansac(const PlaneRansacParams& params = {}) : Base(params) {}
+
+  /// The plane of all points of the view; the generator is seeded from params.ransac.seed, so
+  /// the same input gives the same answer on every call.
+  PlaneRansacResult<Scalar> fit(const PointView& view) {
+    Rng rng(params_.ransac.seed);
+    return run(view, nullptr, view.size(), rng);
+  }
+  /// The same over the points `subset` of the view (an empty subset gives empty_input).
+  PlaneRansacResult<Scalar> fit(const PointView& view, IndexSpan subset) {
+    Rng rng(params_.ransac.seed);
+    return run(view, subset.data(), subset.size(), rng);
+  }
+  /// With the caller's generator (its state advances: successive fits draw different samples).
+  PlaneRansacResult<Scalar> fit(const PointView& view, Rng& rng) { return run(view, nullptr, view.size(), rng); }
+  PlaneRansacResult<Scalar> fit(const PointView& view, IndexSpan subset, Rng& rng) {
+    return run(view, subset.data(), subset.size(), rng);
+  }
+
+ private:
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Base::params_, Base::points_, Base::ids_, Base::local_inliers_, Base::inliers_;
+
+  PlaneRansacResult<Scalar> run(const PointView& view, const std::uint32_t* idx, std::size_t n, Rng& rng) {
+    PlaneRansacResult<Scalar> out;
+    if (this->refuse(out)) return out;
+    points_.clear();
+    ids_.clear();
+    points_.reserve(n);
+    ids_.reserve(n);
+    bool first = true;
+    out.n_skipped = detail::for_each_finite_point<Scalar>(view, idx, n, [&](const Vec3& p, std::uint32_t i) {
+      if (first) {
+        reference_ = p;
+        first = false;
+      }
+      points_.push_back(p - reference_);
+      ids_.push_back(i);
+    });
+    out.candidates = points_.size();
+    if (points_.empty()) {
+      out.status = RansacStatus::empty_input;
+      out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
+      return out;
+    }
+    PlaneRansacProblem<Scalar> problem;
+    problem.points = points_.data();
+    problem.count = points_.size();
+    problem.min_sample_sine = Scalar(params_.min_sample_sine);
+    problem.eigen_method = params_.eigen_method;
+    const auto r = run_ransac(problem, params_.ransac, rng, local_inliers_);
+    geometry_detail::take_ransac_outcome(r, "the points are collinear or coincident", local_inliers_, ids_, out,
+                                         inliers_);
+    // Local plane n·q + d_l = 0 with q = p − ref  ⇒  n·p + (d_l − n·ref) = 0.
+    out.plane.normal = r.model.normal;
+    out.plane.offset = r.model.offset - r.model.normal.dot(reference_);
+    return out;
+  }
+
+  Vec3 reference_ = Vec3::Zero();
 };
 
-namespace detail {
-template <typename Scalar>
-PlaneRansacResult<Scalar> plane_ransac_impl(const PointView& view, const std::uint32_t* idx, std::size_t n,
-                                            const PlaneRansacParams& params, Rng& rng,
-                                            PlaneRansacWorkspace<Scalar>& ws,
-                                            std::vector<std::uint32_t>& inliers) {
-  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
-  PlaneRansacResult<Scalar> out;
-  inliers.clear();
-  if (const char* bad = params.first_invalid_field()) {
-    out.status = RansacStatus::invalid_params;
-    out.reason = bad;
-    return out;
-  }
-  ws.points.clear();
-  ws.ids.clear();
-  ws.points.reserve(n);
-  ws.ids.reserve(n);
-  bool first = true;
-  out.n_skipped = for_each_finite_point<Scalar>(view, idx, n, [&](const Vec3& p, std::uint32_t i) {
-    if (first) {
-      ws.reference = p;
-      first = false;
-    }
-    ws.points.push_back(p - ws.reference);
-    ws.ids.push_back(i);
-  });
-  out.candidates = ws.points.size();
-  if (ws.points.empty()) {
-    out.status = RansacStatus::empty_input;
-    out.reason = out.n_skipped > 0 ? "every point is non-finite" : "no points";
-    return out;
-  }
-  PlaneRansacProblem<Scalar> problem;
-  problem.points = ws.points.data();
-  problem.count = ws.points.size();
-  problem.min_sample_sine = Scalar(params.min_sample_sine);
-  problem.eigen_method = params.eigen_method;
-  const auto r = run_ransac(problem, params.ransac, rng, ws.local_inliers);
-  geometry_detail::take_ransac_outcome(r, "the points are collinear or coincident", ws.local_inliers, ws.ids, out,
-                                       inliers);
-  // Local plane n·q + d_l = 0 with q = p − ref  ⇒  n·p + (d_l − n·ref) = 0.
-  out.plane.normal = r.model.normal;
-  out.plane.offset = r.model.offset - r.model.normal.dot(ws.reference);
-  return out;
-}
-}  // namespace detail
-
-/// RANSAC plane over all points of the view, with a caller generator. `inliers` gets the view
-/// indices (ascending within the view order) of the inliers of the returned plane.
-template <typename Scalar = float>
-PlaneRansacResult<Scalar> fit_plane_ransac(const PointView& view, const PlaneRansacParams& params, Rng& rng,
-                                           PlaneRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers) {
-  return detail::plane_ransac_impl<Scalar>(view, nullptr, view.size(), params, rng, ws, inliers);
-}
-
-/// RANSAC plane over the points `subset` of the view (an empty subset gives empty_input);
-/// `inliers` gets view indices in subset order.
-template <typename Scalar = float>
-PlaneRansacResult<Scalar> fit_plane_ransac(const PointView& view, IndexSpan subset, const PlaneRansacParams& params,
-                                           Rng& rng, PlaneRansacWorkspace<Scalar>& ws,
-                                           std::vector<std::uint32_t>& inliers) {
-  return detail::plane_ransac_impl<Scalar>(view, subset.data(), subset.size(), params, rng, ws, inliers);
-}
-
-/// Deterministic per call: the generator is seeded from params.ransac.seed.
-template <typename Scalar = float>
-PlaneRansacResult<Scalar> fit_plane_ransac(const PointView& view, const PlaneRansacParams& params,
-                                           PlaneRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers) {
-  Rng rng(params.ransac.seed);
-  return detail::plane_ransac_impl<Scalar>(view, nullptr, view.size(), params, rng, ws, inliers);
-}
-
-template <typename Scalar = float>
-PlaneRansacResult<Scalar> fit_plane_ransac(const PointView& view, IndexSpan subset, const PlaneRansacParams& params,
-                                           PlaneRansacWorkspace<Scalar>& ws, std::vector<std::uint32_t>& inliers) {
-  Rng rng(params.ransac.seed);
-  return detail::plane_ransac_impl<Scalar>(view, subset.data(), subset.size(), params, rng, ws, inliers);
-}
+using PlaneRansacf = PlaneRansac<float>;
+using PlaneRansacd = PlaneRansac<double>;
 
 }  // namespace lidarloc

@@ -28,6 +28,7 @@
 /// such as compute_pca never pass it). Heap: none. Thread safety: pure function.
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -35,16 +36,14 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross()
 
+#include "lidarloc/core/enum.hpp"
+
 namespace lidarloc {
 
-enum class Eigen3Method {
-  jacobi,       ///< iterative, the most accurate (default)
-  closed_form,  ///< non-iterative, slightly less accurate on nearly triple eigenvalues
-};
-
-inline const char* to_string(Eigen3Method m) {
-  return m == Eigen3Method::jacobi ? "jacobi" : "closed_form";
-}
+/// How symmetric_eigen3 decomposes: jacobi (iterative, the most accurate; the default) or
+/// closed_form (non-iterative, slightly less accurate on nearly triple eigenvalues).
+#define LIDARLOC_EIGEN3_METHOD(X) X(jacobi) X(closed_form)
+LIDARLOC_ENUM(Eigen3Method, std::uint8_t, LIDARLOC_EIGEN3_METHOD)
 
 template <typename Scalar>
 struct SymmetricEigen3 {

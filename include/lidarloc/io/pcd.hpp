@@ -33,20 +33,19 @@
 #include <vector>
 
 #include "lidarloc/core/point_cloud.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 
 namespace lidarloc {
 
-/// The DATA line's encoding.
-enum class PcdFormat : std::uint8_t {
-  ascii,              ///< one text line per point
-  binary,             ///< packed little-endian point records, in FIELDS order
-  binary_compressed,  ///< uint32 compressed size, uint32 uncompressed size, LZF stream of columns
-};
-
-/// "ascii", "binary" or "binary_compressed" (the DATA line's spelling).
-const char* to_string(PcdFormat format);
+/// The DATA line's encoding; the enumerators are spelled as the DATA line spells them, so
+/// to_string / from_string convert the line's word.
+#define LIDARLOC_PCD_FORMAT(X)                                                                \
+  X(ascii)             /* one text line per point */                                         \
+  X(binary)            /* packed little-endian point records, in FIELDS order */              \
+  X(binary_compressed) /* uint32 compressed size, uint32 uncompressed size, LZF columns */
+LIDARLOC_ENUM(PcdFormat, std::uint8_t, LIDARLOC_PCD_FORMAT)
 
 /// One entry of the FIELDS line with its SIZE, TYPE and COUNT.
 struct PcdField {
@@ -145,8 +144,13 @@ struct PcdWriteParams {
   bool write_ring = true;       ///< write the view's ring when it has one
   bool write_time = true;       ///< write the view's time when it has one
 
-  /// Names the bad field: height must be ≥ 1, and 1 when width is 0.
-  Status validate() const;
+  /// nullptr when valid, else static text naming the bad field: height must be ≥ 1, and 1 when
+  /// width is 0.
+  const char* invalid_reason() const {
+    if (height == 0) return "PcdWriteParams.height must be at least 1";
+    if (width == 0 && height != 1) return "PcdWriteParams.height must be 1 when width is 0 (an unorganised cloud)";
+    return nullptr;
+  }
 };
 
 /// Writes the view as a PCD file in the given encoding. Heap: a buffer of the file's size.

@@ -14,9 +14,11 @@
 /// Heap: the image's sample buffer (capacity reused when reading into an existing Image).
 /// Thread safety: reentrant.
 
+#include <cstdint>
 #include <string>
 
 #include "lidarloc/camera/image.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/result.hpp"
 
 namespace lidarloc {
@@ -29,7 +31,9 @@ Status parse_pnm(const void* data, std::size_t size, const std::string& source, 
 Status read_pnm(const std::string& path, Image& out);
 Result<Image> read_pnm(const std::string& path);
 
-enum class PnmEncoding { binary, ascii };
+/// binary (P5/P6) or ascii (P2/P3).
+#define LIDARLOC_PNM_ENCODING(X) X(binary) X(ascii)
+LIDARLOC_ENUM(PnmEncoding, std::uint8_t, LIDARLOC_PNM_ENCODING)
 
 /// The image as PGM (1 channel) or PPM (3 channels) bytes: binary P5/P6 or ascii P2/P3.
 Result<std::string> format_pnm(const Image& image, PnmEncoding encoding = PnmEncoding::binary);

@@ -16,25 +16,18 @@
 #include <cstdint>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 
 namespace lidarloc {
 
-enum class OdometryCalibrationStatus {
-  ok = 0,
-  invalid_input,  ///< a count, length or angle is zero, non-finite or inconsistent (see reason)
-  degenerate,     ///< the motion does not determine the parameters (see reason)
-};
-
-inline const char* to_string(OdometryCalibrationStatus s) {
-  switch (s) {
-    case OdometryCalibrationStatus::ok: return "ok";
-    case OdometryCalibrationStatus::invalid_input: return "invalid_input";
-    case OdometryCalibrationStatus::degenerate: return "degenerate";
-  }
-  return "unknown";
-}
+#define LIDARLOC_ODOMETRY_CALIBRATION_STATUS(X)                                               \
+  X(ok)                                                                                       \
+  X(invalid_params) /* a parameter struct is invalid (the reason names the field) */         \
+  X(invalid_input)  /* a count, length or angle is zero, non-finite or inconsistent */       \
+  X(degenerate)     /* the motion does not determine the parameters (see reason) */
+LIDARLOC_ENUM(OdometryCalibrationStatus, std::uint8_t, LIDARLOC_ODOMETRY_CALIBRATION_STATUS)
 
 // ---------------------------------------------------------------------------------------------
 // Straight push (eq. 3.9–3.12)
@@ -111,8 +104,9 @@ inline WheelbaseCalibrationResult calibrate_wheelbase_rotation(std::int64_t left
                                                                double rotation_rad,
                                                                const DiffDriveParams<double>& params) {
   WheelbaseCalibrationResult r;
-  if (!params.validate().ok()) {
-    r.reason = "params do not validate()";
+  if (const char* why = params.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
   if (!std::isfinite(rotation_rad) || std::abs(rotation_rad) < 1e-3) {
@@ -137,10 +131,11 @@ inline WheelbaseCalibrationResult calibrate_wheelbase_rotation(std::int64_t left
 struct UmbmarkParams {
   double side_length_m = 4.0;  ///< L, side of the square driven by odometry, > 0 (Borenstein: 4 m)
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     if (!(side_length_m > 0.0) || !std::isfinite(side_length_m))
-      return {ErrorCode::invalid_argument, "UmbmarkParams.side_length_m must be finite and > 0"};
-    return {};
+      return "UmbmarkParams.side_length_m must be finite and > 0";
+    return nullptr;
   }
 };
 
@@ -185,12 +180,14 @@ inline UmbmarkResult umbmark_calibrate(Span<const UmbmarkRun> cw, Span<const Umb
                                        const DiffDriveParams<double>& used, const UmbmarkParams& params = {}) {
   UmbmarkResult r;
   r.corrected = used;
-  if (!params.validate().ok()) {
-    r.reason = "UmbmarkParams.side_length_m must be finite and > 0";
+  if (const char* why = params.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
-  if (!used.validate().ok()) {
-    r.reason = "the used DiffDriveParams do not validate()";
+  if (const char* why = used.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
   if (cw.empty() || ccw.empty()) {

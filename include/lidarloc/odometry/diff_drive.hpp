@@ -13,7 +13,7 @@
 
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/odometry/detail/sinc.hpp"
 #include "lidarloc/odometry/encoder.hpp"
 
@@ -49,15 +49,16 @@ struct DiffDriveParams {
   Scalar counts_per_metre_left() const { return Scalar(1) / metres_per_tick_left(); }
   Scalar counts_per_metre_right() const { return Scalar(1) / metres_per_tick_right(); }
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     const auto bad = [](Scalar v) { return !(v > Scalar(0)) || !std::isfinite(double(v)); };
-    if (bad(ticks_per_rev)) return {ErrorCode::invalid_argument, "DiffDriveParams.ticks_per_rev must be finite and > 0"};
+    if (bad(ticks_per_rev)) return "DiffDriveParams.ticks_per_rev must be finite and > 0";
     if (bad(wheel_diameter_left_m))
-      return {ErrorCode::invalid_argument, "DiffDriveParams.wheel_diameter_left_m must be finite and > 0"};
+      return "DiffDriveParams.wheel_diameter_left_m must be finite and > 0";
     if (bad(wheel_diameter_right_m))
-      return {ErrorCode::invalid_argument, "DiffDriveParams.wheel_diameter_right_m must be finite and > 0"};
-    if (bad(wheelbase_m)) return {ErrorCode::invalid_argument, "DiffDriveParams.wheelbase_m must be finite and > 0"};
-    return {};
+      return "DiffDriveParams.wheel_diameter_right_m must be finite and > 0";
+    if (bad(wheelbase_m)) return "DiffDriveParams.wheelbase_m must be finite and > 0";
+    return nullptr;
   }
 
   template <typename Other>
@@ -106,12 +107,21 @@ inline Pose2<Scalar> advance_arc(const Pose2<Scalar>& T_odom_base, Scalar ds_m, 
           T_odom_base.yaw + dtheta_rad};
 }
 
+/// ok, or invalid_params: the odometry's parameters are invalid (the reason names the field) and
+/// the pose does not move.
+#define LIDARLOC_ODOMETRY_STATUS(X) X(ok) X(invalid_params)
+LIDARLOC_ENUM(OdometryStatus, std::uint8_t, LIDARLOC_ODOMETRY_STATUS)
+
 /// One step of DiffDriveOdometry.
 template <typename Scalar>
 struct DiffDriveStep {
+  OdometryStatus status = OdometryStatus::ok;
+  const char* reason = "";        ///< static text; "" when ok
   WheelDistances<Scalar> wheels;  ///< m rolled by each wheel in this sample
   BodyMotion<Scalar> motion;      ///< arc length and heading change of this sample
   Pose2<Scalar> T_odom_base;      ///< pose after the sample
+
+  bool ok() const { return status == OdometryStatus::ok; }
 };
 
 /// Dead reckoning from wheel counts (eq. 3.1–3.8). Feed either per-sample increments
@@ -120,11 +130,11 @@ struct DiffDriveStep {
 template <typename Scalar>
 class DiffDriveOdometry {
  public:
-  /// `params` must validate(); `counter_bits` is the width of the wrapping hardware counters.
+  /// `counter_bits` is the width of the wrapping hardware counters (1…64, asserted: it is the
+  /// caller's wiring, not data). Invalid parameters make every update return invalid_params.
   explicit DiffDriveOdometry(const DiffDriveParams<Scalar>& params, int counter_bits = 64)
-      : params_(params), left_(counter_bits), right_(counter_bits) {
-    LIDARLOC_ASSERT(params.validate().ok(), "DiffDriveOdometry: invalid DiffDriveParams (call validate())");
-    cache_params();
+      : left_(counter_bits), right_(counter_bits) {
+    set_params(params);
   }
 
   /// Restarts at `T_odom_base`; the next update_counts() reading becomes the new reference.
@@ -135,16 +145,22 @@ class DiffDriveOdometry {
     right_.reset();
   }
 
-  /// Replaces the kinematic parameters (e.g. after a calibration) keeping the pose.
+  /// Replaces and re-validates the kinematic parameters (e.g. after a calibration), keeping the pose.
   void set_params(const DiffDriveParams<Scalar>& params) {
-    LIDARLOC_ASSERT(params.validate().ok(), "DiffDriveOdometry: invalid DiffDriveParams (call validate())");
     params_ = params;
+    invalid_ = params_.invalid_reason();
     cache_params();
   }
 
   /// Counts rolled by each wheel since the previous sample.
   DiffDriveStep<Scalar> update_increments(std::int64_t left_ticks, std::int64_t right_ticks) {
     DiffDriveStep<Scalar> s;
+    if (invalid_) {
+      s.status = OdometryStatus::invalid_params;
+      s.reason = invalid_;
+      s.T_odom_base = pose_;
+      return s;
+    }
     s.wheels = {Scalar(left_ticks) * m_per_tick_left_, Scalar(right_ticks) * m_per_tick_right_};
     s.motion = wheel_distances_to_motion(s.wheels, params_.wheelbase_m);
     pose_ = advance_arc(pose_, s.motion.ds_m, s.motion.dtheta_rad);
@@ -172,6 +188,7 @@ class DiffDriveOdometry {
   }
 
   DiffDriveParams<Scalar> params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   TickCounter left_, right_;
   Pose2<Scalar> pose_;
   Scalar distance_m_ = 0;

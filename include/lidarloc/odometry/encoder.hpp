@@ -23,16 +23,17 @@ struct EncoderParams {
   /// Counts the decoder reports per wheel revolution (the `ticks_per_rev` of DiffDriveParams).
   double counts_per_wheel_rev() const { return lines_per_rev * double(quadrature) * gear_ratio; }
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     if (!(lines_per_rev > 0.0) || !(lines_per_rev < 1e12))
-      return {ErrorCode::invalid_argument, "EncoderParams.lines_per_rev must be in (0, 1e12)"};
+      return "EncoderParams.lines_per_rev must be in (0, 1e12)";
     if (quadrature != 1 && quadrature != 2 && quadrature != 4)
-      return {ErrorCode::invalid_argument, "EncoderParams.quadrature must be 1, 2 or 4"};
+      return "EncoderParams.quadrature must be 1, 2 or 4";
     if (!(gear_ratio > 0.0) || !(gear_ratio < 1e9))
-      return {ErrorCode::invalid_argument, "EncoderParams.gear_ratio must be in (0, 1e9)"};
+      return "EncoderParams.gear_ratio must be in (0, 1e9)";
     if (counter_bits < 8 || counter_bits > 64)
-      return {ErrorCode::invalid_argument, "EncoderParams.counter_bits must be in [8, 64]"};
-    return {};
+      return "EncoderParams.counter_bits must be in [8, 64]";
+    return nullptr;
   }
 };
 

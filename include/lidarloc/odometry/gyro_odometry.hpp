@@ -25,7 +25,6 @@
 #include <cstdint>
 
 #include "lidarloc/core/pose2.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 
 namespace lidarloc {
@@ -43,29 +42,32 @@ struct GyroOdometryParams {
   bool hold_heading_when_stationary = true;   ///< zero-rate update: no heading change while stationary
   bool slip_distance_from_slower_wheel = true;  ///< during slip, ds from the wheel that rolled less
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     const auto finite = [](Scalar v) { return std::isfinite(double(v)); };
     if (!finite(initial_bias_rad_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.initial_bias_rad_s must be finite"};
+      return "GyroOdometryParams.initial_bias_rad_s must be finite";
     if (!(initial_bias_sigma_rad_s > 0) || !finite(initial_bias_sigma_rad_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.initial_bias_sigma_rad_s must be finite and > 0"};
+      return "GyroOdometryParams.initial_bias_sigma_rad_s must be finite and > 0";
     if (!(gyro_noise_rad_s > 0) || !finite(gyro_noise_rad_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.gyro_noise_rad_s must be finite and > 0"};
+      return "GyroOdometryParams.gyro_noise_rad_s must be finite and > 0";
     if (!(bias_drift_rad_s_per_sqrt_s >= 0) || !finite(bias_drift_rad_s_per_sqrt_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.bias_drift_rad_s_per_sqrt_s must be finite and >= 0"};
+      return "GyroOdometryParams.bias_drift_rad_s_per_sqrt_s must be finite and >= 0";
     if (!(stationary_min_duration_s >= 0) || !finite(stationary_min_duration_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.stationary_min_duration_s must be finite and >= 0"};
+      return "GyroOdometryParams.stationary_min_duration_s must be finite and >= 0";
     if (!(stationary_max_rate_rad_s > 0) || !finite(stationary_max_rate_rad_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.stationary_max_rate_rad_s must be finite and > 0"};
+      return "GyroOdometryParams.stationary_max_rate_rad_s must be finite and > 0";
     if (!(slip_threshold_rad_s > 0) || !finite(slip_threshold_rad_s))
-      return {ErrorCode::invalid_argument, "GyroOdometryParams.slip_threshold_rad_s must be finite and > 0"};
-    return {};
+      return "GyroOdometryParams.slip_threshold_rad_s must be finite and > 0";
+    return nullptr;
   }
 };
 
 /// One step of GyroOdometry.
 template <typename Scalar>
 struct GyroOdometryStep {
+  OdometryStatus status = OdometryStatus::ok;
+  const char* reason = "";      ///< static text; "" when ok
   Pose2<Scalar> T_odom_base;    ///< pose after the sample
   Scalar ds_m = 0;              ///< translation used
   Scalar dtheta_rad = 0;        ///< heading change used (gyro)
@@ -74,16 +76,18 @@ struct GyroOdometryStep {
   bool stationary = false;      ///< bias measured, heading held
   bool slip = false;            ///< wheels and gyro disagree beyond slip_threshold_rad_s
   bool gyro_valid = true;       ///< false: the rate was not finite, the wheels' heading was used
+
+  bool ok() const { return status == OdometryStatus::ok; }
 };
 
 template <typename Scalar>
 class GyroOdometry {
  public:
-  /// Both parameter sets must validate().
-  GyroOdometry(const DiffDriveParams<Scalar>& wheels, const GyroOdometryParams<Scalar>& params = {})
+  /// Invalid parameters (either set) make every update() return invalid_params naming the field.
+  explicit GyroOdometry(const DiffDriveParams<Scalar>& wheels, const GyroOdometryParams<Scalar>& params = {})
       : wheels_(wheels), params_(params) {
-    LIDARLOC_ASSERT(wheels.validate().ok(), "GyroOdometry: invalid DiffDriveParams (call validate())");
-    LIDARLOC_ASSERT(params.validate().ok(), "GyroOdometry: invalid GyroOdometryParams (call validate())");
+    invalid_ = wheels_.invalid_reason();
+    if (!invalid_) invalid_ = params_.invalid_reason();
     reset();
   }
 
@@ -104,6 +108,13 @@ class GyroOdometry {
   /// the wheels for this sample (gyro_valid = false); a non-finite or negative dt counts as 0.
   GyroOdometryStep<Scalar> update(std::int64_t left_ticks, std::int64_t right_ticks, Scalar gyro_z_rad_s, Scalar dt_s) {
     GyroOdometryStep<Scalar> s;
+    if (invalid_) {
+      s.status = OdometryStatus::invalid_params;
+      s.reason = invalid_;
+      s.T_odom_base = pose_;
+      s.bias_rad_s = bias_;
+      return s;
+    }
     if (!(dt_s >= 0) || !std::isfinite(double(dt_s))) dt_s = 0;  // data problem: treat as no time elapsed
     const WheelDistances<Scalar> d = ticks_to_wheel_distances(wheels_, left_ticks, right_ticks);
     const BodyMotion<Scalar> w = wheel_distances_to_motion(d, wheels_.wheelbase_m);
@@ -169,6 +180,7 @@ class GyroOdometry {
  private:
   DiffDriveParams<Scalar> wheels_;
   GyroOdometryParams<Scalar> params_;
+  const char* invalid_ = nullptr;  // the first of wheels_ / params_ invalid_reason()
   Pose2<Scalar> pose_;
   Scalar bias_ = 0, bias_var_ = 0;
   Scalar still_s_ = 0;

@@ -19,9 +19,9 @@
 
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/odometry/detail/text_fields.hpp"
+#include "lidarloc/core/detail/text_lines.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
-#include "lidarloc/odometry/timed_pose.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 #include "lidarloc/odometry/trajectory_calibration.hpp"
 
 namespace lidarloc {
@@ -34,13 +34,13 @@ struct SynchronisedRunLayout {
 /// The run as parsed: one tick sample (per-cycle counts) and one ground-truth pose per line.
 struct SynchronisedRun {
   std::vector<TickSample> samples;
-  std::vector<TimedPose> truth;  ///< T_world_base at each line's time
+  std::vector<StampedPose2> truth;  ///< T_world_base at each line's time
 };
 
 /// Parses a synchronised run held in `text`; `source` names it in messages ("FILE:LINE: cause").
 inline Result<SynchronisedRun> parse_synchronised_run(std::string_view text, std::string_view source = "<run>",
                                                       SynchronisedRunLayout layout = {}) {
-  using namespace odometry_detail;
+  using namespace text_detail;
   SynchronisedRun run;
   DataLineReader lines(text, source);
   LineFields f;
@@ -73,7 +73,7 @@ inline Result<SynchronisedRun> parse_synchronised_run(std::string_view text, std
 /// Reads a synchronised run file and pairs it for calibration (make_calibration_run).
 inline Result<CalibrationRun> read_synchronised_calibration_run(const std::string& path,
                                                                 SynchronisedRunLayout layout = {}) {
-  Result<std::string> text = odometry_detail::read_text_file(path);
+  Result<std::string> text = text_detail::read_text_file(path);
   if (!text.ok()) return text.status();
   Result<SynchronisedRun> run = parse_synchronised_run(text.value(), path, layout);
   if (!run.ok()) return run.status();

@@ -22,7 +22,7 @@
 
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
-#include "lidarloc/odometry/detail/text_fields.hpp"
+#include "lidarloc/core/detail/text_lines.hpp"
 #include "lidarloc/odometry/encoder.hpp"
 
 namespace lidarloc {
@@ -51,7 +51,7 @@ struct TickSample {
 
 /// Parses a tick log held in `text`; `source` names it in messages ("FILE:LINE: cause").
 inline Result<TickLog> parse_tick_log(std::string_view text, std::string_view source = "<ticks>") {
-  using namespace odometry_detail;
+  using namespace text_detail;
   TickLog log;
   DataLineReader lines(text, source);
   LineFields f;
@@ -90,7 +90,7 @@ inline Result<TickLog> parse_tick_log(std::string_view text, std::string_view so
 
 /// Reads and parses a tick log file.
 inline Result<TickLog> read_tick_log(const std::string& path) {
-  Result<std::string> text = odometry_detail::read_text_file(path);
+  Result<std::string> text = text_detail::read_text_file(path);
   if (!text.ok()) return text.status();
   return parse_tick_log(text.value(), path);
 }

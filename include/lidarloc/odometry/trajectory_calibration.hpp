@@ -37,6 +37,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
@@ -44,7 +45,7 @@
 #include "lidarloc/odometry/detail/sinc.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 #include "lidarloc/odometry/tick_log.hpp"
-#include "lidarloc/odometry/timed_pose.hpp"
+#include "lidarloc/core/stamped_pose.hpp"
 
 namespace lidarloc {
 
@@ -67,7 +68,7 @@ struct CalibrationRun {
 /// start (its own counts are not used), later samples until the truth ends become steps, each with
 /// the truth interpolated at its time (interpolate_pose) and expressed relative to the start.
 /// Fails when fewer than `min_steps` samples are covered.
-inline Result<CalibrationRun> make_calibration_run(Span<const TickSample> samples, Span<const TimedPose> truth,
+inline Result<CalibrationRun> make_calibration_run(Span<const TickSample> samples, Span<const StampedPose2> truth,
                                                    std::size_t min_steps = 3) {
   for (std::size_t i = 1; i < truth.size(); ++i)
     if (!(truth[i].t_s >= truth[i - 1].t_s))
@@ -107,7 +108,7 @@ struct TrajectoryError {
 /// Integrates `run` with `params` (wheel-only odometry from the identity) and compares.
 inline TrajectoryError evaluate_trajectory(const CalibrationRun& run, const DiffDriveParams<double>& params) {
   TrajectoryError e;
-  if (run.steps.empty() || !params.validate().ok()) return e;
+  if (run.steps.empty() || params.invalid_reason()) return e;
   DiffDriveOdometry<double> odo(params);
   double sum2 = 0;
   for (std::size_t i = 0; i < run.steps.size(); ++i) {
@@ -151,36 +152,30 @@ struct TrajectoryCalibrationParams {
   double relative_tolerance = 1e-12;      ///< stop when the step or cost change is below this (relative), > 0
   double unobservable_condition = 1e6;    ///< condition number of the scaled normal matrix above which the result is flagged
 
-  Status validate() const {
-    if (max_iterations < 1) return {ErrorCode::invalid_argument, "TrajectoryCalibrationParams.max_iterations must be >= 1"};
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    if (max_iterations < 1) return "TrajectoryCalibrationParams.max_iterations must be >= 1";
     if (!(heading_weight_m_per_rad >= 0) || !std::isfinite(heading_weight_m_per_rad))
-      return {ErrorCode::invalid_argument, "TrajectoryCalibrationParams.heading_weight_m_per_rad must be finite and >= 0"};
+      return "TrajectoryCalibrationParams.heading_weight_m_per_rad must be finite and >= 0";
     if (!(huber_m >= 0) || !std::isfinite(huber_m))
-      return {ErrorCode::invalid_argument, "TrajectoryCalibrationParams.huber_m must be finite and >= 0"};
+      return "TrajectoryCalibrationParams.huber_m must be finite and >= 0";
     if (!(relative_tolerance > 0) || !(relative_tolerance < 1))
-      return {ErrorCode::invalid_argument, "TrajectoryCalibrationParams.relative_tolerance must be in (0, 1)"};
+      return "TrajectoryCalibrationParams.relative_tolerance must be in (0, 1)";
     if (!(unobservable_condition > 1))
-      return {ErrorCode::invalid_argument, "TrajectoryCalibrationParams.unobservable_condition must be > 1"};
-    return {};
+      return "TrajectoryCalibrationParams.unobservable_condition must be > 1";
+    return nullptr;
   }
 };
 
-enum class TrajectoryCalibrationStatus {
-  converged = 0,   ///< the LM step or cost change fell below relative_tolerance
-  max_iterations,  ///< stopped at max_iterations (the result is still the best found)
-  unobservable,    ///< converged, but the runs do not determine all parameters (see condition_number)
-  invalid_input,   ///< bad parameters, no samples, or non-finite counts/truth (see reason)
-};
-
-inline const char* to_string(TrajectoryCalibrationStatus s) {
-  switch (s) {
-    case TrajectoryCalibrationStatus::converged: return "converged";
-    case TrajectoryCalibrationStatus::max_iterations: return "max_iterations";
-    case TrajectoryCalibrationStatus::unobservable: return "unobservable";
-    case TrajectoryCalibrationStatus::invalid_input: return "invalid_input";
-  }
-  return "unknown";
-}
+/// ok: the LM step or cost change fell below relative_tolerance (converged). The others are
+/// outcomes that still carry the best result found (max_iterations, unobservable) or none.
+#define LIDARLOC_TRAJECTORY_CALIBRATION_STATUS(X)                                             \
+  X(ok)                                                                                       \
+  X(max_iterations) /* stopped at max_iterations (the result is still the best found) */     \
+  X(unobservable)   /* converged, but the runs do not determine every parameter */           \
+  X(invalid_params) /* the nominal or calibration parameters are invalid (names the field) */ \
+  X(invalid_input)  /* no samples, or non-finite counts/truth (see reason) */
+LIDARLOC_ENUM(TrajectoryCalibrationStatus, std::uint8_t, LIDARLOC_TRAJECTORY_CALIBRATION_STATUS)
 
 struct TrajectoryCalibrationResult {
   TrajectoryCalibrationStatus status = TrajectoryCalibrationStatus::invalid_input;
@@ -202,9 +197,7 @@ struct TrajectoryCalibrationResult {
   /// Of (D_L, D_R, B): σ²·(JᵀJ)⁻¹ — optimistic, as residuals along a trajectory are correlated.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
 
-  bool ok() const {
-    return status == TrajectoryCalibrationStatus::converged || status == TrajectoryCalibrationStatus::max_iterations;
-  }
+  bool ok() const { return status == TrajectoryCalibrationStatus::ok; }
 };
 
 namespace odometry_detail {
@@ -344,12 +337,14 @@ inline TrajectoryCalibrationResult calibrate_trajectory(Span<const CalibrationRu
   using namespace odometry_detail;
   TrajectoryCalibrationResult res;
   res.params = res.start = nominal;
-  if (!nominal.validate().ok()) {
-    res.reason = "nominal DiffDriveParams do not validate()";
+  if (const char* why = nominal.invalid_reason()) {
+    res.status = TrajectoryCalibrationStatus::invalid_params;
+    res.reason = why;
     return res;
   }
-  if (!cp.validate().ok()) {
-    res.reason = "TrajectoryCalibrationParams do not validate()";
+  if (const char* why = cp.invalid_reason()) {
+    res.status = TrajectoryCalibrationStatus::invalid_params;
+    res.reason = why;
     return res;
   }
   for (const CalibrationRun& r : runs) {
@@ -432,7 +427,7 @@ inline TrajectoryCalibrationResult calibrate_trajectory(Span<const CalibrationRu
       lambda *= 4;
     }
     if (!accepted || converged) {  // no step lowers the cost any more: at the minimum
-      res.status = TrajectoryCalibrationStatus::converged;
+      res.status = TrajectoryCalibrationStatus::ok;
       break;
     }
   }

@@ -17,7 +17,7 @@
 
 namespace lidarloc {
 
-template <typename ScalarT = float>
+template <typename ScalarT>
 class BruteForceSearch {
  public:
   using Scalar = ScalarT;
@@ -60,5 +60,8 @@ class BruteForceSearch {
 
   std::vector<detail::IndexedPoint<Scalar>> pts_;
 };
+
+using BruteForceSearchf = BruteForceSearch<float>;
+using BruteForceSearchd = BruteForceSearch<double>;
 
 }  // namespace lidarloc

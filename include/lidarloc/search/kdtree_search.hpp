@@ -47,19 +47,25 @@ namespace lidarloc {
 struct KdTreeSearchParams {
   std::size_t leaf_max_size = 10;  ///< nanoflann's max points per leaf (≥ 1); 10 is its default
 
+  /// nullptr when valid, else static text naming the bad field.
   const char* invalid_reason() const {
-    return leaf_max_size < 1 ? "KdTreeSearchParams::leaf_max_size must be >= 1" : nullptr;
+    return leaf_max_size < 1 ? "KdTreeSearchParams.leaf_max_size must be >= 1" : nullptr;
   }
 };
 
-template <typename ScalarT = float>
+template <typename ScalarT>
 class KdTreeSearch {
  public:
   using Scalar = ScalarT;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
 
-  KdTreeSearch() = default;
-  explicit KdTreeSearch(const KdTreeSearchParams& params) : params_(params) {}
+  explicit KdTreeSearch(const KdTreeSearchParams& params = {}) { set_params(params); }
+  const KdTreeSearchParams& params() const { return params_; }
+  /// Replaces and re-validates the parameters; takes effect at the next build().
+  void set_params(const KdTreeSearchParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
   KdTreeSearch(const KdTreeSearch&) = delete;  // the tree refers to this object's point copy
   KdTreeSearch& operator=(const KdTreeSearch&) = delete;
   KdTreeSearch(KdTreeSearch&&) noexcept = default;  // both live on the heap: moving keeps them valid
@@ -152,8 +158,7 @@ class KdTreeSearch {
   };
 
   SearchBuildResult build_impl(const PointView& v, const IndexSpan* subset) {
-    if (const char* why = params_.invalid_reason())
-      return SearchBuildResult::failure(SearchStatus::invalid_params, why, subset ? subset->size() : v.size());
+    if (invalid_) return SearchBuildResult::failure(SearchStatus::invalid_params, invalid_, subset ? subset->size() : v.size());
     SearchBuildResult r;
     try {
       if (!cloud_) cloud_ = std::make_unique<Cloud>();
@@ -178,9 +183,13 @@ class KdTreeSearch {
   }
 
   KdTreeSearchParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   std::unique_ptr<Cloud> cloud_;
   std::unique_ptr<Tree> tree_;
   std::size_t tree_leaf_size_ = 0;
 };
+
+using KdTreeSearchf = KdTreeSearch<float>;
+using KdTreeSearchd = KdTreeSearch<double>;
 
 }  // namespace lidarloc

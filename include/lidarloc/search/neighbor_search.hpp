@@ -2,8 +2,9 @@
 /// @file
 /// The neighbour-search interface shared by lidarloc's search backends, and their build result.
 ///
-/// A backend is a class template over Scalar (float/double) with this shape — a compile-time
-/// interface (no virtual call per query or per neighbour), checked by `is_neighbor_search`:
+/// A backend is a class template over Scalar (float/double: the precision of its point copy and
+/// of every distance it computes) with this shape — a compile-time interface (no virtual call per
+/// query or per neighbour), checked by `is_neighbor_search`:
 ///
 /// ```
 ///   using Scalar = …;  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
@@ -27,6 +28,11 @@
 ///  - The backend owns a copy of the coordinates (as Scalar), so the view need not outlive the
 ///    build; rebuilding reuses the buffers.
 ///  - Queries are const and may run concurrently; build() may not run concurrently with anything.
+///    That is why, unlike the algorithm objects, a query writes its answer into storage the
+///    caller owns (`out`, `out_indices`): a member buffer would make concurrent queries race
+///    (docs/conventions.md, "Queries of a built structure").
+///  - build() is the protocol's call: it returns a SearchBuildResult by value; parameters are
+///    given at construction (invalid ones make build() return invalid_params naming the field).
 ///
 /// Backends: UniformGridSearch (lidarloc's own hashed uniform grid: exception-free, allocation-free
 /// after warm-up, fastest at fixed radii — the default), KdTreeSearch (nanoflann k-d tree; needs
@@ -41,29 +47,19 @@
 
 #include <Eigen/Core>
 
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
 
-enum class SearchStatus {
-  ok = 0,
-  invalid_params,      ///< a parameter is out of range (the reason names the field)
-  index_out_of_range,  ///< the index subset names a point the view does not have
-  too_many_points,     ///< more points than 32-bit indices address
-  build_failed,        ///< the backend could not build its index (e.g. out of memory)
-};
-
-inline const char* to_string(SearchStatus s) {
-  switch (s) {
-    case SearchStatus::ok: return "ok";
-    case SearchStatus::invalid_params: return "invalid_params";
-    case SearchStatus::index_out_of_range: return "index_out_of_range";
-    case SearchStatus::too_many_points: return "too_many_points";
-    case SearchStatus::build_failed: return "build_failed";
-  }
-  return "unknown";
-}
+#define LIDARLOC_SEARCH_STATUS(X)                                                             \
+  X(ok)                                                                                       \
+  X(invalid_params)     /* a parameter is out of range (the reason names the field) */       \
+  X(index_out_of_range) /* the index subset names a point the view does not have */          \
+  X(too_many_points)    /* more points than 32-bit indices address */                        \
+  X(build_failed)       /* the backend could not build its index (e.g. out of memory) */
+LIDARLOC_ENUM(SearchStatus, std::uint8_t, LIDARLOC_SEARCH_STATUS)
 
 struct SearchBuildResult {
   SearchStatus status = SearchStatus::ok;

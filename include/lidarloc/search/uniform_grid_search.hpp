@@ -28,9 +28,8 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/point_view.hpp"
-#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
-#include "lidarloc/search/detail/packed_key_table.hpp"
+#include "lidarloc/core/detail/id_table.hpp"
 #include "lidarloc/search/neighbor_search.hpp"
 
 namespace lidarloc {
@@ -43,33 +42,31 @@ struct UniformGridSearchParams {
   /// points leave the grid. 1: ≤ 27 smaller cells — fewer distance tests in dense clouds.
   double cell_size_factor = 2.0;
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  /// Static text naming the bad field, or nullptr when valid.
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
-    if (!std::isfinite(radius_m) || !(radius_m > 0.0)) return "UniformGridSearchParams::radius_m must be finite and > 0";
+    if (!std::isfinite(radius_m) || !(radius_m > 0.0)) return "UniformGridSearchParams.radius_m must be finite and > 0";
     if (!std::isfinite(cell_size_factor) || !(cell_size_factor > 0.0))
-      return "UniformGridSearchParams::cell_size_factor must be finite and > 0";
+      return "UniformGridSearchParams.cell_size_factor must be finite and > 0";
     if (!std::isfinite(radius_m * cell_size_factor))
-      return "UniformGridSearchParams: radius_m * cell_size_factor overflows";
+      return "UniformGridSearchParams.cell_size_factor: radius_m * cell_size_factor overflows";
     return nullptr;
   }
 };
 
-template <typename ScalarT = float>
+template <typename ScalarT>
 class UniformGridSearch {
  public:
   using Scalar = ScalarT;
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
 
-  UniformGridSearch() = default;
-  explicit UniformGridSearch(const UniformGridSearchParams& params) : params_(params) {}
+  explicit UniformGridSearch(const UniformGridSearchParams& params = {}) { set_params(params); }
 
   const UniformGridSearchParams& params() const { return params_; }
-  /// Takes effect at the next build().
-  void set_params(const UniformGridSearchParams& params) { params_ = params; }
+  /// Replaces and re-validates the parameters; takes effect at the next build().
+  void set_params(const UniformGridSearchParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
 
   /// The indexed point with view index `index` (asserted to be indexed).
   Vector3 point(std::uint32_t index) const {
@@ -322,7 +319,7 @@ class UniformGridSearch {
     recs_.clear();
     cells_.clear();
     SearchBuildResult r;
-    if (const char* why = params_.invalid_reason()) return SearchBuildResult::failure(SearchStatus::invalid_params, why, subset ? subset->size() : v.size());
+    if (invalid_) return SearchBuildResult::failure(SearchStatus::invalid_params, invalid_, subset ? subset->size() : v.size());
     if (!detail::gather_points(v, subset, tmp_, r)) return r;
     const std::size_t m = tmp_.size();
     if (m == 0) return r;
@@ -450,6 +447,7 @@ class UniformGridSearch {
   }
 
   UniformGridSearchParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   std::vector<Rec> recs_;   // indexed points, sorted by cell
   std::vector<Cell> cells_; // occupied cells, in first-occurrence order
   detail::PackedKeyTable table_;
@@ -470,5 +468,8 @@ class UniformGridSearch {
   std::uint32_t near_count_ = 0;
   bool near_live_ = true;  // false: every cell in near_ is empty (see consume_near)
 };
+
+using UniformGridSearchf = UniformGridSearch<float>;
+using UniformGridSearchd = UniformGridSearch<double>;
 
 }  // namespace lidarloc

@@ -74,7 +74,7 @@ struct BeaconSceneParams {
   double seam_probability = 0.1;                 ///< force the beacon onto the sensor's ±180° seam
 
   Status validate() const {
-    if (Status s = geometry.validate(); !s.ok()) return s;
+    if (const char* why = geometry.invalid_reason()) return {ErrorCode::invalid_argument, why};
     if (!(min_range_m > 0.5) || !(max_range_m >= min_range_m) || max_range_m > 60)
       return {ErrorCode::invalid_argument, "BeaconSceneParams: need 0.5 < min_range_m <= max_range_m <= 60"};
     if (!(max_view_angle_rad >= 0) || max_view_angle_rad > deg_to_rad(80.0))

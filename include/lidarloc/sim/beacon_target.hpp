@@ -55,13 +55,12 @@ struct BeaconGeometry : lidarloc::BeaconGeometry {
     return g;
   }
 
-  Status validate() const {
-    if (Status st = lidarloc::BeaconGeometry::validate(); !st.ok()) return st;
-    if (!std::isfinite(board_margin_m) || board_margin_m < 0.0)
-      return {ErrorCode::invalid_argument, "BeaconGeometry: board_margin_m must be >= 0"};
-    if (!std::isfinite(board_offset_m) || !(board_offset_m > 0.0))
-      return {ErrorCode::invalid_argument, "BeaconGeometry: board_offset_m must be > 0"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    if (const char* why = lidarloc::BeaconGeometry::invalid_reason()) return why;
+    if (!std::isfinite(board_margin_m) || board_margin_m < 0.0) return "BeaconGeometry.board_margin_m must be >= 0";
+    if (!std::isfinite(board_offset_m) || !(board_offset_m > 0.0)) return "BeaconGeometry.board_offset_m must be > 0";
+    return nullptr;
   }
 };
 
@@ -96,9 +95,10 @@ struct PlacedBeacon {
 };
 
 /// Adds the board (unless geometry.with_board is false) and the two stripes at T_world_beacon.
-/// The geometry must pass validate() (asserted: it is the caller's code, not data).
+/// The geometry must be valid (invalid_reason() == nullptr; asserted: it is the caller's code, not
+/// data).
 inline PlacedBeacon add_beacon(Scene& scene, const BeaconGeometry& g, const Rigid3d& T_world_beacon) {
-  LIDARLOC_ASSERT(g.validate().ok(), "add_beacon: invalid BeaconGeometry");
+  LIDARLOC_ASSERT(g.invalid_reason() == nullptr, "add_beacon: invalid BeaconGeometry");
   PlacedBeacon b;
   b.geometry = g;
   b.T_world_beacon = T_world_beacon;

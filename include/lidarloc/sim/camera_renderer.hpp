@@ -74,7 +74,7 @@ class CameraRenderer {
   Status render(const Scene& scene, Span<const Rgb8> albedo, const PinholeCamera<double>& camera, const Rigid3d& T_map_cam,
                 const CameraRenderParams& params, Rng& rng, Image& out, CameraRenderStats* stats = nullptr) {
     if (const char* why = params.invalid_reason()) return {ErrorCode::invalid_argument, why};
-    if (Status s = camera.validate(); !s.ok()) return s;
+    if (Status s = lidarloc::validate(camera); !s.ok()) return s;
     if (!camera.distortion.is_zero()) return {ErrorCode::unsupported, "CameraRenderer: the camera must have no distortion"};
     if (!T_map_cam.matrix().allFinite()) return {ErrorCode::invalid_argument, "CameraRenderer: T_map_cam is not finite"};
     const std::uint32_t w = camera.width, h = camera.height;

@@ -101,7 +101,7 @@ struct FlangeSceneParams {
     if (!(min_depth_m > 0.3) || !(max_depth_m >= min_depth_m)) return bad("depth range");
     if (!(min_yaw_rad >= 0.0) || !(max_yaw_rad >= min_yaw_rad) || !(max_yaw_rad < deg_to_rad(80.0))) return bad("yaw range");
     if (!(max_pitch_rad >= 0.0) || !(max_offset_ratio >= 0.0)) return bad("pitch/offset");
-    if (Status s = camera.validate(); !s.ok()) return s;
+    if (Status s = lidarloc::validate(camera); !s.ok()) return s;
     if (!(center_sigma_px >= 0.0) || !(radius_sigma_px >= 0.0) || !(edge_sigma_px >= 0.0)) return bad("noise sigmas");
     if (!(p_outer >= 0 && p_outer <= 1 && p_hole >= 0 && p_hole <= 1 && p_duplicate >= 0 && p_duplicate <= 1))
       return bad("probabilities must be in [0, 1]");

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Internal: the selection engine shared by the point filters, and the gather of selected points
-/// into an owning PointCloud. Not part of the public API.
+/// Internal: the selection engine shared by the point filters, and their common object shape
+/// (PointFilterBase). Not part of the public API.
 ///
 /// Why masks and blocks: a filter over a 29k-point frame that keeps a few hundred points is
 /// decided by its per-point cost. A plain `if (keep) out.push_back(i)` mispredicts on every run
@@ -9,8 +9,7 @@
 /// keep;` serialises every point on the cursor k (measured ~1.6 cycles/point). Testing 16 points
 /// into a bit mask has no such chain, and visiting only the set bits makes the common frame
 /// (almost nothing passes) cost one test of the mask per 16 points. Kept indices collect in a
-/// small stack buffer that is handed on a block at a time (one append, or for cloud output one
-/// field-type dispatch, per block) — no heap.
+/// small stack buffer that is handed on a block at a time (one append per block) — no heap.
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +20,6 @@
 #include <utility>
 #include <vector>
 
-#include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/filters/filter_result.hpp"
@@ -173,67 +171,12 @@ inline std::size_t compact_finite(const PointView& v, std::uint32_t* idx, std::s
   });
 }
 
-/// Appends the listed points of `v` to `out` (x, y, z converted to Scalar; intensity, ring and
-/// time copied when `out` has them — the caller sets the flags from the view first). One field
-/// dispatch per call, so gather a block at a time.
-template <typename Scalar>
-void append_points(const PointView& v, const std::uint32_t* idx, std::size_t k, PointCloud<Scalar>& out) {
-  const std::size_t base = out.size();
-  out.x.resize(base + k);
-  out.y.resize(base + k);
-  out.z.resize(base + k);
-  visit_xyz(v, [&](const auto& acc) {
-    for (std::size_t j = 0; j < k; ++j) {
-      const auto p = acc.template operator[]<Scalar>(idx[j]);
-      out.x[base + j] = p.x();
-      out.y[base + j] = p.y();
-      out.z[base + j] = p.z();
-    }
-  });
-  if (out.has_intensity) {
-    out.intensity.resize(base + k);
-    visit_field(v.intensity, [&](const auto& f) {
-      for (std::size_t j = 0; j < k; ++j) out.intensity[base + j] = static_cast<float>(f[idx[j]]);
-    });
-  }
-  if (out.has_ring) {
-    out.ring.resize(base + k);
-    visit_field(v.ring, [&](const auto& f) {
-      for (std::size_t j = 0; j < k; ++j) out.ring[base + j] = static_cast<std::uint16_t>(f[idx[j]]);
-    });
-  }
-  if (out.has_time) {
-    out.time.resize(base + k);
-    visit_field(v.time, [&](const auto& f) {
-      for (std::size_t j = 0; j < k; ++j) out.time[base + j] = static_cast<double>(f[idx[j]]);
-    });
-  }
-}
-
 /// Sink writing kept indices to a reused vector (cleared and reserved for `n` by the caller, so
 /// the appends never reallocate once the vector has seen a frame of this size).
 struct IndexSink {
   std::vector<std::uint32_t>* out;
   void operator()(const std::uint32_t* idx, std::size_t k) const { out->insert(out->end(), idx, idx + k); }
 };
-
-/// Sink gathering kept points into a cloud.
-template <typename Scalar>
-struct CloudSink {
-  const PointView* v;
-  PointCloud<Scalar>* out;
-  void operator()(const std::uint32_t* idx, std::size_t k) const { append_points(*v, idx, k, *out); }
-};
-
-/// Prepares `out` for an unorganised copy of up to n points of `v` with v's optional fields.
-template <typename Scalar>
-void prepare_cloud(const PointView& v, std::size_t n, PointCloud<Scalar>& out) {
-  out.clear();
-  out.has_intensity = v.has_intensity();
-  out.has_ring = v.has_ring();
-  out.has_time = v.has_time();
-  out.reserve(n);
-}
 
 /// Sink adaptor that drops non-finite points from each block before passing it on.
 template <typename Next>
@@ -274,24 +217,6 @@ FilterResult filter_to_indices(const PointView& v, const IndexSpan* subset, bool
                                  "filter: the index subset names a point outside the view", n);
   out.reserve(n);
   run_selection(v, subset, finite_only, with_keep, IndexSink{&out});
-  FilterResult r;
-  r.input_count = n;
-  r.kept_count = out.size();
-  return r;
-}
-
-/// Common front end of the filters writing an owning cloud (unorganised, with the view's
-/// optional fields).
-template <typename Scalar, typename WithKeep>
-FilterResult filter_to_cloud(const PointView& v, const IndexSpan* subset, bool finite_only,
-                             WithKeep&& with_keep, PointCloud<Scalar>& out) {
-  const std::size_t n = subset ? subset->size() : v.size();
-  prepare_cloud(v, 0, out);
-  if (subset && !subset_in_range(*subset, v.size()))
-    return FilterResult::failure(FilterStatus::index_out_of_range,
-                                 "filter: the index subset names a point outside the view", n);
-  out.reserve(n);
-  run_selection(v, subset, finite_only, with_keep, CloudSink<Scalar>{&v, &out});
   FilterResult r;
   r.input_count = n;
   r.kept_count = out.size();
@@ -364,12 +289,45 @@ XyzKeep<Pred> xyz_keep(const PointView& v, Pred pred) {
   return {&v, pred};
 }
 
-template <typename Keep, typename Out>
-FilterResult filter_any(const PointView& v, const IndexSpan* subset, const Keep& keep, Out& out) {
-  if constexpr (std::is_same_v<Out, std::vector<std::uint32_t>>)
-    return filter_to_indices(v, subset, false, keep, out);
-  else
-    return filter_to_cloud(v, subset, false, keep, out);
-}
+/// What every point filter object shares (CRTP: Derived::select(v, subset, out) runs its test):
+/// the parameters, validated once; the two apply() overloads; the kept view indices, reused.
+template <typename Derived, typename Params>
+class PointFilterBase {
+ public:
+  /// Replaces and re-validates the parameters.
+  void set_params(const Params& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const Params& params() const { return params_; }
+
+  /// Filters every point of `v`; the kept view indices (input order) are indices().
+  FilterResult apply(const PointView& v) { return run(v, nullptr); }
+  /// Filters the points `subset` of `v` (view indices; kept ones stay in subset order). An empty
+  /// subset examines nothing.
+  FilterResult apply(const PointView& v, IndexSpan subset) { return run(v, &subset); }
+
+  /// The kept view indices of the last apply(), valid until the next one. The vector is cleared
+  /// and reserved for the input size, so once it has seen a frame of a size it never
+  /// reallocates for frames of that size.
+  const std::vector<std::uint32_t>& indices() const { return indices_; }
+
+ protected:
+  explicit PointFilterBase(const Params& params) { set_params(params); }
+
+  Params params_;
+
+ private:
+  FilterResult run(const PointView& v, const IndexSpan* subset) {
+    if (invalid_) {
+      indices_.clear();
+      return FilterResult::failure(FilterStatus::invalid_params, invalid_, subset ? subset->size() : v.size());
+    }
+    return static_cast<Derived*>(this)->select(v, subset, indices_);
+  }
+
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  std::vector<std::uint32_t> indices_;
+};
 
 }  // namespace lidarloc::detail

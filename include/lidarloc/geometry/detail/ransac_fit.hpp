@@ -58,4 +58,40 @@ void take_ransac_outcome(const Outcome& r, const char* degenerate_reason, const 
   for (const std::uint32_t k : local) inliers.push_back(ids[k]);
 }
 
+/// What every RANSAC fitter object of lidarloc/geometry shares: its parameters, validated once;
+/// the inliers of its last fit (caller indices) and the buffers a fit gathers into.
+template <typename Params, typename Vec>
+class RansacFitterBase {
+ public:
+  /// Replaces and re-validates the parameters.
+  void set_params(const Params& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const Params& params() const { return params_; }
+  /// Indices of the last fit's inliers (view or point indices, in input order), valid until the
+  /// next fit.
+  const std::vector<std::uint32_t>& inliers() const { return inliers_; }
+
+ protected:
+  explicit RansacFitterBase(const Params& params) { set_params(params); }
+
+  /// Starts a fit: clears the inliers; with invalid parameters fills `out` and returns true.
+  template <typename Result>
+  bool refuse(Result& out) {
+    inliers_.clear();
+    if (!invalid_) return false;
+    out.status = RansacStatus::invalid_params;
+    out.reason = invalid_;
+    return true;
+  }
+
+  Params params_;
+  const char* invalid_ = nullptr;      // params_.invalid_reason()
+  std::vector<Vec> points_;             // finite points − reference
+  std::vector<std::uint32_t> ids_;      // caller index of points_[k]
+  std::vector<std::uint32_t> local_inliers_;
+  std::vector<std::uint32_t> inliers_;
+};
+
 }  // namespace lidarloc::geometry_detail

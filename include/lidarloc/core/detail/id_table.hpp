@@ -1,13 +1,17 @@
 #pragma once
 /// @file
-/// Internal: an open-addressing table from packed 63-bit cell keys (three 21-bit cell
-/// coordinates) to dense ids 0, 1, 2, … in order of first insertion. Used by VoxelGrid (voxel
-/// keys) and UniformGridSearch (cell keys). Not part of the public API.
+/// Internal: lidarloc's one open-addressing hash table — keys to dense ids 0, 1, 2, … in order of
+/// first insertion, for grids keyed by cell coordinates (VoxelGrid's voxels, UniformGridSearch's
+/// cells). Not part of the public API.
 ///
-/// The key is stored in the slot, so a probe touches one 16-byte slot. Linear probing at a load
-/// factor ≤ 1/2. An entry is empty unless its stamp equals the table's current generation, so
-/// starting a new frame costs one increment, not a clear of the table. Heap: grows to 2× the
-/// largest key count seen, never shrinks; no allocation at steady state.
+/// Each slot holds its key, its id and a generation stamp; an entry is empty unless its stamp
+/// equals the table's current generation, so starting a new frame costs one increment, not a
+/// clear of the table. Linear probing at a load factor ≤ 1/2 (capacity a power of two ≥ 2× the
+/// keys a frame may insert), slot = top bits of Hash(key) (Fibonacci hashing).
+///
+/// Heap: grows to 2× the largest key count seen, never shrinks; no allocation at steady state.
+/// Thread safety: find() is const and may run concurrently; begin_frame / find_or_insert need
+/// exclusive access.
 
 #include <cstddef>
 #include <cstdint>
@@ -37,7 +41,14 @@ inline std::size_t table_capacity(std::size_t max_keys, unsigned& bits) {
   return cap;
 }
 
-class PackedKeyTable {
+/// The hash of a packed 64-bit key: the key times 2^64/φ (its top bits pick the slot).
+struct FibonacciHash {
+  LIDARLOC_ALWAYS_INLINE std::uint64_t operator()(std::uint64_t key) const { return key * 0x9E3779B97F4A7C15ULL; }
+};
+
+/// Key → dense id. `Key` needs operator==; `Hash` maps a key to 64 well-mixed bits.
+template <typename Key, typename Hash>
+class IdTable {
  public:
   static constexpr std::uint32_t kAbsent = 0xffffffffu;
 
@@ -60,7 +71,7 @@ class PackedKeyTable {
   }
 
   /// Id of `key`, or `fresh` after storing it under the key (the caller then creates id `fresh`).
-  LIDARLOC_ALWAYS_INLINE std::uint32_t find_or_insert(std::uint64_t key, std::uint32_t fresh) {
+  LIDARLOC_ALWAYS_INLINE std::uint32_t find_or_insert(const Key& key, std::uint32_t fresh) {
     std::size_t s = slot_of(key);
     for (;;) {
       Slot& e = slots_[s];
@@ -76,7 +87,7 @@ class PackedKeyTable {
   }
 
   /// Id of `key`, or kAbsent.
-  LIDARLOC_ALWAYS_INLINE std::uint32_t find(std::uint64_t key) const {
+  LIDARLOC_ALWAYS_INLINE std::uint32_t find(const Key& key) const {
     std::size_t s = slot_of(key);
     for (;;) {
       const Slot& e = slots_[s];
@@ -88,13 +99,13 @@ class PackedKeyTable {
 
  private:
   struct Slot {
-    std::uint64_t key = 0;
+    Key key{};
     std::uint32_t stamp = 0;
     std::uint32_t id = 0;
   };
 
-  LIDARLOC_ALWAYS_INLINE std::size_t slot_of(std::uint64_t key) const {
-    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ULL) >> shift_);  // Fibonacci hashing
+  LIDARLOC_ALWAYS_INLINE std::size_t slot_of(const Key& key) const {
+    return static_cast<std::size_t>(Hash{}(key) >> shift_);
   }
 
   std::vector<Slot> slots_;
@@ -102,5 +113,8 @@ class PackedKeyTable {
   unsigned shift_ = 60;
   std::size_t mask_ = 15;
 };
+
+/// The table of packed 63-bit cell keys (pack_cell): one 16-byte slot per probe.
+using PackedKeyTable = IdTable<std::uint64_t, FibonacciHash>;
 
 }  // namespace lidarloc::detail

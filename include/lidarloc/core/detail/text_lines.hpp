@@ -1,7 +1,9 @@
 #pragma once
-// Line/field scanning shared by the odometry text-log parsers (internal to lidarloc/odometry).
-// Fields are separated by commas and/or blanks; one trailing comma is tolerated (spreadsheet
-// exports), an empty field between two commas is not. Never throws; never reads past the text.
+// Internal: lidarloc's one reader of numeric text lines (tick logs, pose files, synchronised runs,
+// relation files). Lines end in LF or CRLF (a UTF-8 byte-order mark is skipped); fields are
+// separated by commas and/or blanks; one trailing comma is tolerated (spreadsheet exports), an
+// empty field between two commas is not. '#' starts a comment line. Never throws; never reads
+// past the text. Heap: only the error messages and read_text_file's string.
 
 #include <charconv>
 #include <cmath>
@@ -15,7 +17,7 @@
 
 #include "lidarloc/core/result.hpp"
 
-namespace lidarloc::odometry_detail {
+namespace lidarloc::text_detail {
 
 constexpr std::size_t kMaxFields = 8;
 
@@ -109,7 +111,7 @@ inline std::string where(std::string_view source, std::size_t line) {
   return std::string(source) + ":" + std::to_string(line) + ": ";
 }
 
-/// The data lines of a numeric log (tick logs, pose logs, synchronised runs share the rules):
+/// The data lines of a numeric text file (every numeric format lidarloc reads shares the rules):
 /// '#' comments and blank lines are skipped anywhere; before the first data line, a line whose
 /// first field is not a number is a header and skipped; an empty field (",,", a leading comma) is
 /// an error. next() gives the next data line's fields, false at the end or on an error — then
@@ -153,7 +155,7 @@ inline Result<std::string> read_text_file(const std::string& path) {
 }
 
 /// Fields 0–3 of a data line as a stamped pose `t x y yaw` (finite numbers) into v[0..3]; the
-/// error names the line and the field (pose logs and synchronised runs share this layout).
+/// error names the line and the field (pose files and synchronised runs share this layout).
 inline Status parse_stamped_pose_fields(const LineFields& f, std::string_view source, std::size_t line, double v[4]) {
   static const char* const kNames[4] = {"time", "x", "y", "yaw"};
   for (std::size_t k = 0; k < 4; ++k)
@@ -163,4 +165,4 @@ inline Status parse_stamped_pose_fields(const LineFields& f, std::string_view so
   return Status::success();
 }
 
-}  // namespace lidarloc::odometry_detail
+}  // namespace lidarloc::text_detail
