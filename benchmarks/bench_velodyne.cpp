@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "lidarloc/diagnostics/lidar_check.hpp"
-#include "lidarloc/io/velodyne.hpp"
+#include "lidarloc/io/vlp16_scan_assembler.hpp"
 
 using namespace lidarloc;
 

@@ -1,9 +1,11 @@
 #pragma once
-/// @file Umbrella header of lidarloc/io: point-cloud files (PCD, KITTI .bin).
+/// @file Umbrella header of lidarloc/io: point-cloud files (PCD, KITTI .bin), VLP-16 packets,
+/// CARMEN logs, occupancy-grid maps and PGM/PPM images.
 #include "lidarloc/io/kitti.hpp"
 #include "lidarloc/io/pcd.hpp"
 #include "lidarloc/io/map.hpp"
-#include "lidarloc/io/velodyne.hpp"  // VLP-16 packets (decoder, rotation assembler)
+#include "lidarloc/io/vlp16_packet.hpp"          // VLP-16 packet decoder
+#include "lidarloc/io/vlp16_scan_assembler.hpp"  // VLP-16 packets into rotations
 #include "lidarloc/io/vlp16_frame.hpp"  // VLP-16 frame layout (uint8 reflectivity)
 #include "lidarloc/io/carmen.hpp"     // CARMEN logs (FLASER, ROBOTLASER1, ODOM)
 #include "lidarloc/io/pnm.hpp"       // PGM / PPM images (P2, P3, P5, P6)

@@ -14,7 +14,7 @@
 #include "beacon_detection_dump.hpp"
 #include "beacon_test_support.hpp"
 #include "lidarloc/io/pcd.hpp"
-#include "lidarloc/io/velodyne.hpp"
+#include "lidarloc/io/vlp16_scan_assembler.hpp"
 #include "lidarloc/io/vlp16_frame.hpp"
 #include "support/test_data.hpp"
 

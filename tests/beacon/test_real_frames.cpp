@@ -6,7 +6,7 @@
 
 #include "lidarloc/beacon/detector.hpp"
 #include "lidarloc/io/pcd.hpp"
-#include "lidarloc/io/velodyne.hpp"
+#include "lidarloc/io/vlp16_scan_assembler.hpp"
 #include "support/test_data.hpp"
 
 using namespace lidarloc;

@@ -10,7 +10,7 @@
 #include <catch2/catch.hpp>
 
 #include <lidarloc/diagnostics/lidar_check.hpp>
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 
 #include "io/test_velodyne_data.hpp"
 #include "support/test_data.hpp"

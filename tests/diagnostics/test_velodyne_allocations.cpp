@@ -3,7 +3,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 
 #include "io/test_velodyne_data.hpp"
 #define LIDARLOC_DEFINE_ALLOCATION_COUNTER

@@ -7,10 +7,11 @@
 #include <catch2/catch.hpp>
 
 #include <lidarloc/core/rng.hpp>
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 
 #include "support/test_data.hpp"
 #include "test_velodyne_data.hpp"
+#include "lidarloc/core/result.hpp"
 
 using namespace lidarloc;
 using lidarloc::test::PacketBuilder;
@@ -238,22 +239,46 @@ TEST_CASE("range and azimuth-window filters", "[io][velodyne]") {
 }
 
 TEST_CASE("decoder parameters validate and name the bad field", "[io][velodyne]") {
-  CHECK(Vlp16DecoderParams{}.validate().ok());
+  CHECK(Vlp16DecoderParams{}.invalid_reason() == nullptr);
   Vlp16DecoderParams p;
   p.min_range_m = -1.f;
-  CHECK(p.validate().message().find("min_range_m") != std::string::npos);
+  CHECK(validate(p).message().find("min_range_m") != std::string::npos);
   p = {};
   p.max_range_m = 0.1f;
-  CHECK(p.validate().message().find("max_range_m") != std::string::npos);
+  CHECK(validate(p).message().find("max_range_m") != std::string::npos);
   p = {};
   p.max_azimuth_deg = 400.f;
-  CHECK(p.validate().message().find("max_azimuth_deg") != std::string::npos);
+  CHECK(validate(p).message().find("max_azimuth_deg") != std::string::npos);
   p = {};
   p.calibration.vertical_angle_rad[3] = std::nanf("");
-  CHECK(p.validate().message().find("vertical_angle_rad") != std::string::npos);
+  CHECK(validate(p).message().find("vertical_angle_rad") != std::string::npos);
   Vlp16ScanParams sp;
   sp.cut_azimuth_deg = 360.f;
-  CHECK(sp.validate().message().find("cut_azimuth_deg") != std::string::npos);
+  CHECK(validate(sp).message().find("cut_azimuth_deg") != std::string::npos);
+
+  // Invalid parameters reach every call as invalid_params with the field's name (no assert).
+  std::uint16_t az[12];
+  uniform_azimuths(az, 1234, 40, false);
+  const PacketBuilder pkt(Vlp16ReturnMode::strongest, az, 1000u, 1000, 7);
+  const Vlp16Decoder decoder(p);
+  REQUIRE(decoder.invalid_reason() != nullptr);
+  Vlp16PacketPoints pts;
+  const Vlp16PacketSummary sum = decoder.decode(pkt.data(), pkt.size(), pts);
+  CHECK(sum.status() == Vlp16PacketStatus::invalid_params);
+  CHECK(std::string(sum.reason()).find("vertical_angle_rad") != std::string::npos);
+  CHECK(pts.count == 0);
+  Vlp16ScanAssembler assembler(sp);
+  PointCloudf scan;
+  const Vlp16AddResult added = assembler.add_packet(pkt.data(), pkt.size(), scan);
+  CHECK(added.packet.status() == Vlp16PacketStatus::invalid_params);
+  CHECK(std::string(added.packet.reason()).find("cut_azimuth_deg") != std::string::npos);
+  CHECK_FALSE(added.scan_completed);
+  CHECK_FALSE(assembler.finish_scan(scan));
+  // A good packet's summary has an empty reason; a bad one a static reason.
+  const Vlp16PacketSummary good = Vlp16Decoder().decode(pkt.data(), pkt.size(), pts);
+  CHECK(good.ok());
+  CHECK(std::string(good.reason()).empty());
+  CHECK(std::string(parse_vlp16_header(pkt.data(), 100).reason).find("1206") != std::string::npos);
 }
 
 TEST_CASE("the drivers' VLP16.yaml holds the default vertical-angle table", "[io][velodyne][data]") {

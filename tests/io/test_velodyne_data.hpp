@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 
 namespace lidarloc::test {
 

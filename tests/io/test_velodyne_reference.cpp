@@ -13,7 +13,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 
 #include "support/test_data.hpp"
 #include "test_velodyne_data.hpp"

@@ -12,7 +12,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <lidarloc/io/velodyne.hpp>
+#include <lidarloc/io/vlp16_scan_assembler.hpp>
 #include <lidarloc/io/vlp16_frame.hpp>
 
 #include "support/allocation_counter.hpp"

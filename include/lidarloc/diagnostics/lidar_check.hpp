@@ -41,7 +41,7 @@
 #include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
-#include "lidarloc/io/velodyne.hpp"
+#include "lidarloc/io/vlp16_packet.hpp"
 
 namespace lidarloc {
 

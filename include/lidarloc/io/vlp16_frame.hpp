@@ -6,7 +6,7 @@
 /// every algorithm takes; its intensity field has DataType::uint8, which the intensity filter
 /// reads as bytes (a 29k-point rotation is then a 29 KB intensity stream instead of 116 KB).
 ///
-/// What firmware uses: packets → Vlp16FrameAssembler (io/velodyne.hpp) → this frame →
+/// What firmware uses: packets → Vlp16FrameAssembler (io/vlp16_scan_assembler.hpp) → this frame →
 /// BeaconDetector::detect(frame.view()). Any sensor with a one-byte reflectivity fits (the
 /// benchmarks convert 128-beam frames too); PointCloud<float> remains the general container.
 ///

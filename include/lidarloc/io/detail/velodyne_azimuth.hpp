@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Internals of io/velodyne.hpp: the per-block azimuth models (where each firing points) and the
+/// Internals of io/vlp16_packet.hpp: the per-block azimuth models (where each firing points) and the
 /// little-endian field readers. Not for direct use.
 
 #include <cmath>

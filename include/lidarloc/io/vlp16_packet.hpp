@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// VLP-16 packet decoder and rotation assembler — raw 1206-byte UDP payloads to points, without a
-/// driver (what firmware on the robot needs). Header-only; the per-packet path uses no heap.
+/// Vlp16Decoder — raw VLP-16 1206-byte UDP payloads to points, without a driver (what firmware on
+/// the robot needs). Rotations are assembled from the packets by io/vlp16_scan_assembler.hpp.
+/// Header-only; the per-packet path uses no heap.
 ///
 /// Packet (VLP-16 user manual, ch. 9): 12 data blocks of 100 bytes — flag 0xFFEE, encoder azimuth
 /// (uint16, 0.01°), then 2 firing sequences × 16 lasers × (uint16 distance in 2 mm, uint8
@@ -22,23 +23,19 @@
 /// y = −r·cosω·sinα, z = r·sinω (ω the laser's vertical angle); the REP-103 yaw is −α.
 ///
 /// Errors: a malformed packet (wrong size, bad block flag, azimuth ≥ 360°, unknown return mode,
-/// wrong product id) is reported by status + byte offset and yields no points; nothing asserts on
-/// data. Thread safety: a Vlp16Decoder is immutable after construction (decode is const and
-/// reentrant); a Vlp16ScanAssembler is not thread-safe.
+/// wrong product id) is reported by status, static reason and byte offset and yields no points;
+/// invalid parameters make every decode() return invalid_params naming the field; nothing asserts
+/// on data. Thread safety: a Vlp16Decoder is immutable after construction (decode is const and
+/// reentrant).
 
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
-#include <utility>
 
 #include "lidarloc/core/angles.hpp"
-#include "lidarloc/core/assert.hpp"
-#include "lidarloc/core/point_cloud.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/io/detail/velodyne_azimuth.hpp"
-#include "lidarloc/io/vlp16_frame.hpp"
 
 namespace lidarloc {
 
@@ -62,30 +59,20 @@ inline const char* to_string(Vlp16ReturnMode m) {
   return "unknown";
 }
 
-enum class Vlp16PacketStatus : std::uint8_t {
-  ok = 0,
-  wrong_size,           ///< not 1206 bytes
-  bad_block_flag,       ///< a block does not start with 0xFF 0xEE
-  bad_azimuth,          ///< a block azimuth ≥ 36000 (0.01°)
-  unknown_return_mode,  ///< factory byte 1204 is not 0x37 / 0x38 / 0x39
-  wrong_product_id,     ///< factory byte 1205 is not the expected product
-};
-
-inline const char* to_string(Vlp16PacketStatus s) {
-  switch (s) {
-    case Vlp16PacketStatus::ok: return "ok";
-    case Vlp16PacketStatus::wrong_size: return "wrong_size";
-    case Vlp16PacketStatus::bad_block_flag: return "bad_block_flag";
-    case Vlp16PacketStatus::bad_azimuth: return "bad_azimuth";
-    case Vlp16PacketStatus::unknown_return_mode: return "unknown_return_mode";
-    case Vlp16PacketStatus::wrong_product_id: return "wrong_product_id";
-  }
-  return "unknown";
-}
+#define LIDARLOC_VLP16_PACKET_STATUS(X)                                                       \
+  X(ok)                                                                                       \
+  X(invalid_params)      /* the decoder's parameters are invalid (the reason names the field) */ \
+  X(wrong_size)          /* not 1206 bytes */                                                \
+  X(bad_block_flag)      /* a block does not start with 0xFF 0xEE */                          \
+  X(bad_azimuth)         /* a block azimuth >= 36000 (0.01 deg) */                            \
+  X(unknown_return_mode) /* factory byte 1204 is not 0x37 / 0x38 / 0x39 */                    \
+  X(wrong_product_id)    /* factory byte 1205 is not the expected product */
+LIDARLOC_ENUM(Vlp16PacketStatus, std::uint8_t, LIDARLOC_VLP16_PACKET_STATUS)
 
 /// The header fields of one packet, as read by parse_vlp16_header.
 struct Vlp16PacketHeader {
   Vlp16PacketStatus status = Vlp16PacketStatus::wrong_size;
+  const char* reason = "not a 1206-byte VLP-16 data packet";  ///< static text; "" when ok
   std::size_t error_byte = 0;   ///< offset of the offending byte (the size for wrong_size); 0 when ok
   Vlp16ReturnMode return_mode = Vlp16ReturnMode::strongest;
   std::uint8_t product_id = 0;
@@ -104,6 +91,7 @@ inline Vlp16PacketHeader parse_vlp16_header(const std::uint8_t* data, std::size_
   Vlp16PacketHeader h;
   if (data == nullptr || size != vlp16_packet_size) {
     h.status = Vlp16PacketStatus::wrong_size;
+    h.reason = "not a 1206-byte VLP-16 data packet";
     h.error_byte = size;
     return h;
   }
@@ -111,12 +99,14 @@ inline Vlp16PacketHeader parse_vlp16_header(const std::uint8_t* data, std::size_
     const std::uint8_t* blk = data + 100 * b;
     if (blk[0] != 0xFF || blk[1] != 0xEE) {
       h.status = Vlp16PacketStatus::bad_block_flag;
+      h.reason = "a data block does not start with 0xFF 0xEE";
       h.error_byte = std::size_t(100 * b) + (blk[0] != 0xFF ? 0 : 1);
       return h;
     }
     const std::uint16_t az = detail::read_le16(blk + 2);
     if (az >= 36000) {
       h.status = Vlp16PacketStatus::bad_azimuth;
+      h.reason = "a block azimuth is 360 degrees or more";
       h.error_byte = std::size_t(100 * b + 2);
       return h;
     }
@@ -125,18 +115,21 @@ inline Vlp16PacketHeader parse_vlp16_header(const std::uint8_t* data, std::size_
   const std::uint8_t mode = data[1204];
   if (mode != 0x37 && mode != 0x38 && mode != 0x39) {
     h.status = Vlp16PacketStatus::unknown_return_mode;
+    h.reason = "the return-mode byte is not 0x37, 0x38 or 0x39";
     h.error_byte = 1204;
     return h;
   }
   h.product_id = data[1205];
   if (expected_product_id != 0 && h.product_id != expected_product_id) {
     h.status = Vlp16PacketStatus::wrong_product_id;
+    h.reason = "the product-id byte is not the expected product";
     h.error_byte = 1205;
     return h;
   }
   h.return_mode = static_cast<Vlp16ReturnMode>(mode);
   h.timestamp_us = detail::read_le32(data + 1200);
   h.status = Vlp16PacketStatus::ok;
+  h.reason = "";
   return h;
 }
 
@@ -164,40 +157,35 @@ struct Vlp16Calibration {
   std::array<float, 16> distance_offset_m{};   ///< `dist_correction`: added to every non-zero distance
   std::array<float, 16> vertical_offset_m{};   ///< `vert_offset_correction`: added to z
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  /// Static text naming the bad field, or nullptr when valid.
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
     for (int i = 0; i < vlp16_lasers; ++i) {
       if (!std::isfinite(vertical_angle_rad[i]) || std::abs(vertical_angle_rad[i]) >= 1.5707963f)
-        return "Vlp16Calibration::vertical_angle_rad must be finite and within (-pi/2, pi/2)";
+        return "Vlp16Calibration.vertical_angle_rad must be finite and within (-pi/2, pi/2)";
       if (!std::isfinite(azimuth_offset_rad[i]) || std::abs(azimuth_offset_rad[i]) > 3.1415927f)
-        return "Vlp16Calibration::azimuth_offset_rad must be finite and within [-pi, pi]";
+        return "Vlp16Calibration.azimuth_offset_rad must be finite and within [-pi, pi]";
       if (!std::isfinite(distance_offset_m[i]) || std::abs(distance_offset_m[i]) > 10.f)
-        return "Vlp16Calibration::distance_offset_m must be finite and within [-10, 10] m";
+        return "Vlp16Calibration.distance_offset_m must be finite and within [-10, 10] m";
       if (!std::isfinite(vertical_offset_m[i]) || std::abs(vertical_offset_m[i]) > 1.f)
-        return "Vlp16Calibration::vertical_offset_m must be finite and within [-1, 1] m";
+        return "Vlp16Calibration.vertical_offset_m must be finite and within [-1, 1] m";
     }
     return nullptr;
   }
 };
 
 /// Which echoes of a dual-return packet become points (single-return packets are unaffected).
-enum class Vlp16DualReturns : std::uint8_t {
-  both,       ///< last and strongest; the second is dropped when identical to the first (one echo)
-  last,       ///< the even blocks only
-  strongest,  ///< the echo with the higher reflectivity (the last one on a tie)
-};
+#define LIDARLOC_VLP16_DUAL_RETURNS(X)                                                        \
+  X(both)      /* last and strongest; the second is dropped when identical to the first */   \
+  X(last)      /* the even blocks only */                                                    \
+  X(strongest) /* the echo with the higher reflectivity (the last one on a tie) */
+LIDARLOC_ENUM(Vlp16DualReturns, std::uint8_t, LIDARLOC_VLP16_DUAL_RETURNS)
 
-/// How firing azimuths are computed (see the file comment and docs/algorithms/velodyne.md).
-enum class Vlp16AzimuthModel : std::uint8_t {
-  manual,  ///< the VLP-16 manual's interpolation; use this
-  nebula,  ///< bit-compatible with the tier4/nebula decoder (which deviates from the manual for
-           ///< dual-return odd blocks and the last block), rounded to 0.01° like nebula; only for
-           ///< comparing with clouds that nebula decoded
-};
+/// How firing azimuths are computed (see the file comment and docs/algorithms/velodyne.md):
+/// manual — the VLP-16 manual's interpolation; use this. nebula — bit-compatible with the
+/// tier4/nebula decoder (which deviates from the manual for dual-return odd blocks and the last
+/// block), rounded to 0.01° like nebula; only for comparing with clouds that nebula decoded.
+#define LIDARLOC_VLP16_AZIMUTH_MODEL(X) X(manual) X(nebula)
+LIDARLOC_ENUM(Vlp16AzimuthModel, std::uint8_t, LIDARLOC_VLP16_AZIMUTH_MODEL)
 
 struct Vlp16DecoderParams {
   Vlp16Calibration calibration;
@@ -209,45 +197,30 @@ struct Vlp16DecoderParams {
   Vlp16AzimuthModel azimuth_model = Vlp16AzimuthModel::manual;
   std::uint8_t product_id = vlp16_product_id;  ///< expected factory product id; 0 accepts any
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
+  /// nullptr when every field is valid, else static text naming the first bad field.
   const char* invalid_reason() const {
     if (const char* why = calibration.invalid_reason()) return why;
     if (!std::isfinite(min_range_m) || min_range_m < 0.f)
-      return "Vlp16DecoderParams::min_range_m must be finite and >= 0";
+      return "Vlp16DecoderParams.min_range_m must be finite and >= 0";
     if (!std::isfinite(max_range_m) || max_range_m <= min_range_m)
-      return "Vlp16DecoderParams::max_range_m must be finite and > min_range_m";
+      return "Vlp16DecoderParams.max_range_m must be finite and > min_range_m";
     if (!(min_azimuth_deg >= 0.f && min_azimuth_deg <= 360.f))
-      return "Vlp16DecoderParams::min_azimuth_deg must be within [0, 360]";
+      return "Vlp16DecoderParams.min_azimuth_deg must be within [0, 360]";
     if (!(max_azimuth_deg >= 0.f && max_azimuth_deg <= 360.f))
-      return "Vlp16DecoderParams::max_azimuth_deg must be within [0, 360]";
+      return "Vlp16DecoderParams.max_azimuth_deg must be within [0, 360]";
     return nullptr;
   }
 };
 
 /// What an echo is, from the packet's return mode and (dual) the comparison of the block pair.
-enum class Vlp16Return : std::uint8_t {
-  strongest,              ///< single-return packet, strongest mode
-  last,                   ///< single-return packet, last mode
-  dual_identical,         ///< dual mode, only one echo (both blocks agree, or one of them is empty)
-  dual_last,              ///< dual mode, the last of two echoes (even block)
-  dual_strongest,         ///< dual mode, odd block, stronger than the last echo
-  dual_second_strongest,  ///< dual mode, odd block, when the last echo is the strongest
-};
-
-inline const char* to_string(Vlp16Return r) {
-  switch (r) {
-    case Vlp16Return::strongest: return "strongest";
-    case Vlp16Return::last: return "last";
-    case Vlp16Return::dual_identical: return "dual_identical";
-    case Vlp16Return::dual_last: return "dual_last";
-    case Vlp16Return::dual_strongest: return "dual_strongest";
-    case Vlp16Return::dual_second_strongest: return "dual_second_strongest";
-  }
-  return "unknown";
-}
+#define LIDARLOC_VLP16_RETURN(X)                                                              \
+  X(strongest)             /* single-return packet, strongest mode */                         \
+  X(last)                  /* single-return packet, last mode */                              \
+  X(dual_identical)        /* dual mode, only one echo (both blocks agree, or one is empty) */ \
+  X(dual_last)             /* dual mode, the last of two echoes (even block) */               \
+  X(dual_strongest)        /* dual mode, odd block, stronger than the last echo */           \
+  X(dual_second_strongest) /* dual mode, odd block, when the last echo is the strongest */
+LIDARLOC_ENUM(Vlp16Return, std::uint8_t, LIDARLOC_VLP16_RETURN)
 
 /// One decoded return.
 struct Vlp16Point {
@@ -263,7 +236,7 @@ struct Vlp16Point {
   Vlp16Return kind = Vlp16Return::strongest;
 };
 
-/// What decode() reports about one packet.
+/// What decode() reports about one packet (status and static reason in the header).
 struct Vlp16PacketSummary {
   Vlp16PacketHeader header;
   float first_azimuth_rad = 0.f;  ///< azimuth of the packet's first firing (block 0, laser 0)
@@ -272,6 +245,7 @@ struct Vlp16PacketSummary {
 
   bool ok() const { return header.ok(); }
   Vlp16PacketStatus status() const { return header.status; }
+  const char* reason() const { return header.reason; }
 };
 
 /// Fixed-capacity output of one packet (no heap; 384 points ≈ 12 KiB).
@@ -286,9 +260,8 @@ struct Vlp16PacketPoints {
 /// after construction: decode() is const, reentrant, and allocates nothing.
 class Vlp16Decoder {
  public:
-  /// `params` must validate() (asserted: checking them is the caller's job).
-  explicit Vlp16Decoder(const Vlp16DecoderParams& params = {}) : params_(params) {
-    LIDARLOC_ASSERT(params.validate().ok(), "Vlp16Decoder: invalid Vlp16DecoderParams (call validate())");
+  /// Invalid parameters make every decode() return invalid_params with params.invalid_reason().
+  explicit Vlp16Decoder(const Vlp16DecoderParams& params = {}) : params_(params), invalid_(params.invalid_reason()) {
     const Vlp16Calibration& c = params_.calibration;
     offsets_zero_ = true;
     for (int i = 0; i < vlp16_lasers; ++i) {
@@ -306,6 +279,8 @@ class Vlp16Decoder {
   }
 
   const Vlp16DecoderParams& params() const { return params_; }
+  /// params().invalid_reason(), computed once.
+  const char* invalid_reason() const { return invalid_; }
   /// Ring (0 = lowest beam) of laser id `laser` (0–15).
   std::uint8_t ring_of_laser(int laser) const { return ring_[laser & 15]; }
 
@@ -354,6 +329,7 @@ class Vlp16Decoder {
   float firing_azimuth_cdeg(const detail::BlockAzimuth& blk, int f, int s) const;
 
   Vlp16DecoderParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   float cos_vert_[16] = {}, sin_vert_[16] = {};
   float azimuth_offset_cdeg_[16] = {};
   std::uint8_t ring_[16] = {};
@@ -380,6 +356,11 @@ inline float Vlp16Decoder::firing_azimuth_cdeg(const detail::BlockAzimuth& blk, 
 template <typename Emit>
 Vlp16PacketSummary Vlp16Decoder::decode(const std::uint8_t* data, std::size_t size, Emit&& emit) const {
   Vlp16PacketSummary sum;
+  if (invalid_) {
+    sum.header.status = Vlp16PacketStatus::invalid_params;
+    sum.header.reason = invalid_;
+    return sum;
+  }
   sum.header = parse_vlp16_header(data, size, params_.product_id);
   if (!sum.header.ok()) return sum;
   const Vlp16PacketHeader& h = sum.header;
@@ -519,196 +500,5 @@ Vlp16PacketSummary Vlp16Decoder::decode(const std::uint8_t* data, std::size_t si
   }
   return sum;
 }
-
-// ------------------------------------------------------------------------------------------------
-// Rotation assembly
-
-/// Where one rotation ends and the next begins.
-enum class Vlp16ScanCut : std::uint8_t {
-  azimuth,  ///< at `cut_azimuth_deg`, point by point (the packet that crosses it is split)
-  manual,   ///< only when the caller calls finish_scan() (e.g. at a recorded scan boundary)
-};
-
-struct Vlp16ScanParams {
-  Vlp16DecoderParams decoder;
-  Vlp16ScanCut cut = Vlp16ScanCut::azimuth;
-  float cut_azimuth_deg = 0.f;      ///< Velodyne azimuth (degrees, [0, 360)) where a rotation starts
-  std::size_t reserve_points = 0;   ///< optional capacity hint per buffer (≈ 30 000 for a VLP-16 rotation)
-
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
-  const char* invalid_reason() const {
-    if (const char* why = decoder.invalid_reason()) return why;
-    if (!(cut_azimuth_deg >= 0.f && cut_azimuth_deg < 360.f))
-      return "Vlp16ScanParams::cut_azimuth_deg must be within [0, 360)";
-    return nullptr;
-  }
-};
-
-/// Facts about one assembled rotation.
-struct Vlp16ScanInfo {
-  std::size_t points = 0;
-  std::size_t packets = 0;            ///< packets that contributed points or firings
-  std::size_t malformed_packets = 0;  ///< packets skipped while this rotation was assembled
-  std::uint32_t start_timestamp_us = 0;  ///< timestamp of the first contributing packet; point times are relative to it
-  double duration_s = 0.0;            ///< time of the last firing, relative to the start
-  bool full_rotation = false;         ///< began where the previous one ended (false for the first after construction / reset())
-};
-
-/// What add_packet() did with one packet.
-struct Vlp16AddResult {
-  Vlp16PacketSummary packet;     ///< the packet's status and summary
-  bool scan_completed = false;   ///< true: `scan_out` now holds a finished rotation (see last_scan())
-};
-
-/// Accumulates packets into rotations, writing x y z intensity ring time (time in s since the
-/// rotation's first packet timestamp) into a caller-reused frame: `Vlp16ScanAssembler` writes a
-/// PointCloud<float> (intensity converted to float), `Vlp16FrameAssembler` a Vlp16Frame (the
-/// reflectivity byte as sent: what firmware feeds the beacon detector). Both cut, time and order
-/// the points identically; only the intensity's storage type differs.
-///
-/// Buffers: the assembler owns two frames (the rotation being built and the start of the next);
-/// a completed rotation is *swapped* into `scan_out`, whose old buffers come back into rotation.
-/// So after two or three rotations of the same size nothing is allocated any more (reserve_points
-/// makes that immediate). Not thread-safe.
-template <typename Frame>
-class BasicVlp16ScanAssembler {
-  static_assert(std::is_same_v<Frame, PointCloud<float>> || std::is_same_v<Frame, Vlp16Frame>,
-                "lidarloc: a VLP-16 rotation is assembled into PointCloud<float> or Vlp16Frame");
-
- public:
-  explicit BasicVlp16ScanAssembler(const Vlp16ScanParams& params = {})
-      : params_(params), decoder_(params.decoder) {
-    LIDARLOC_ASSERT(params.validate().ok(), "Vlp16ScanAssembler: invalid Vlp16ScanParams (call validate())");
-    cut_rad_ = double(params.cut_azimuth_deg) * (pi_v<double> / 180.0);
-    for (Frame* c : {&current_, &next_}) prepare(*c);
-  }
-
-  const Vlp16Decoder& decoder() const { return decoder_; }
-  const Vlp16ScanParams& params() const { return params_; }
-  /// The rotation last handed out by add_packet / finish_scan.
-  const Vlp16ScanInfo& last_scan() const { return last_info_; }
-  /// Points of the rotation being assembled.
-  std::size_t pending_points() const { return current_.size(); }
-
-  /// Decodes `data` into the current rotation. When the packet completes a rotation (the azimuth
-  /// cut is crossed), that rotation is swapped into `scan_out` (its previous content is discarded,
-  /// its buffers recycled) and scan_completed is true; otherwise `scan_out` is untouched.
-  /// Malformed packets are counted in the rotation's info and skipped.
-  Vlp16AddResult add_packet(const std::uint8_t* data, std::size_t size, Frame& scan_out) {
-    Vlp16AddResult r;
-    const Vlp16PacketHeader h = parse_vlp16_header(data, size, params_.decoder.product_id);
-    if (!h.ok()) {
-      r.packet.header = h;
-      ++cur_info_.malformed_packets;
-      return r;
-    }
-    // Route the packet: all of it to the current rotation; all of it to a new one (the cut lies
-    // between the previous packet and this one); or split by each point's azimuth (the cut lies
-    // inside this packet). Deciding by the firings' azimuths, not by point order, keeps the split
-    // exact whatever the order of returns.
-    enum class Route { current, fresh, split } route = Route::current;
-    const auto span = decoder_.firing_span(h);
-    const double first = phase(span.first_rad), last = phase(span.last_rad);
-    if (params_.cut == Vlp16ScanCut::azimuth) {
-      if (have_prev_ && first + pi_v<double> < prev_last_phase_) route = Route::fresh;
-      else if (last + pi_v<double> < first) route = Route::split;
-    }
-    have_prev_ = true;
-    prev_last_phase_ = last;
-
-    if (route == Route::fresh) r.scan_completed = complete(scan_out);
-    const double end_offset = last_firing_offset_s(h);
-    note_packet(cur_info_, h.timestamp_us, end_offset);
-    if (route == Route::split) note_packet(next_info_, h.timestamp_us, end_offset);
-    r.packet = decoder_.decode(data, size, [&](const Vlp16Point& p) {
-      if (route == Route::split && phase(p.azimuth_rad) < pi_v<double>) append(next_, next_info_, h.timestamp_us, p);
-      else append(current_, cur_info_, h.timestamp_us, p);
-    });
-    if (route == Route::split) r.scan_completed = complete(scan_out) || r.scan_completed;
-    return r;
-  }
-
-  /// Ends the current rotation now (manual cut, or the end of the stream): swaps it into
-  /// `scan_out` and returns true, or returns false (scan_out untouched) when it has no points.
-  bool finish_scan(Frame& scan_out) { return complete(scan_out); }
-
-  /// Forgets the rotation being assembled (e.g. after a stream discontinuity).
-  void reset() {
-    current_.clear();
-    next_.clear();
-    cur_info_ = {};
-    next_info_ = {};
-    have_prev_ = false;
-    started_at_cut_ = false;
-  }
-
- private:
-  /// Offset of a packet's last firing from its timestamp: 23 sequences later in single-return
-  /// mode, 11 in dual (a pair fires once), plus 15 lasers.
-  static double last_firing_offset_s(const Vlp16PacketHeader& h) {
-    const int seq = h.dual() ? 11 : 23;
-    return (seq * vlp16_sequence_period_us + 15 * vlp16_firing_period_us) * 1e-6;
-  }
-  /// Angle after the cut, [0, 2π).
-  double phase(float azimuth_rad) const {
-    double a = std::fmod(double(azimuth_rad) - cut_rad_, 2 * pi_v<double>);
-    if (a < 0) a += 2 * pi_v<double>;
-    return a;
-  }
-  void prepare(Frame& c) const {
-    c.has_intensity = c.has_ring = c.has_time = true;
-    if (params_.reserve_points) c.reserve(params_.reserve_points);
-  }
-  /// Counts a packet into a rotation; its first packet's timestamp is the rotation's time origin.
-  static void note_packet(Vlp16ScanInfo& info, std::uint32_t ts, double end_offset_s) {
-    if (info.packets == 0) info.start_timestamp_us = ts;
-    ++info.packets;
-    const double end = vlp16_time_delta_s(info.start_timestamp_us, ts) + end_offset_s;
-    if (end > info.duration_s) info.duration_s = end;
-  }
-  static void append(Frame& c, const Vlp16ScanInfo& info, std::uint32_t ts, const Vlp16Point& p) {
-    // PointCloud<float>'s push_back takes the intensity as float, Vlp16Frame's as the byte.
-    c.push_back(p.x, p.y, p.z, p.intensity, p.ring, vlp16_time_delta_s(info.start_timestamp_us, ts) + double(p.time_offset_s));
-  }
-  /// Hands the current rotation out (if it has points) and promotes the points after the cut to
-  /// the new current rotation. Returns whether a rotation was handed out.
-  bool complete(Frame& scan_out) {
-    bool handed = false;
-    if (!current_.empty()) {
-      cur_info_.points = current_.size();
-      cur_info_.full_rotation = started_at_cut_;
-      last_info_ = cur_info_;
-      std::swap(current_, scan_out);  // scan_out's old buffers are recycled below
-      current_.clear();
-      prepare(current_);
-      handed = true;
-    } else {
-      next_info_.malformed_packets += cur_info_.malformed_packets;
-    }
-    std::swap(current_, next_);
-    cur_info_ = next_info_;
-    next_info_ = {};
-    next_.clear();
-    started_at_cut_ = true;
-    return handed;
-  }
-
-  Vlp16ScanParams params_;
-  Vlp16Decoder decoder_;
-  double cut_rad_ = 0.0;
-  Frame current_, next_;
-  Vlp16ScanInfo cur_info_, next_info_, last_info_;
-  bool have_prev_ = false;
-  double prev_last_phase_ = 0.0;
-  bool started_at_cut_ = false;
-};
-
-/// Rotations as PointCloud<float> (intensity as float): the general container.
-using Vlp16ScanAssembler = BasicVlp16ScanAssembler<PointCloud<float>>;
-/// Rotations as Vlp16Frame (reflectivity as the packet's byte): packets → frame → detect.
-using Vlp16FrameAssembler = BasicVlp16ScanAssembler<Vlp16Frame>;
 
 }  // namespace lidarloc
