@@ -75,6 +75,15 @@ target_link_libraries(lidarloc PUBLIC lidarloc_headers)
 lidarloc_strict_warnings(lidarloc)
 set_target_properties(lidarloc PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME lidarloc)
 
+# lidarloc::sim — the simulator (include/lidarloc/sim/, header-only; umbrella lidarloc/sim.hpp):
+# synthetic LiDAR frames, scenes, 2D scans and camera images for the tests, tools, benchmarks and
+# demos. Opt-in: the library and its umbrella lidarloc/lidarloc.hpp never include it; a target
+# that uses the simulator says so by linking lidarloc::sim.
+add_library(lidarloc_sim INTERFACE)
+add_library(lidarloc::sim ALIAS lidarloc_sim)
+target_link_libraries(lidarloc_sim INTERFACE lidarloc_headers)
+set_target_properties(lidarloc_sim PROPERTIES EXPORT_NAME sim)
+
 # lidarloc::opencv_frontend — the optional OpenCV image front end of the flange locator
 # (include/lidarloc/flange/opencv/, header-only), only when OpenCV is found. The core never needs
 # it. It is not installed as a target: its header is installed with the others, and a consumer

@@ -1,4 +1,4 @@
-// The reflective-beacon pipeline (DESIGN.md §6): the whole pipeline and each stage on simulated
+// The reflective-beacon pipeline (docs/algorithms/beacon.md): the whole pipeline and each stage on simulated
 // VLP-16 frames (≈ 28k points; beacon 1–6 m away, 15 % frames without one), close-range frames
 // (thousands of stripe points) and 128-beam frames (≈ 260k points); two detectors on two threads
 // ("the 3 ms budget on 2 cores"). Per-frame wall times are collected so the counters report the

@@ -1,5 +1,5 @@
 // Benchmarks of lidarloc/filters: the intensity filter over a VLP-16-sized frame (the first stage
-// of the beacon pipeline, DESIGN.md §6), the other point filters, and the voxel grid on ~2k and
+// of the beacon pipeline, docs/algorithms/filters.md), the other point filters, and the voxel grid on ~2k and
 // ~20k points — with the sort-based voxel grid we measured against (kept here for the record).
 #include <algorithm>
 #include <cmath>

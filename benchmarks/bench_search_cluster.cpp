@@ -151,7 +151,7 @@ static void BM_Stages123_Vlp16(benchmark::State& st) {
   std::sort(times.begin(), times.end());
   st.counters["median_us"] = times[times.size() / 2];
   st.counters["p95_us"] = times[std::min(times.size() - 1, times.size() * 95 / 100)];
-  st.counters["kept"] = double(kept.size());
+  st.counters["kept"] = double(reflective.indices().size());
   st.counters["voxels"] = double(vg.size());
   st.counters["clusters"] = double(ec.clusters().size());
 }

@@ -1,7 +1,7 @@
 include(CMakePackageConfigHelpers)
 
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/lidarloc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS lidarloc_headers lidarloc EXPORT lidarlocTargets
+install(TARGETS lidarloc_headers lidarloc lidarloc_sim EXPORT lidarlocTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,7 +7,7 @@ foreach(src IN LISTS _tools)
   get_filename_component(name ${src} NAME_WE)
   lidarloc_add_tool(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json)
+  target_link_libraries(${name} PRIVATE lidarloc::sim nlohmann_json::nlohmann_json)
 endforeach()
 
 # The OpenCV image front end for flange_locate --image, when built (see the top-level CMakeLists).

@@ -8,7 +8,7 @@ target_link_libraries(lidarloc_catch_main PUBLIC Catch2::Catch2 lidarloc::header
 # CATCH_CONFIG_MAIN before catch.hpp, so it cannot use it.
 if(LIDARLOC_TEST_PCH)
   add_library(lidarloc_test_pch OBJECT support/pch.cpp)
-  target_link_libraries(lidarloc_test_pch PRIVATE lidarloc::lidarloc lidarloc_catch_main)
+  target_link_libraries(lidarloc_test_pch PRIVATE lidarloc::lidarloc lidarloc::sim lidarloc_catch_main)
   lidarloc_strict_warnings(lidarloc_test_pch)
   target_precompile_headers(lidarloc_test_pch PRIVATE <catch2/catch.hpp> <Eigen/Core> <Eigen/Geometry>
                             <vector> <string> <cmath> <algorithm>)
@@ -32,7 +32,7 @@ foreach(dir IN LISTS _lidarloc_test_dirs)
     continue()
   endif()
   add_executable(test_${dir} ${_srcs})
-  target_link_libraries(test_${dir} PRIVATE lidarloc::lidarloc lidarloc_catch_main)
+  target_link_libraries(test_${dir} PRIVATE lidarloc::lidarloc lidarloc::sim lidarloc_catch_main)
   lidarloc_strict_warnings(test_${dir})
   if(LIDARLOC_TEST_PCH)
     target_precompile_headers(test_${dir} REUSE_FROM lidarloc_test_pch)
@@ -51,7 +51,7 @@ endforeach()
 if(TARGET lidarloc_opencv_frontend)
   file(GLOB _cv_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/opencv/*.cpp)
   add_executable(test_opencv ${_cv_srcs})
-  target_link_libraries(test_opencv PRIVATE lidarloc::lidarloc lidarloc::opencv_frontend lidarloc_catch_main)
+  target_link_libraries(test_opencv PRIVATE lidarloc::lidarloc lidarloc::sim lidarloc::opencv_frontend lidarloc_catch_main)
   lidarloc_strict_warnings(test_opencv)
   add_test(NAME opencv COMMAND test_opencv)
   set_tests_properties(opencv PROPERTIES ENVIRONMENT "LIDARLOC_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -91,10 +91,21 @@ endif()
 
 # The core without exceptions or RTTI, as firmware builds it.
 add_executable(test_no_exceptions support/no_exceptions_main.cpp)
-target_link_libraries(test_no_exceptions PRIVATE lidarloc::headers)
+target_link_libraries(test_no_exceptions PRIVATE lidarloc::headers lidarloc::sim)
 target_compile_options(test_no_exceptions PRIVATE -fno-exceptions -fno-rtti)
 lidarloc_strict_warnings(test_no_exceptions)
 add_test(NAME no_exceptions COMMAND test_no_exceptions)
+
+# The umbrella alone: lidarloc.hpp reaches every system (a TU that includes nothing else uses
+# them) and never the simulator (its include closure, checked with the compiler's -MM).
+add_executable(test_umbrella support/umbrella_main.cpp)
+target_link_libraries(test_umbrella PRIVATE lidarloc::lidarloc)
+lidarloc_strict_warnings(test_umbrella)
+add_test(NAME umbrella COMMAND test_umbrella)
+get_target_property(_umbrella_eigen Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+add_test(NAME umbrella_closure
+         COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 "-DEIGEN_DIRS=${_umbrella_eigen}" -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_umbrella.cmake)
 
 # Tests of the command-line tools and of the packaging, when present.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/consumers/CMakeLists.txt)

@@ -1,6 +1,7 @@
 // Built with -fno-exceptions -fno-rtti: the umbrella header must compile and the core must work
 // as firmware uses it. Returns non-zero (failing the ctest) when a check fails.
 #include <lidarloc/lidarloc.hpp>
+#include <lidarloc/sim.hpp>  // the simulator builds without exceptions too
 
 #include <cmath>
 #include <cstdio>

@@ -10,6 +10,7 @@
 ///   w = 2 r tan 2θ           (2)  — at least four returns per scanline
 ///   s = 3/2 · max(w, h)      (3)  — the two stripes stay distinct clusters
 /// (1) and (2) are sensor/coverage.hpp's size_for_guaranteed_rays with n = 2 and n = 4.
+/// Units: metres and radians. Heap: none. Thread safety: value types and pure functions.
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Angle helpers. Convention (DESIGN.md §2): radians, wrapped to (−π, π].
+/// Angle helpers. Convention (docs/conventions.md): radians, wrapped to (−π, π].
+/// Heap: none. Thread safety: pure functions.
 
 #include <cmath>
 

@@ -8,7 +8,8 @@
 /// ±2²⁹ cells, int64: ±2⁶¹; powers of two, so exact as doubles), so that the sum of two indices, or an index plus a window offset, cannot overflow
 /// either; NaN gives the lower bound. Such an index lies outside every grid, so the callers'
 /// bounds checks reject it. Exact for every coordinate inside the bounds. Branch-free (two
-/// min/max), so it costs nothing measurable in the hot loops that use it.
+/// min/max), so it costs nothing measurable in the hot loops that use it. Heap: none. Thread
+/// safety: pure functions.
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,8 @@
 /// count. Recognised names: x, y, z; intensity (also "reflectivity", "i"); ring ("channel",
 /// "laser_id", "line"); time ("t", "time_stamp", "timestamp", "time_offset"). Other fields are
 /// ignored. Everything the view will read is bounds-checked once here, so reads are safe after.
-/// Heap: only for an error message.
+/// Heap: only for an error message. Thread safety: pure functions; the view reads the caller's
+/// buffer, which must outlive it.
 
 #include <cstddef>
 #include <cstdint>

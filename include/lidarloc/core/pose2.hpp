@@ -3,7 +3,8 @@
 /// Pose2 — a rigid transform in the plane (x, y, yaw), REP-103 (x forward, y left, yaw CCW).
 ///
 /// Naming: a `Pose2 T_a_b` maps points expressed in frame b into frame a (p_a = T_a_b * p_b), so
-/// `T_a_c = T_a_b * T_b_c`. Yaw is kept wrapped to (−π, π]. Plain value type, no heap.
+/// `T_a_c = T_a_b * T_b_c`. Yaw is kept wrapped to (−π, π]. Units: metres and radians. Plain value
+/// type, no heap; thread safety: a value type.
 
 #include <cmath>
 

@@ -2,7 +2,8 @@
 /// @file
 /// Rigid 3D transforms: `Rigid3<Scalar>` is Eigen's isometry. Naming as for Pose2:
 /// `T_a_b` maps p_b into frame a. Helpers build them from REP-103 roll/pitch/yaw (fixed axes
-/// x, y, z: R = Rz(yaw)·Ry(pitch)·Rx(roll)) and reduce them to a planar Pose2.
+/// x, y, z: R = Rz(yaw)·Ry(pitch)·Rx(roll)) and reduce them to a planar Pose2. Units: metres and
+/// radians. Heap: none. Thread safety: pure functions.
 
 #include <cmath>
 

@@ -2,6 +2,7 @@
 /// @file
 /// Span — a C++17 stand-in for std::span: a non-owning (pointer, size) pair. Algorithms take
 /// `Span<const std::uint32_t>` for "these points of the view" so a subset is passed without a copy.
+/// Heap: none; the data must outlive the span. Thread safety: a value type.
 
 #include <cstddef>
 #include <cstdint>

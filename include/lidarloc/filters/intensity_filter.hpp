@@ -69,8 +69,7 @@ struct IntensityPred {
       const unsigned char* p = f.data + i * f.stride;
       const std::size_t s = f.stride;
       if (std::is_same_v<T, float> && s == sizeof(float)) {
-        // Written out: g++ -O2 keeps a four-trip loop here, which cost as many instructions as
-        // the compares themselves.
+        // The four loads and compares written out (why: docs/algorithms/filters.md).
         const float* const fp = reinterpret_cast<const float*>(p);
         const __m128 c0 = _mm_cmpge_ps(_mm_loadu_ps(fp), tv), c1 = _mm_cmpge_ps(_mm_loadu_ps(fp + 4), tv);
         const __m128 c2 = _mm_cmpge_ps(_mm_loadu_ps(fp + 8), tv), c3 = _mm_cmpge_ps(_mm_loadu_ps(fp + 12), tv);

@@ -82,7 +82,7 @@ struct VoxelGridResult {
 };
 
 namespace detail {
-/// floor() without a libm call (g++ emits one at -O2 without SSE4.1, ~10× the cost here).
+/// floor() without a library call (why: docs/algorithms/filters.md).
 /// Doubles of magnitude ≥ 2^52 are already integers; NaN/inf pass through.
 inline double fast_floor(double q) {
   if (!(std::abs(q) < 4503599627370496.0)) return q;

@@ -3,6 +3,7 @@
 /// FitStatus — the outcome of the closed-form and iterative fits in lidarloc/geometry (PCA,
 /// least-squares planes and lines, circle fits). Each `<Fit>Result` carries one, plus a static
 /// `reason` string saying why in words (never allocated, safe without exceptions).
+/// Heap: none. Thread safety: constexpr data and pure functions.
 
 #include <cstdint>
 

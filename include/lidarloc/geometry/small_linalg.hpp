@@ -5,17 +5,15 @@
 /// of symmetric matrices.
 ///
 /// Why not Eigen's decompositions: each of them costs seconds of compile time in every
-/// translation unit that instantiates it (measured with g++ 12 -O2 on a one-function TU, over the
-/// 1.2 s of parsing <Eigen/Dense>: SelfAdjointEigenSolver<5×5> +6.0 s, LDLT<5×5> +2.9 s,
-/// LDLT<3×3> +2.1 s, LLT<6×6> ≈ +2 s), and lidarloc's inline headers instantiate them in most
-/// test, tool and benchmark TUs — it was a measurable share of the CI budget. The loops below
-/// compile in a fraction of that and are at least as accurate for these well-scaled small
-/// problems (Jacobi is backward stable with high relative accuracy; Cholesky is backward stable
-/// on SPD input).
+/// translation unit that instantiates it, and lidarloc's inline headers instantiate them in most
+/// translation units (the figures are in docs/algorithms/geometry.md). The loops below compile in
+/// a fraction of that and are at least as accurate for these well-scaled small problems (Jacobi
+/// is backward stable with high relative accuracy; Cholesky is backward stable on SPD input).
 ///
 /// Contracts: matrices are read whole (callers pass symmetric matrices; the Cholesky reads the
 /// lower triangle, Jacobi symmetrises). No heap, no exceptions; non-finite input gives `false`
-/// or NaN output, never a hang (Jacobi stops after a fixed number of sweeps).
+/// or NaN output, never a hang (Jacobi stops after a fixed number of sweeps). Thread safety: pure
+/// functions.
 
 #include <algorithm>
 #include <cmath>

@@ -14,6 +14,7 @@
 /// classes (the grid is three-valued, so `scale`'s intermediate values are unknown); mode `raw`
 /// takes v as the occupancy percentage itself (0 free … 100 occupied, > 100 unknown) thresholded
 /// the same way.
+/// Heap: the grid and the parser's buffers. Thread safety: reentrant.
 
 #include <cstdint>
 #include <string>

@@ -9,7 +9,8 @@
 /// seen at `view_angle_rad` β between the line of sight and the target's surface (β = π/2: face-on,
 /// the thesis's best case). Rays are `resolution_rad` apart. The target subtends an angle Θ; the
 /// rays that hit it number floor(Θ/α) in the worst alignment and floor(Θ/α) + 1 in the best.
-/// "Guaranteed" below means the worst alignment.
+/// "Guaranteed" below means the worst alignment. Units: metres and radians.
+/// Heap: none. Thread safety: pure functions.
 
 #include <cmath>
 

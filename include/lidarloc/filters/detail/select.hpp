@@ -6,7 +6,7 @@
 /// Why masks and blocks: a filter over a 29k-point frame that keeps a few hundred points is
 /// decided by its per-point cost. A plain `if (keep) out.push_back(i)` mispredicts on every run
 /// boundary and collapses when about half the points pass; the branch-free `buf[k] = i; k +=
-/// keep;` serialises every point on the cursor k (measured ~1.6 cycles/point). Testing 16 points
+/// keep;` serialises every point on the cursor k. Testing 16 points
 /// into a bit mask has no such chain, and visiting only the set bits makes the common frame
 /// (almost nothing passes) cost one test of the mask per 16 points. Kept indices collect in a
 /// small stack buffer that is handed on a block at a time (one append per block) — no heap.
