@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Beacon design equations (paper 000, §III, eq. 1–3) and their inverse.
+/// Beacon design equations (Reflective Fiducials, §III, eq. 1–3) and their inverse.
 ///
 /// The beacon is a vertical board with two retro-reflective stripes of width w and height h whose
 /// inside edges are s apart (so the stripe centres are s + w apart), on a matte background.
@@ -11,6 +11,8 @@
 ///   s = 3/2 · max(w, h)      (3)  — the two stripes stay distinct clusters
 /// (1) and (2) are sensor/coverage.hpp's size_for_guaranteed_rays with n = 2 and n = 4.
 /// Units: metres and radians. Heap: none. Thread safety: value types and pure functions.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// BeaconDetector — finds the two-stripe reflective beacon in one 3D LiDAR frame and computes the
-/// sensor's 2D pose in the beacon frame (paper 000, §III-A segmentation, §III-B localization).
+/// sensor's 2D pose in the beacon frame (Reflective Fiducials, §III-A segmentation, §III-B
+/// localization).
 ///
 /// Pipeline: intensity filter → voxel grid (leaf 0.1·min(h, w)) → Euclidean clustering with
 /// distance l = max(h, w) and an intensity-similarity condition → per-cluster planar RANSAC
@@ -26,6 +27,8 @@
 /// Heap: the detector owns every buffer; after a frame, frames with no more points, clusters and
 /// stripe points allocate nothing (tests/beacon/test_detector_allocation.cpp proves it).
 /// Thread safety: one detector per thread (two detectors on two cores process two streams).
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <algorithm>
 #include <array>

@@ -1,10 +1,12 @@
 #pragma once
 /// @file
-/// BeaconDetectorParams — every threshold of the reflective-beacon pipeline (paper 000, §III-A),
-/// each with a default derived from the beacon geometry and the sensor's range accuracy as the
-/// paper prescribes. A field left at 0 means "derive it" (the accessors below return the value in
-/// use), and `invalid_reason()` says which field is wrong. Units: metres, radians, the sensor's
+/// BeaconDetectorParams — every threshold of the reflective-beacon pipeline (Reflective Fiducials,
+/// §III-A), each with a default derived from the beacon geometry and the sensor's range accuracy as
+/// the paper prescribes. A field left at 0 means "derive it" (the accessors below return the value
+/// in use), and `invalid_reason()` says which field is wrong. Units: metres, radians, the sensor's
 /// intensity units, squared metres for the eigenvalue bounds. Heap: none. Thread safety: a value type.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
-/// The sensor's 2D pose in the beacon frame from the two identified stripes (paper 000, §III-B):
-/// the paper's closed form (eq. 11–19) and lidarloc's refined pose, each with the covariance of
-/// (x, y, yaw) propagated from the stripes' point scatter.
+/// The sensor's 2D pose in the beacon frame from the two identified stripes (Reflective Fiducials,
+/// §III-B): the paper's closed form (eq. 11–19) and lidarloc's refined pose, each with the
+/// covariance of (x, y, yaw) propagated from the stripes' point scatter.
 ///
 /// Frames: the stripes are measured in the sensor frame (REP-103). The beacon frame has its
 /// origin at the beacon centre, x_b = the face normal toward the viewer, z_b up, y_b = z_b × x_b
@@ -24,6 +24,8 @@
 /// Heap: RefinedBeaconPose keeps one buffer of per-ring extents (grows to the rings seen, then no
 /// allocation); the paper pose is a pure function. Thread safety: one RefinedBeaconPose per
 /// thread; the free functions are pure.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <algorithm>
 #include <array>

@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// Monocular pose of a circle of known radius from its image (paper 003 §4.2's control group,
-/// "monocular vision"): the image ellipse, expressed as a conic Q in ideal normalized coordinates
-/// (undistorted x = X/Z, y = Y/Z), is the cone of rays xᵀ Q x = 0 through the 3D circle. Its
-/// circular sections have two possible orientations; the known radius fixes the distance.
+/// Monocular pose of a circle of known radius from its image (Flange Interface §4.2's control
+/// group, "monocular vision"): the image ellipse, expressed as a conic Q in ideal normalized
+/// coordinates (undistorted x = X/Z, y = Y/Z), is the cone of rays xᵀ Q x = 0 through the 3D
+/// circle. Its circular sections have two possible orientations; the known radius fixes the
+/// distance.
 ///
 /// Closed form (after Shiu & Ahmad 1989, Safaee-Rad et al. 1992), derived in
 /// docs/algorithms/flange.md: with Q = V diag(λ1, λ2, λ3) Vᵀ, λ1 ≥ λ2 > 0 > λ3 (Q's sign chosen so),
@@ -18,6 +19,8 @@
 /// conics of a detector's circle or of edge pixels in normalized coordinates (undistorting them).
 ///
 /// Frames: camera frame (x right, y down, z optical axis), metres. Heap: none. Thread safety: pure.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <algorithm>
 #include <cmath>

@@ -1,14 +1,16 @@
 #pragma once
 /// @file
-/// LiDAR → camera extrinsics as a `Rigid3` named `T_cam_lidar`: p_cam = R · p_lidar + t (paper 003
-/// eq. (5)–(6)). Frames: the LiDAR's REP-103 frame (x forward, y left, z up) and the camera frame
-/// (x right, y down, z along the optical axis).
+/// LiDAR → camera extrinsics as a `Rigid3` named `T_cam_lidar`: p_cam = R · p_lidar + t (Flange
+/// Interface eq. (5)–(6)). Frames: the LiDAR's REP-103 frame (x forward, y left, z up) and the
+/// camera frame (x right, y down, z along the optical axis).
 ///
 /// Calibration files print R to a few digits (the paper's eq. (3) has det R ≈ 0.9997), so
 /// `make_extrinsics` projects R onto the nearest rotation (SVD, polar decomposition) after
 /// checking that it is within `tolerance` of one, and reports how far it was.
 ///
 /// Heap: none. Thread safety: pure functions.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <cmath>
 #include <limits>

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// PinholeCamera — intrinsics K (fx, fy, cx, cy; paper 003 eq. (1)), image size and Brown–Conrady
-/// distortion (distortion.hpp): projection of camera-frame points to pixels (eq. (7)–(10)),
-/// iterative undistortion of pixels, back-projection to rays and to points at a given depth.
+/// PinholeCamera — intrinsics K (fx, fy, cx, cy; Flange Interface eq. (1)), image size and
+/// Brown–Conrady distortion (distortion.hpp): projection of camera-frame points to pixels (eq.
+/// (7)–(10)), iterative undistortion of pixels, back-projection to rays and to points at a given
+/// depth.
 ///
 /// Frames and units: camera frame x right, y down, z along the optical axis (metres); pixels u
 /// right, v down, with the centre of pixel (0, 0) at u = v = 0 (OpenCV's convention). A pixel is
@@ -14,6 +15,8 @@
 /// model (BrownConrady::fold_radius2) and says whether it converged.
 ///
 /// Heap: none. Thread safety: value type; const functions are pure.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <cmath>
 #include <cstdint>

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// LidarCameraProjector — projects LiDAR points (a PointView, optionally an index subset) into a
-/// camera image: p_cam = R p_lidar + t, then the pinhole + Brown–Conrady model (paper 003
+/// camera image: p_cam = R p_lidar + t, then the pinhole + Brown–Conrady model (Flange Interface
 /// eq. (6)–(11)), keeping the points that pass the paper's filters: image bounds (0 ≤ u < width,
 /// 0 ≤ v < height) and the depth window z_cam ∈ [min_depth_m, max_depth_m] ([1.0, 2.5] m).
 ///
@@ -17,6 +17,8 @@
 /// until the next call.
 /// Heap: the projected points' buffers grow to the largest frame, then no allocation.
 /// Thread safety: one projector per thread for project(); project_point() is const and pure.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <algorithm>
 #include <cmath>

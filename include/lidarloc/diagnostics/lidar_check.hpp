@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// LidarCheck — the pre-logging check of paper 004 (§3.1.1, "Pre-logging check"): before logging,
+/// LidarCheck — the pre-logging check of Sood 2017 (§3.1.1, "Pre-logging check"): before logging,
 /// make sure the LiDAR turns at the rate the driver assumes. The paper plots a histogram of the
 /// scan rate and the azimuth over one published scan: with driver and firmware both at 10 Hz a
 /// scan wraps 2π; with the driver at 10 Hz and the firmware at 20 Hz it wraps 4π (the sensor
@@ -27,6 +27,8 @@
 /// Heap: the check keeps one sample per packet (O(packets)) and evaluate() fills vectors and a
 /// message string — it is a diagnostic, not a per-frame path. Never throws or prints; malformed
 /// input is counted, never fatal. Not thread-safe.
+/// Reference (Sood 2017): V. Sood, "A 3D Data Acquisition Cart with Applications to Warehouse
+///   Automation" (M.S. thesis, Lehigh University, 2017).
 
 #include <algorithm>
 #include <cmath>

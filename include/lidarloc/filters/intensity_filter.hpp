@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// IntensityFilter — keeps the points whose intensity is at least a threshold, I ≥ min_intensity:
-/// the first stage of the reflective-beacon segmentation (paper 000, §III-A.1 "intensity
+/// the first stage of the reflective-beacon segmentation (Reflective Fiducials, §III-A.1 "intensity
 /// threshold filter": only returns as bright as the retro-reflective stripes survive, which
 /// isolates them spatially and shrinks the frame from ~29k points to tens … a few thousand).
 ///
@@ -16,6 +16,8 @@
 /// uint8 column is compared as bytes against ceil(min_intensity), the same kept set as comparing
 /// the bytes converted to float. Heap: only the index vector's growth (none once it has seen a
 /// frame of the size). Thread safety: one object per thread.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <cmath>
 #include <cstdint>

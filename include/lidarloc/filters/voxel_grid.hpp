@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// VoxelGrid — centroid-per-voxel downsampling (paper 000, §III-A.2 "voxel grid down-sample",
-/// leaf ≈ 0.1·min(h, w)): every occupied cube of edge `leaf_size_m` becomes one point at the mean
-/// of its points' x, y, z (and intensity, when the view has it). Bounds the point count at close
-/// range, where a stripe returns hundreds of points, while keeping far, sparse stripes intact.
+/// VoxelGrid — centroid-per-voxel downsampling (Reflective Fiducials, §III-A.2 "voxel grid
+/// down-sample", leaf ≈ 0.1·min(h, w)): every occupied cube of edge `leaf_size_m` becomes one point
+/// at the mean of its points' x, y, z (and intensity, when the view has it). Bounds the point count
+/// at close range, where a stripe returns hundreds of points, while keeping far, sparse stripes
+/// intact.
 ///
 /// Voxels are the cubes [i·leaf, (i+1)·leaf) × … in the view's frame (aligned to its origin, so a
 /// static scene voxelises the same way frame after frame). Correct for any extent and leaf: a
@@ -26,6 +27,8 @@
 /// figures are in docs/algorithms/filters.md.
 /// Heap: the object owns every buffer; after a frame of n points, frames of ≤ n points allocate
 /// nothing. Thread safety: one object per thread; const accessors are safe.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <cmath>
 #include <cstddef>

@@ -5,14 +5,16 @@
 ///    closed form, no iteration; biased toward small radii on short, noisy arcs.
 ///  - fit_circle_geometric: geometric (orthogonal distance) fit, min Σ(‖p − c‖ − r)², by
 ///    Levenberg–Marquardt seeded with Kåsa.
-///  - fit_circle_fixed_radius: centre only, radius known (paper 003 §3.5.4: the flange radius is a
-///    prior, eq. (24)), min Σ(‖p − c‖ − R)², Gauss–Newton with Levenberg damping, seeded with the
-///    Kåsa centre (or the caller's guess).
+///  - fit_circle_fixed_radius: centre only, radius known (Flange Interface §3.5.4: the flange
+///    radius is a prior, eq. (24)), min Σ(‖p − c‖ − R)², Gauss–Newton with Levenberg damping,
+///    seeded with the Kåsa centre (or the caller's guess).
 /// RANSAC for circles with outliers: circle_ransac.hpp.
 ///
 /// All take an array of 2D points (metres, any planar frame, e.g. PlaneFrame coordinates) and an
 /// optional index subset; non-finite points are skipped. Computation runs about the centroid,
 /// so coordinates far from the origin do not hurt float. Heap: none. Thread safety: pure.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <algorithm>
 #include <cmath>

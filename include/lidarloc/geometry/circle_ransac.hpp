@@ -1,13 +1,15 @@
 #pragma once
 /// @file
 /// RANSAC circles in 2D, with outliers: free radius (3-point samples → circumcircle) or known
-/// radius (2-point samples → the two circles of radius R through them; paper 003 §3.5.4 fits the
-/// flange rim with its physical radius). The consensus is refined by the geometric fit
+/// radius (2-point samples → the two circles of radius R through them; Flange Interface §3.5.4 fits
+/// the flange rim with its physical radius). The consensus is refined by the geometric fit
 /// (fit_circle_geometric) or the known-radius fit (fit_circle_fixed_radius) on the inliers, whose
 /// set is then collected once more. Built on estimation/ransac.hpp.
 ///
 /// Heap: the object's buffers grow to the largest input, then no allocation.
 /// Thread safety: one object per thread.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <cmath>
 #include <cstddef>

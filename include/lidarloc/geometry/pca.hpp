@@ -2,16 +2,18 @@
 /// @file
 /// PCA of 3D points: centroid, covariance and its eigen-decomposition (λ1 ≥ λ2 ≥ λ3, v1 v2 v3).
 ///
-/// The beacon detector (paper 000, §III-B) computes, per cluster, the centroid c = (1/n) Σ x_k,
-/// the covariance P = (1/n) Σ (x_k − c)(x_k − c)ᵀ and its eigen-decomposition; v3 (least variance)
-/// is the least-squares plane normal, λ1, λ2, λ3 feed the planarity tests. `compute_pca` does
-/// exactly that, with 1/n by default and 1/(n − 1) on request.
+/// The beacon detector (Reflective Fiducials, §III-B) computes, per cluster, the centroid c = (1/n)
+/// Σ x_k, the covariance P = (1/n) Σ (x_k − c)(x_k − c)ᵀ and its eigen-decomposition; v3 (least
+/// variance) is the least-squares plane normal, λ1, λ2, λ3 feed the planarity tests. `compute_pca`
+/// does exactly that, with 1/n by default and 1/(n − 1) on request.
 ///
 /// Precision: the sums are accumulated about a reference point (the first finite point), not
 /// about the origin, so a cluster 10 km from the origin keeps its sub-millimetre covariance in
 /// float: only differences of nearby points are squared. Non-finite points (NaN returns of
 /// organised clouds) are skipped and counted, never folded into the sums.
 /// Heap: none. Thread safety: pure functions; MomentAccumulator3 is a value type.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <cstddef>
 #include <cstdint>
@@ -28,8 +30,8 @@
 
 namespace lidarloc {
 
-/// The covariance's divisor: population (1/n, as in paper 000 eq. (6); λ3 is then the mean
-/// squared plane distance) or sample (1/(n − 1), the unbiased estimate).
+/// The covariance's divisor: population (1/n, as in Reflective Fiducials eq. (6); λ3 is then the
+/// mean squared plane distance) or sample (1/(n − 1), the unbiased estimate).
 #define LIDARLOC_COVARIANCE_NORMALIZATION(X) X(population) X(sample)
 LIDARLOC_ENUM(CovarianceNormalization, std::uint8_t, LIDARLOC_COVARIANCE_NORMALIZATION)
 
@@ -269,8 +271,8 @@ Eigen::Matrix<Scalar, 3, 1> centroid_impl(const PointView& view, const std::uint
 }
 }  // namespace detail
 
-/// Centroid of the finite points (paper 000 eq. (4)); zero, with *count = 0, when there are none.
-/// Cheaper than compute_pca when only c is needed.
+/// Centroid of the finite points (Reflective Fiducials eq. (4)); zero, with *count = 0, when there
+/// are none. Cheaper than compute_pca when only c is needed.
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> compute_centroid(const PointView& view, IndexSpan subset,
                                              std::size_t* count = nullptr) {

@@ -5,6 +5,10 @@
 ///
 /// Frames: whatever frame the points are in (usually the sensor frame, REP-103); metres.
 /// Heap: none. Thread safety: pure functions and value types.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <algorithm>
 #include <cmath>
@@ -52,8 +56,8 @@ struct Plane {
     pl.offset = -offset;
     return pl;
   }
-  /// The same plane with its normal pointing to the side of `viewpoint` (paper 000: "all normal
-  /// vectors are flipped to face the origin": viewpoint = sensor origin). A viewpoint on the
+  /// The same plane with its normal pointing to the side of `viewpoint` (Reflective Fiducials: "all
+  /// normal vectors are flipped to face the origin": viewpoint = sensor origin). A viewpoint on the
   /// plane leaves it unchanged.
   Plane oriented_toward(const Vec3& viewpoint) const {
     return signed_distance(viewpoint) < Scalar(0) ? flipped() : *this;
@@ -94,8 +98,8 @@ bool plane_through_points(const Eigen::Matrix<Scalar, 3, 1>& a, const Eigen::Mat
 }
 
 /// A 2D frame in a plane: origin on the plane, orthonormal in-plane axes u, v, and the normal,
-/// right-handed (u × v = normal). Used to reduce a planar 3D problem to 2D (paper 003 §3.5.4:
-/// eq. (23) s = r·u, t = r·v; eq. (25) back-projection P0 + s u + t v).
+/// right-handed (u × v = normal). Used to reduce a planar 3D problem to 2D (Flange Interface
+/// §3.5.4: eq. (23) s = r·u, t = r·v; eq. (25) back-projection P0 + s u + t v).
 template <typename Scalar>
 struct PlaneFrame {
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
@@ -201,7 +205,8 @@ PlaneFitResult<Scalar> plane_from_pca(const PcaResult<Scalar>& pca, const PlaneF
 }  // namespace detail
 
 /// Least-squares (total, orthogonal-distance) plane of the view's finite points: through the
-/// centroid, normal = smallest-eigenvalue eigenvector of the covariance (paper 000 §III-B).
+/// centroid, normal = smallest-eigenvalue eigenvector of the covariance (Reflective Fiducials
+/// §III-B).
 template <typename Scalar>
 PlaneFitResult<Scalar> fit_plane(const PointView& view, const PlaneFitParams& params = {}) {
   return detail::plane_from_pca(compute_pca<Scalar>(view, params.pca), params);

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// PlaneRansac — RANSAC plane fit over a PointView (+ optional IndexSpan subset): the beacon detector's
-/// per-cluster outlier rejection (paper 000 §III-B, threshold 2–3× the sensor's range accuracy)
-/// and the flange locator's plane (paper 003 §3.5.3, 0.01 m). Built on estimation/ransac.hpp.
+/// per-cluster outlier rejection (Reflective Fiducials §III-B, threshold 2–3× the sensor's range
+/// accuracy) and the flange locator's plane (Flange Interface §3.5.3, 0.01 m). Built on
+/// estimation/ransac.hpp.
 ///
 /// The finite points are first gathered into the object's buffers relative to a reference point (the
 /// first finite point), so distances are computed on small numbers: a float cloud far from the
@@ -12,6 +13,10 @@
 ///
 /// Heap: the object's buffers grow to the largest input seen, then no allocation.
 /// Thread safety: one object per thread.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <cstddef>
 #include <cstdint>
@@ -31,8 +36,8 @@
 namespace lidarloc {
 
 struct PlaneRansacParams {
-  /// threshold: point–plane distance in metres (paper 000: 2–3× range accuracy; paper 003:
-  /// 0.01 m). min_inliers 0 means 3.
+  /// threshold: point–plane distance in metres (Reflective Fiducials: 2–3× range accuracy; Flange
+  /// Interface: 0.01 m). min_inliers 0 means 3.
   RansacParams ransac{};
   /// A sample is degenerate when its angle at the first point is below asin(min_sample_sine).
   double min_sample_sine = 1e-3;

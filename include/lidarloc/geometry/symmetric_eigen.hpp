@@ -5,8 +5,8 @@
 /// identical points give exactly such covariances).
 ///
 /// symmetric_eigen2 — the 2×2 case in closed form: one exact Jacobi rotation (used for 2D
-/// covariances and conic axes; Eigen's SelfAdjointEigenSolver<Matrix2d> costs ~9 s of compile time
-/// per translation unit, more than its 3×3 version).
+/// covariances and conic axes, in place of Eigen's SelfAdjointEigenSolver<Matrix2d> and its compile
+/// time: docs/algorithms/geometry.md).
 ///
 /// Two methods for 3×3, same result contract:
 ///  - `Eigen3Method::jacobi` (default): cyclic Jacobi rotations on the max-scaled matrix until

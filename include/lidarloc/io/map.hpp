@@ -66,8 +66,8 @@ Status save_map_yaml(const OccupancyGrid& grid, const std::string& yaml_path, co
 
 /// How to read a BeeSoft `global_map[0]` map.
 struct BeesoftMapOptions {
-  /// Values near 1 are free (the Wean Hall data's actual polarity, contrary to its instruct.txt;
-  /// see ../shared/data/cmu-wean/SOURCE.md): occupancy p = 1 − v. false: p = v.
+  /// Values near 1 are free (the CMU Wean Hall map's actual polarity, contrary to its
+  /// instruct.txt: its walls read near 0): occupancy p = 1 − v. false: p = v.
   bool value_is_free_probability = true;
   /// The file lists, for each x (column of the map), the values along y (bee-map.c's order).
   /// false: each line of values is a row of constant y.

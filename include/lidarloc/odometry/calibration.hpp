@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Classic odometry calibrations of a differential drive from simple test motions:
-///  - wheel diameters / counts per metre from a straight push of known length (paper 004, §3.3,
+///  - wheel diameters / counts per metre from a straight push of known length (Sood 2017, §3.3,
 ///    eq. 3.9–3.12),
 ///  - the wheelbase from a rotation of known angle (e.g. turning in place a few full turns),
 ///  - systematic errors E_d (diameter ratio) and E_b (wheelbase) from a UMBmark square run in both
@@ -10,6 +10,8 @@
 /// The calibration over a whole trajectory with ground truth is in trajectory_calibration.hpp.
 ///
 /// All in double: calibration is offline. Heap: none. Thread safety: pure functions.
+/// Reference (Sood 2017): V. Sood, "A 3D Data Acquisition Cart with Applications to Warehouse
+///   Automation" (M.S. thesis, Lehigh University, 2017).
 
 #include <algorithm>
 #include <cmath>

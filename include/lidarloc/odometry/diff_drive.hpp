@@ -1,12 +1,14 @@
 #pragma once
 /// @file
 /// Differential-drive wheel odometry: encoder counts → wheel distances → pose, integrated along
-/// exact circular arcs (paper 004, §3.2, eq. 3.1–3.8).
+/// exact circular arcs (Sood 2017, §3.2, eq. 3.1–3.8).
 ///
 /// Frames (REP-103): the pose is T_odom_base — the robot base (midpoint of the wheel axle, x
 /// forward, y left) in the odometry frame, which is the base frame at reset. Yaw is CCW, wrapped to
 /// (−π, π]. Positive counts move a wheel forward. Heap: none. Thread safety: DiffDriveOdometry is a
 /// value type with mutable state — one per robot; the free functions are pure.
+/// Reference (Sood 2017): V. Sood, "A 3D Data Acquisition Cart with Applications to Warehouse
+///   Automation" (M.S. thesis, Lehigh University, 2017).
 
 #include <cmath>
 #include <cstdint>

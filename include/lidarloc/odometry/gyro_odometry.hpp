@@ -2,7 +2,7 @@
 /// @file
 /// Gyro-corrected differential-drive odometry: distance from the wheels, heading from a z-gyro
 /// whose bias is learnt while the robot stands still, wheel slip flagged when the wheels and the
-/// gyro disagree about the turn rate — the "future work" of paper 004 (§5), in the spirit of
+/// gyro disagree about the turn rate — the "future work" of Sood 2017 (§5), in the spirit of
 /// Borenstein & Feng's gyrodometry (ICRA 1996).
 ///
 /// Per sample (counts dl, dr, yaw rate ω_g, duration dt):
@@ -20,6 +20,8 @@
 /// is not updated there: the filter stays a small, predictable one (documented deviation from a
 /// full EKF that would also estimate wheel scale). Frames and units as in diff_drive.hpp.
 /// Heap: none. Thread safety: one object per robot.
+/// Reference (Sood 2017): V. Sood, "A 3D Data Acquisition Cart with Applications to Warehouse
+///   Automation" (M.S. thesis, Lehigh University, 2017).
 
 #include <cmath>
 #include <cstdint>

@@ -2,8 +2,8 @@
 /// @file
 /// Synchronised run files: ground truth and wheel counts of the same control cycle on one line,
 /// `t x y yaw ticks_a ticks_b` (comma- and/or blank-separated) — the layout of OptiOdom's
-/// `<id>_run-0N.csv` (../shared/data/optiodom-diff/SOURCE.md: 20 Hz, no header, counts *per cycle*,
-/// right wheel before left). Parsed into the tick samples and stamped poses that
+/// `<id>_run-0N.csv` (the OptiOdom differential-drive data of Sousa et al. 2022: 20 Hz, no header,
+/// counts *per cycle*, right wheel before left). Parsed into the tick samples and stamped poses that
 /// make_calibration_run pairs (trajectory_calibration.hpp), so calibration and evaluation code read
 /// the dataset in one place.
 ///

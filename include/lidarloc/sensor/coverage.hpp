@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// How many rays of a scanning sensor hit an object — the geometry behind the beacon design
-/// equations (paper 000, eq. 1–2) and the thesis's detection-range analysis (paper 002, §2.1,
-/// eq. 2.1–2.3), written once for both.
+/// equations (Reflective Fiducials, eq. 1–2) and the thesis's detection-range analysis (Rozsypálek,
+/// §2.1, eq. 2.1–2.3), written once for both.
 ///
 /// Model: a flat target of extent `size_m` (along the scan direction considered: width for the
 /// horizontal resolution, height for the vertical one), its centre at `distance_m` from the sensor,
@@ -11,6 +11,10 @@
 /// rays that hit it number floor(Θ/α) in the worst alignment and floor(Θ/α) + 1 in the best.
 /// "Guaranteed" below means the worst alignment. Units: metres and radians.
 /// Heap: none. Thread safety: pure functions.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
+/// Reference (Rozsypálek): Z. Rozsypálek, "Brick Detection for MBZIRC Competition" (master's
+///   thesis).
 
 #include <cmath>
 
