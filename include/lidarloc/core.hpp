@@ -1,9 +1,10 @@
 #pragma once
-/// @file Umbrella header of lidarloc/core: views, clouds, poses, results and enums, the RNG.
+/// @file Umbrella header of lidarloc/core: views, clouds, images, poses, results and enums, the RNG.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
 #include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/grid_index.hpp"
+#include "lidarloc/core/image.hpp"
 #include "lidarloc/core/point_buffer.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/point_view.hpp"

@@ -6,22 +6,14 @@
 #include <cmath>
 #include <cstdio>
 
+#include "plain_check.hpp"
+
 #ifdef __cpp_exceptions
 #error "this translation unit must be compiled with -fno-exceptions"
 #endif
 
-namespace {
-int failures = 0;
-void check(bool ok, const char* what) {
-  if (!ok) {
-    std::printf("FAILED: %s\n", what);
-    ++failures;
-  }
-}
-struct MyPoint {
-  float x, y, z, intensity;
-};
-}  // namespace
+using lidarloc_test::check;
+using MyPoint = lidarloc_test::PointXYZI;
 
 int main() {
   using namespace lidarloc;
@@ -37,6 +29,5 @@ int main() {
   Result<int> bad(ErrorCode::invalid_argument, "no");
   check(!bad.ok(), "result without exceptions");
 #include "no_exceptions_checks.inc"
-  std::printf("no_exceptions: %s\n", failures == 0 ? "all checks passed" : "checks FAILED");
-  return failures == 0 ? 0 : 1;
+  return lidarloc_test::plain_check_exit("no_exceptions");
 }

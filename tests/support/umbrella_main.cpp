@@ -1,8 +1,8 @@
 // The umbrella header alone reaches every system: this translation unit includes nothing of
 // lidarloc but <lidarloc/lidarloc.hpp> and uses the beacon, the sensor coverage and the building
 // blocks below them. It links lidarloc::lidarloc only, never lidarloc::sim (the umbrella must not
-// pull the simulator in; check_umbrella.cmake checks the include closure). It is also the
-// translation unit whose compile time docs/benchmarks.md reports as the umbrella's cost.
+// pull the simulator in; check_umbrella.cmake checks the include closure). The compile cost of
+// the umbrella itself (a TU with only the include) is in docs/benchmarks.md, "build and CI".
 // Returns non-zero (failing the ctest) when a check fails.
 #include <lidarloc/lidarloc.hpp>
 
@@ -11,18 +11,10 @@
 #include <string>
 #include <vector>
 
-namespace {
-int failures = 0;
-void check(bool ok, const char* what) {
-  if (!ok) {
-    std::printf("FAILED: %s\n", what);
-    ++failures;
-  }
-}
-struct Pt {
-  float x, y, z, intensity;
-};
-}  // namespace
+#include "plain_check.hpp"
+
+using lidarloc_test::check;
+using Pt = lidarloc_test::PointXYZI;
 
 int main() {
   using namespace lidarloc;
@@ -49,6 +41,5 @@ int main() {
   vp.leaf_size_m = 0.5;
   VoxelGrid grid(vp);
   check(grid.apply(make_point_view(one)).ok() && grid.size() == 1, "voxel grid: one point, one voxel");
-  std::printf("umbrella: %s\n", failures == 0 ? "all checks passed" : "checks FAILED");
-  return failures == 0 ? 0 : 1;
+  return lidarloc_test::plain_check_exit("umbrella");
 }

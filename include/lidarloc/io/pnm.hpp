@@ -2,7 +2,7 @@
 /// @file
 /// PGM / PPM images (Netpbm): P2 / P5 (grey) and P3 / P6 (RGB), ascii and binary, maxval
 /// 1…65535 (binary samples of 2 bytes, big-endian, when maxval > 255), `#` comments in the
-/// header, into camera/image.hpp's `Image`.
+/// header, into core/image.hpp's `Image`.
 ///
 /// Malformed input never crashes and never allocates more than the data can hold: every error
 /// names the source, the byte offset and the cause — bad magic, missing or non-numeric header
@@ -17,7 +17,7 @@
 #include <cstdint>
 #include <string>
 
-#include "lidarloc/camera/image.hpp"
+#include "lidarloc/core/image.hpp"
 #include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/result.hpp"
 
