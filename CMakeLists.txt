@@ -100,6 +100,14 @@ if(LIDARLOC_WITH_BAGS AND NOT CMAKE_CROSSCOMPILING)
 endif()
 target_compile_definitions(lidarloc PRIVATE ${LIDARLOC_BAG_DEFINITIONS})
 target_link_libraries(lidarloc PRIVATE ${LIDARLOC_BAG_LIBRARIES})
+# lidarloc::sim — the simulator (include/lidarloc/sim/, header-only; umbrella lidarloc/sim.hpp):
+# synthetic LiDAR frames, scenes, 2D scans and camera images for the tests, tools, benchmarks and
+# demos. Opt-in: the library and its umbrella lidarloc/lidarloc.hpp never include it; a target
+# that uses the simulator says so by linking lidarloc::sim.
+add_library(lidarloc_sim INTERFACE)
+add_library(lidarloc::sim ALIAS lidarloc_sim)
+target_link_libraries(lidarloc_sim INTERFACE lidarloc_headers)
+set_target_properties(lidarloc_sim PROPERTIES EXPORT_NAME sim)
 
 # lidarloc::opencv_frontend — the optional OpenCV image front end of the flange locator
 # (include/lidarloc/flange/opencv/, header-only), only when OpenCV is found. The core never needs

@@ -1,8 +1,9 @@
 #pragma once
-/// @file Umbrella header of lidarloc/core.
+/// @file Umbrella header of lidarloc/core: views, clouds, images, poses, results and enums, the RNG.
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
 #include "lidarloc/core/colour.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/image.hpp"
 #include "lidarloc/core/laser_scan.hpp"
@@ -15,3 +16,4 @@
 #include "lidarloc/core/rigid3.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
+#include "lidarloc/core/stamped_pose.hpp"

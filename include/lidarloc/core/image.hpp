@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Image — a small owning image for the camera module: width × height pixels of 1 (grey) or 3
-/// (RGB) channels, samples 0…maxval (maxval 1…65535, so 8- and 16-bit files fit one type), rows
-/// top to bottom, channels interleaved. Read and written as PGM/PPM by io/pnm.hpp.
+/// Image — a small owning image (data layer: the camera model, io/pnm.hpp and the colour code all
+/// use it): width × height pixels of 1 (grey) or 3 (RGB) channels, samples 0…maxval (maxval
+/// 1…65535, so 8- and 16-bit files fit one type), rows top to bottom, channels interleaved. Read
+/// and written as PGM/PPM by io/pnm.hpp.
 ///
 /// Why not io/map.hpp's GrayImage: it holds one channel (map_server maps); colouring a cloud
 /// needs RGB. Pixel (u, v) of the camera model (pinhole_camera.hpp: the centre of pixel (0, 0) at

@@ -5,14 +5,16 @@
 ///    closed form, no iteration; biased toward small radii on short, noisy arcs.
 ///  - fit_circle_geometric: geometric (orthogonal distance) fit, min Σ(‖p − c‖ − r)², by
 ///    Levenberg–Marquardt seeded with Kåsa.
-///  - fit_circle_fixed_radius: centre only, radius known (paper 003 §3.5.4: the flange radius is a
-///    prior, eq. (24)), min Σ(‖p − c‖ − R)², Gauss–Newton with Levenberg damping, seeded with the
-///    Kåsa centre (or the caller's guess).
+///  - fit_circle_fixed_radius: centre only, radius known (Flange Interface §3.5.4: the flange
+///    radius is a prior, eq. (24)), min Σ(‖p − c‖ − R)², Gauss–Newton with Levenberg damping,
+///    seeded with the Kåsa centre (or the caller's guess).
 /// RANSAC for circles with outliers: circle_ransac.hpp.
 ///
 /// All take an array of 2D points (metres, any planar frame, e.g. PlaneFrame coordinates) and an
 /// optional index subset; non-finite points are skipped. Computation runs about the centroid,
 /// so coordinates far from the origin do not hurt float. Heap: none. Thread safety: pure.
+/// Reference (Flange Interface): "Robust Localization of Flange Interface for LNG Tanker Loading
+///   and Unloading Under Variable Illumination: a Fusion Approach of Monocular Vision and LiDAR".
 
 #include <algorithm>
 #include <cmath>
@@ -45,14 +47,10 @@ struct CircleFitParams {
   /// Relative step / cost-decrease tolerance; 0 = √ε of the Scalar (≈1.5e-8 double, 3.5e-4 float).
   double tolerance = 0.0;
 
-  const char* first_invalid_field() const {
-    if (max_iterations < 1) return "CircleFitParams::max_iterations must be >= 1";
-    if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) return "CircleFitParams::tolerance must be >= 0";
+  const char* invalid_reason() const {
+    if (max_iterations < 1) return "CircleFitParams.max_iterations must be >= 1";
+    if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) return "CircleFitParams.tolerance must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -182,7 +180,7 @@ CircleFitResult<Scalar> geometric_impl(const CirclePoints<Scalar>& cp, const Cir
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     CircleFitResult<Scalar> res;
     res.status = FitStatus::invalid_params;
     res.reason = bad;
@@ -229,7 +227,7 @@ CircleFitResult<Scalar> fixed_radius_impl(const CirclePoints<Scalar>& cp, Scalar
   using Mat2 = Eigen::Matrix<Scalar, 2, 2>;
   CircleFitResult<Scalar> res;
   res.n_used = cp.used;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     res.status = FitStatus::invalid_params;
     res.reason = bad;
     return res;

@@ -2,22 +2,25 @@
 /// @file
 /// PCA of 3D points: centroid, covariance and its eigen-decomposition (λ1 ≥ λ2 ≥ λ3, v1 v2 v3).
 ///
-/// The beacon detector (paper 000, §III-B) computes, per cluster, the centroid c = (1/n) Σ x_k,
-/// the covariance P = (1/n) Σ (x_k − c)(x_k − c)ᵀ and its eigen-decomposition; v3 (least variance)
-/// is the least-squares plane normal, λ1, λ2, λ3 feed the planarity tests. `compute_pca` does
-/// exactly that, with 1/n by default and 1/(n − 1) on request.
+/// The beacon detector (Reflective Fiducials, §III-B) computes, per cluster, the centroid c = (1/n)
+/// Σ x_k, the covariance P = (1/n) Σ (x_k − c)(x_k − c)ᵀ and its eigen-decomposition; v3 (least
+/// variance) is the least-squares plane normal, λ1, λ2, λ3 feed the planarity tests. `compute_pca`
+/// does exactly that, with 1/n by default and 1/(n − 1) on request.
 ///
 /// Precision: the sums are accumulated about a reference point (the first finite point), not
 /// about the origin, so a cluster 10 km from the origin keeps its sub-millimetre covariance in
 /// float: only differences of nearby points are squared. Non-finite points (NaN returns of
 /// organised clouds) are skipped and counted, never folded into the sums.
 /// Heap: none. Thread safety: pure functions; MomentAccumulator3 is a value type.
+/// Reference (Reflective Fiducials): "Reflective Fiducials for Localization With 3D Light Detection
+///   and Ranging Scanners".
 
 #include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
 
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
@@ -27,10 +30,10 @@
 
 namespace lidarloc {
 
-enum class CovarianceNormalization {
-  population,  ///< 1/n, as in paper 000 eq. (6); λ3 is then the mean squared plane distance
-  sample,      ///< 1/(n − 1), the unbiased estimate
-};
+/// The covariance's divisor: population (1/n, as in Reflective Fiducials eq. (6); λ3 is then the
+/// mean squared plane distance) or sample (1/(n − 1), the unbiased estimate).
+#define LIDARLOC_COVARIANCE_NORMALIZATION(X) X(population) X(sample)
+LIDARLOC_ENUM(CovarianceNormalization, std::uint8_t, LIDARLOC_COVARIANCE_NORMALIZATION)
 
 struct PcaParams {
   CovarianceNormalization normalization = CovarianceNormalization::population;
@@ -38,16 +41,12 @@ struct PcaParams {
   /// Fewer finite points than this → FitStatus::too_few_points (≥ 1; 3 spans a plane).
   std::size_t min_points = 3;
 
-  /// Name of the first invalid field, or nullptr.
-  const char* first_invalid_field() const {
-    if (min_points < 1) return "PcaParams::min_points must be >= 1";
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
+    if (min_points < 1) return "PcaParams.min_points must be >= 1";
     if (normalization == CovarianceNormalization::sample && min_points < 2)
-      return "PcaParams::min_points must be >= 2 with the 1/(n-1) normalization";
+      return "PcaParams.min_points must be >= 2 with the 1/(n-1) normalization";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -149,7 +148,7 @@ PcaResult<Scalar> pca_finish(const MomentAccumulator3<Scalar>& acc, std::size_t 
                              const PcaParams& params) {
   PcaResult<Scalar> r;
   r.n_skipped = skipped;
-  if (const char* bad = params.first_invalid_field()) {
+  if (const char* bad = params.invalid_reason()) {
     r.status = FitStatus::invalid_params;
     r.reason = bad;
     return r;
@@ -168,7 +167,7 @@ PcaResult<Scalar> pca_finish(const MomentAccumulator3<Scalar>& acc, std::size_t 
   if (r.n_used < params.min_points ||
       (params.normalization == CovarianceNormalization::sample && r.n_used < 2)) {
     r.status = FitStatus::too_few_points;
-    r.reason = "fewer finite points than PcaParams::min_points";
+    r.reason = "fewer finite points than PcaParams.min_points";
     return r;
   }
   r.status = FitStatus::ok;
@@ -231,14 +230,14 @@ PcaResult<Scalar> pca_impl(const PointView& view, const std::uint32_t* idx, std:
 /// (fewer than params.min_points; centroid/covariance/eigen are still filled when n_used ≥ 1),
 /// invalid_params. Degenerate clouds (collinear, identical) are *not* an error here: they come
 /// back as ok with λ2 = λ3 = 0 or all λ = 0; callers judge planarity from the eigenvalues.
-template <typename Scalar = float>
+template <typename Scalar>
 PcaResult<Scalar> compute_pca(const PointView& view, const PcaParams& params = {}) {
   return detail::pca_impl<Scalar>(view, nullptr, view.size(), params);
 }
 
 /// PCA of the points `subset` of the view (indices into the view; an empty subset gives
 /// empty_input).
-template <typename Scalar = float>
+template <typename Scalar>
 PcaResult<Scalar> compute_pca(const PointView& view, IndexSpan subset, const PcaParams& params = {}) {
   return detail::pca_impl<Scalar>(view, subset.data(), subset.size(), params);
 }
@@ -272,15 +271,15 @@ Eigen::Matrix<Scalar, 3, 1> centroid_impl(const PointView& view, const std::uint
 }
 }  // namespace detail
 
-/// Centroid of the finite points (paper 000 eq. (4)); zero, with *count = 0, when there are none.
-/// Cheaper than compute_pca when only c is needed.
-template <typename Scalar = float>
+/// Centroid of the finite points (Reflective Fiducials eq. (4)); zero, with *count = 0, when there
+/// are none. Cheaper than compute_pca when only c is needed.
+template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> compute_centroid(const PointView& view, IndexSpan subset,
                                              std::size_t* count = nullptr) {
   return detail::centroid_impl<Scalar>(view, subset.data(), subset.size(), count);
 }
 
-template <typename Scalar = float>
+template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> compute_centroid(const PointView& view, std::size_t* count = nullptr) {
   return detail::centroid_impl<Scalar>(view, nullptr, view.size(), count);
 }

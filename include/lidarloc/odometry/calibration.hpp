@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Classic odometry calibrations of a differential drive from simple test motions:
-///  - wheel diameters / counts per metre from a straight push of known length (paper 004, §3.3,
+///  - wheel diameters / counts per metre from a straight push of known length (Sood 2017, §3.3,
 ///    eq. 3.9–3.12),
 ///  - the wheelbase from a rotation of known angle (e.g. turning in place a few full turns),
 ///  - systematic errors E_d (diameter ratio) and E_b (wheelbase) from a UMBmark square run in both
@@ -10,31 +10,26 @@
 /// The calibration over a whole trajectory with ground truth is in trajectory_calibration.hpp.
 ///
 /// All in double: calibration is offline. Heap: none. Thread safety: pure functions.
+/// Reference (Sood 2017): V. Sood, "A 3D Data Acquisition Cart with Applications to Warehouse
+///   Automation" (M.S. thesis, Lehigh University, 2017).
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/odometry/diff_drive.hpp"
 
 namespace lidarloc {
 
-enum class OdometryCalibrationStatus {
-  ok = 0,
-  invalid_input,  ///< a count, length or angle is zero, non-finite or inconsistent (see reason)
-  degenerate,     ///< the motion does not determine the parameters (see reason)
-};
-
-inline const char* to_string(OdometryCalibrationStatus s) {
-  switch (s) {
-    case OdometryCalibrationStatus::ok: return "ok";
-    case OdometryCalibrationStatus::invalid_input: return "invalid_input";
-    case OdometryCalibrationStatus::degenerate: return "degenerate";
-  }
-  return "unknown";
-}
+#define LIDARLOC_ODOMETRY_CALIBRATION_STATUS(X)                                               \
+  X(ok)                                                                                       \
+  X(invalid_params) /* a parameter struct is invalid (the reason names the field) */         \
+  X(invalid_input)  /* a count, length or angle is zero, non-finite or inconsistent */       \
+  X(degenerate)     /* the motion does not determine the parameters (see reason) */
+LIDARLOC_ENUM(OdometryCalibrationStatus, std::uint8_t, LIDARLOC_ODOMETRY_CALIBRATION_STATUS)
 
 // ---------------------------------------------------------------------------------------------
 // Straight push (eq. 3.9–3.12)
@@ -111,8 +106,9 @@ inline WheelbaseCalibrationResult calibrate_wheelbase_rotation(std::int64_t left
                                                                double rotation_rad,
                                                                const DiffDriveParams<double>& params) {
   WheelbaseCalibrationResult r;
-  if (!params.validate().ok()) {
-    r.reason = "params do not validate()";
+  if (const char* why = params.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
   if (!std::isfinite(rotation_rad) || std::abs(rotation_rad) < 1e-3) {
@@ -137,10 +133,11 @@ inline WheelbaseCalibrationResult calibrate_wheelbase_rotation(std::int64_t left
 struct UmbmarkParams {
   double side_length_m = 4.0;  ///< L, side of the square driven by odometry, > 0 (Borenstein: 4 m)
 
-  Status validate() const {
+  /// nullptr when every field is valid, else static text naming the first bad field.
+  const char* invalid_reason() const {
     if (!(side_length_m > 0.0) || !std::isfinite(side_length_m))
-      return {ErrorCode::invalid_argument, "UmbmarkParams.side_length_m must be finite and > 0"};
-    return {};
+      return "UmbmarkParams.side_length_m must be finite and > 0";
+    return nullptr;
   }
 };
 
@@ -185,12 +182,14 @@ inline UmbmarkResult umbmark_calibrate(Span<const UmbmarkRun> cw, Span<const Umb
                                        const DiffDriveParams<double>& used, const UmbmarkParams& params = {}) {
   UmbmarkResult r;
   r.corrected = used;
-  if (!params.validate().ok()) {
-    r.reason = "UmbmarkParams.side_length_m must be finite and > 0";
+  if (const char* why = params.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
-  if (!used.validate().ok()) {
-    r.reason = "the used DiffDriveParams do not validate()";
+  if (const char* why = used.invalid_reason()) {
+    r.status = OdometryCalibrationStatus::invalid_params;
+    r.reason = why;
     return r;
   }
   if (cw.empty() || ccw.empty()) {
