@@ -121,7 +121,8 @@ void BM_GroundFilter(benchmark::State& state) {
   GroundFilter<float> g;
   std::size_t k = 0;
   for (auto _ : state) {
-    const GroundFilterResult r = g.apply(f.clouds[k].view(), p);
+    g.set_params(p);
+    const GroundFilterResult r = g.apply(f.clouds[k].view());
     benchmark::DoNotOptimize(r.ground_points);
     k = (k + 1) % f.clouds.size();
   }
@@ -134,7 +135,8 @@ void BM_RingsAndLines(benchmark::State& state) {
   std::vector<std::vector<std::uint32_t>> keep(f.clouds.size());
   GroundFilter<float> g;
   for (std::size_t k = 0; k < f.clouds.size(); ++k) {
-    g.apply(f.clouds[k].view(), GroundFilterParams{});
+    g.set_params(GroundFilterParams{});
+    g.apply(f.clouds[k].view());
     for (std::uint32_t i = 0; i < f.clouds[k].size(); ++i)
       if (!g.is_ground(i)) keep[k].push_back(i);
   }
@@ -143,8 +145,10 @@ void BM_RingsAndLines(benchmark::State& state) {
   const SplitMergeParams sp = brick_split_defaults();
   std::size_t k = 0;
   for (auto _ : state) {
-    rings.split(f.clouds[k].view(), IndexSpan(keep[k].data(), keep[k].size()), RingSplitParams{});
-    const SplitMergeResult r = lines.segment_rings(f.clouds[k].view(), rings, sp);
+    rings.set_params(RingSplitParams{});
+    rings.split(f.clouds[k].view(), IndexSpan(keep[k].data(), keep[k].size()));
+    lines.set_params(sp);
+    const SplitMergeResult r = lines.segment_rings(f.clouds[k].view(), rings);
     benchmark::DoNotOptimize(r.segments);
     k = (k + 1) % f.clouds.size();
   }

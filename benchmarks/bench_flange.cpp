@@ -72,7 +72,7 @@ void BM_FlangeLocate(benchmark::State& state) {
   for (auto _ : state) {
     const Frame& f = frames[k++ % frames.size()];
     const FlangeLocation& r = loc.locate(f.cloud.view(), Span<const CircleCandidate>(f.circles.data(), f.circles.size()));
-    found += r.found();
+    found += r.ok();
     points += f.cloud.size();
     benchmark::DoNotOptimize(r.center_cam.data());
   }
@@ -188,7 +188,7 @@ void run_study(sim::FlangeSceneParams sp, double sigma, int frames, std::uint64_
     const Span<const CircleCandidate> circles(f.circles.data(), f.circles.size());
     for (int m = 0; m < 4; ++m) {
       const FlangeLocation& r = loc[m].locate(f.cloud.view(), circles);
-      if (m == 0 && std::getenv("LIDARLOC_FLANGE_STUDY_VERBOSE") && r.found() && (r.center_cam - t.center_cam).norm() > 0.03) {
+      if (m == 0 && std::getenv("LIDARLOC_FLANGE_STUDY_VERBOSE") && r.ok() && (r.center_cam - t.center_cam).norm() > 0.03) {
         std::fprintf(stderr, "sigma %.3f frame %d err %.3f depth %.2f yaw %.1f target_px %.1f %.1f r_px %.1f rims %zu/%zu face %zu rings %zu\n",
                      sigma, k, (r.center_cam - t.center_cam).norm(), depth, rad_to_deg(f.truth.yaw_rad), r.target_px.x(),
                      r.target_px.y(), r.outer_radius_px, r.outer_rim_points, r.inner_rim_points, r.inliers, r.rings);
@@ -196,8 +196,8 @@ void run_study(sim::FlangeSceneParams sp, double sigma, int frames, std::uint64_
         std::fprintf(stderr, "  truth right %.1f %.1f a %.1f; left %.1f %.1f\n", t.outer_image.center.x(), t.outer_image.center.y(),
                      t.outer_image.a, f.truth.flanges[0].outer_image.center.x(), f.truth.flanges[0].outer_image.center.y());
       }
-      const bool has_cov = r.found() && r.center_covariance_cam.trace() > 0;
-      record(m, r.found(), r.center_cam, has_cov ? &r.center_covariance_cam : nullptr);
+      const bool has_cov = r.ok() && r.center_covariance_cam.trace() > 0;
+      record(m, r.ok(), r.center_cam, has_cov ? &r.center_covariance_cam : nullptr);
     }
     // Monocular: the same candidate selection (the fused locator's, LiDAR-depth radius filter).
     const FlangeCandidateResult& sel = loc[0].candidates();
@@ -234,17 +234,17 @@ StrayOutcome run_stray_study(const sim::FlangeSceneParams& sp, bool face_test, i
     o.strays += f.truth.strays.size();
     const FlangeLocation& r = loc.locate(f.cloud.view(), Span<const CircleCandidate>(f.circles.data(), f.circles.size()));
     const double err = (r.center_cam - f.truth.flanges[1].center_cam).norm();
-    if (r.found() && err <= 0.05) {
+    if (r.ok() && err <= 0.05) {
       ++o.found;
       o.worst_found_m = std::max(o.worst_found_m, err);
-    } else if (r.found()) {
+    } else if (r.ok()) {
       ++o.wrong;
     } else if (r.status == FlangeStatus::ambiguous) {
       ++o.ambiguous;
     } else {
       ++o.other;
     }
-    if (verbose && ((r.found() && err > 0.05) || r.status == FlangeStatus::ambiguous)) {
+    if (verbose && ((r.ok() && err > 0.05) || r.status == FlangeStatus::ambiguous)) {
       std::fprintf(stderr, "face test %d frame %d: %s err %.3f depth %.2f yaw %.1f (%s)\n", int(face_test), k, to_string(r.status), err,
                    f.truth.flanges[1].center_cam.z(), rad_to_deg(f.truth.yaw_rad), r.reason);
       for (const sim::StrayCircleTruth& st : f.truth.strays)

@@ -197,10 +197,9 @@ void BM_KMeans2_Flange(benchmark::State& state) {
       pts.emplace_back(float(centre.x() + nx), float(centre.y() + ny));
     }
   }
-  KMeans2<float> km;
-  const KMeansParams params;  // k = 2, 10 restarts, 200 iterations (paper 003)
+  KMeans2<float> km;  // k = 2, 10 restarts, 200 iterations (paper 003)
   for (auto _ : state) {
-    const auto& r = km.run(pts, params);
+    const auto r = km.fit(pts);
     benchmark::DoNotOptimize(r.inertia);
   }
 }

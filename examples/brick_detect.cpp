@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
   p.run_pattern_em = !args.has("--no-em");
   if (!args.has("--poses")) args.set_error("--poses POSES.txt is required");
   if (args.positional().empty()) args.set_error("no input files");
-  if (Status s = p.validate(); !s.ok()) args.set_error(s.message());
+  if (Status s = validate(p); !s.ok()) args.set_error(s.message());
   std::map<std::string, Rigid3d> poses;
   std::string pose_error;
   if (args.ok() && !load_poses(args.get_string("--poses"), poses, pose_error)) args.set_error(pose_error);
@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
     j.add_raw("pattern", pattern_json(r.pattern));
     j.add_raw("pattern_em", pattern_json(r.pattern_em));
     j.add_raw("wall", pattern_json(r.wall));
-    j.add("ransac", to_string(r.ransac));
+    j.add("ransac", r.ransac == PatternRansacStatus::ok ? "found" : to_string(r.ransac));  // the contract's word
     j.add("map_objects", static_cast<unsigned long>(r.map_objects));
     if (colour) {
       j.add("colour", r.colour_used);

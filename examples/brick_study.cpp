@@ -361,7 +361,7 @@ int main(int argc, char** argv) {
       for (std::size_t c = 0; c < kBrickColourCount; ++c)
         nearest = std::min(nearest, (arena.pile_center(BrickClass(c)) - sxy).norm());
       n.frames_near += nearest < 6.0;
-      if (r.ransac == PatternRansacStatus::found) {
+      if (r.ransac == PatternRansacStatus::ok) {
         const Pose2d P = r.pattern_ransac.T_map_pattern;
         const double e = std::hypot(P.x - G.x, P.y - G.y), d = std::abs(rad_to_deg(wrap_angle(P.yaw - G.yaw)));
         const int side = pipe.pattern().source == PatternSource::ransac ? 0 : 0;

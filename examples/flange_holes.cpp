@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   p.min_chord_m = args.get_double("--min-chord", p.min_chord_m);
   const long long seed = args.get_int("--seed", 1);
   if (!args.ok()) return args.fail();
-  if (Status s = p.validate(); !s.ok()) {
+  if (Status s = validate(p); !s.ok()) {
     std::fprintf(stderr, "flange_holes: %s\n", s.message().c_str());
     return 2;
   }

@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   p.candidates.geometry = calib.value().geometry;
-  if (Status s = p.validate(); !s.ok()) {
+  if (Status s = validate(p); !s.ok()) {
     std::fprintf(stderr, "flange_locate: %s\n", s.message().c_str());
     return 2;
   }
@@ -154,12 +154,8 @@ int main(int argc, char** argv) {
                    image_path.c_str());
       return 1;
     }
-    const double f = calib.value().camera.fx;
-    const double z0 = p.roi_window.min_depth_m, z1 = p.roi_window.max_depth_m;
-    ImageCirclesParams ip;
-    const double ro = calib.value().geometry.outer_radius_m(), rh = calib.value().geometry.hole_radius_m();
-    ip.ranges[0] = {std::max(1.0, 0.8 * f * ro / z1), 1.2 * f * ro / z0};
-    ip.ranges[1] = rh > 0 ? PixelRadiusRange{std::max(1.0, 0.8 * f * rh / z1), 1.2 * f * rh / z0} : PixelRadiusRange{0, 0};
+    const ImageCirclesParams ip = ImageCirclesParams::for_flange(calib.value().geometry, calib.value().camera.fx,
+                                                                 p.roi_window.min_depth_m, p.roi_window.max_depth_m);
     ImageCircleDetector detector;
     const ImageCirclesResult ir = detector.detect(img, ip, circles);
     if (!ir.ok()) {
@@ -187,19 +183,19 @@ int main(int argc, char** argv) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   cli::JsonLine j;
-  j.add("file", cloud_path).add("found", r.found());
+  j.add("file", cloud_path).add("found", r.ok());
   if (r.has_left) j.add("left_px", vec(r.left_px));
   else j.add_null("left_px");
   if (r.has_right) j.add("right_px", vec(r.right_px));
   else j.add_null("right_px");
-  if (r.found()) {
+  if (r.ok()) {
     j.add("center", vec(r.center_cam)).add("center_lidar", vec(r.center_lidar)).add("normal", vec(r.normal_cam)).add("radius", r.radius_m);
   } else {
     j.add_null("center").add_null("center_lidar").add_null("normal").add_null("radius");
   }
   j.add("roi_points", static_cast<unsigned long>(r.roi_points)).add("inliers", static_cast<unsigned long>(r.inliers));
   j.add("lidar_rejected", static_cast<unsigned long>(locator.candidates().lidar_rejected)).add("ms", ms);
-  if (!r.found()) j.add("reason", std::string(to_string(r.status)) + ": " + r.reason);
+  if (!r.ok()) j.add("reason", std::string(to_string(r.status)) + ": " + r.reason);
   std::printf("%s\n", j.str().c_str());
   return 0;
 }

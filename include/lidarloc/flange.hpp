@@ -12,4 +12,5 @@
 #include "lidarloc/flange/locator.hpp"
 #include "lidarloc/flange/monocular.hpp"
 #include "lidarloc/flange/planar_holes.hpp"
+#include "lidarloc/flange/radius_window.hpp"
 #include "lidarloc/flange/rim.hpp"

@@ -50,7 +50,7 @@ TEST_CASE("brick classes by length, straightness, points and height", "[bricks][
   CHECK(classify_segment(4.0, 40, 0.01, 1.0, q).cls == BrickClass::wall);
   CHECK(classify_segment(4.0, 40, 0.01, 0.05, q).rejection == BrickRejection::bad_height);
   q.max_rms_m = 0;
-  CHECK(q.validate().message().find("max_rms_m") != std::string::npos);
+  CHECK(validate(q).message().find("max_rms_m") != std::string::npos);
   CHECK(std::string(to_string(BrickClass::orange)) == "orange");
   CHECK(brick_class_from_string("blue") == BrickClass::blue);
   CHECK(brick_class_from_string("purple") == BrickClass::none);
@@ -139,7 +139,8 @@ TEMPLATE_TEST_CASE("local ground planes on flat ground: ground removed, object h
   sim::add_person(scene, 2.0, -4.0);
   const auto f = frame_of<TestType>(scene, rigid_from_xyz_rpy<double>(0, 0, 0.45, 0, 0, 0), 1);
   GroundFilter<TestType> g;
-  const GroundFilterResult r = g.apply(f.cloud.view(), GroundFilterParams{});
+  g.set_params(GroundFilterParams{});
+  const GroundFilterResult r = g.apply(f.cloud.view());
   REQUIRE(r.ok());
   CHECK(r.points == f.size());
   const GroundScore s = score(f, g, 1, [](double) { return 0.0; });
@@ -179,10 +180,12 @@ TEMPLATE_TEST_CASE("on a slope the local planes remove the ground the fixed z th
     GroundFilter<TestType> g;
     GroundFilterParams fixed;
     fixed.method = GroundMethod::fixed_z;
-    REQUIRE(g.apply(f.cloud.view(), fixed).ok());
+    g.set_params(fixed);
+    REQUIRE(g.apply(f.cloud.view()).ok());
     auto ramp_z = [&](double x) { return x > 3.0 ? (x - 3.0) * std::tan(slope) : 0.0; };
     const GroundScore sf = score(f, g, 2, ramp_z);
-    const GroundFilterResult r = g.apply(f.cloud.view(), GroundFilterParams{});
+    g.set_params(GroundFilterParams{});
+    const GroundFilterResult r = g.apply(f.cloud.view());
     REQUIRE(r.ok());
     const GroundScore sl = score(f, g, 2, ramp_z);
     INFO("pitch " << pitch << ": fixed z removes " << sf.ground_removed_ratio() << ", local planes " << sl.ground_removed_ratio());
@@ -204,26 +207,30 @@ TEMPLATE_TEST_CASE("on a slope the local planes remove the ground the fixed z th
 
 TEST_CASE("GroundFilter on empty, all-NaN input and bad parameters", "[bricks][ground]") {
   GroundFilter<float> g;
-  CHECK(g.apply(PointView{}, GroundFilterParams{}).status == GroundFilterStatus::empty_input);
+  g.set_params(GroundFilterParams{});
+  CHECK(g.apply(PointView{}).status == GroundFilterStatus::empty_input);
   PointCloudf c;
   for (int i = 0; i < 4; ++i) c.push_back(std::nanf(""), 0.f, 0.f);
-  const GroundFilterResult r = g.apply(c.view(), GroundFilterParams{});
+  g.set_params(GroundFilterParams{});
+  const GroundFilterResult r = g.apply(c.view());
   CHECK(r.status == GroundFilterStatus::empty_input);
   CHECK(r.n_non_finite == 4);
   CHECK(std::isnan(g.heights()[0]));
   GroundFilterParams bad;
   bad.range_edges_m[3] = 1.0;  // not increasing
-  const GroundFilterResult rb = g.apply(c.view(), bad);
+  g.set_params(bad);
+  const GroundFilterResult rb = g.apply(c.view());
   CHECK(rb.status == GroundFilterStatus::invalid_params);
   CHECK(std::string(rb.reason).find("range_edges_m") != std::string::npos);
   bad = GroundFilterParams{};
   bad.sectors = 0;
-  CHECK(bad.validate().message().find("sectors") != std::string::npos);
+  CHECK(validate(bad).message().find("sectors") != std::string::npos);
   // A few isolated points: every cell inherits the plane under the robot.
   PointCloudf few;
   few.push_back(3.f, 0.f, -0.45f);
   few.push_back(3.f, 0.f, 0.0f);
-  const GroundFilterResult rf = g.apply(few.view(), GroundFilterParams{});
+  g.set_params(GroundFilterParams{});
+  const GroundFilterResult rf = g.apply(few.view());
   REQUIRE(rf.ok());
   CHECK(rf.cells_fitted == 0);
   CHECK(g.is_ground(0));

@@ -7,7 +7,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/bricks/colour_cluster.hpp"
+#include "lidarloc/bricks/colour_clusterer.hpp"
 #include "lidarloc/core/point_cloud.hpp"
 #include "lidarloc/core/rng.hpp"
 

@@ -5,7 +5,7 @@
 
 #include <catch2/catch.hpp>
 
-#include "lidarloc/bricks/colour_cluster.hpp"
+#include "lidarloc/bricks/colour_clusterer.hpp"
 #include "lidarloc/bricks/colour_segments.hpp"
 
 namespace {

@@ -46,7 +46,8 @@ ArenaGroundScore score_arena_ground(const GroundFilterParams& gp, std::size_t st
     ++frames;
     arena.set_frame(k);
     lidar.simulate(arena.scene(), T, rng, f);
-    REQUIRE(g.apply(f.cloud.view(), gp).ok());
+    g.set_params(gp);
+    REQUIRE(g.apply(f.cloud.view()).ok());
     for (std::size_t i = 0; i < f.size(); ++i) {
       if (f.label[i] == sim::kNoHit) continue;
       const Eigen::Vector3d q = f.cloud.point(i).template cast<double>();

@@ -42,8 +42,10 @@ TEST_CASE("GroundFilter gives the same heights with NaN points inserted anywhere
   REQUIRE(a.size() > 1000);
   GroundFilter<float> fa, fb;
   const GroundFilterParams p;
-  const auto ra = fa.apply(a.view(), p);
-  const auto rb = fb.apply(b.view(), p);
+  fa.set_params(p);
+  const auto ra = fa.apply(a.view());
+  fb.set_params(p);
+  const auto rb = fb.apply(b.view());
   REQUIRE(ra.ok());
   REQUIRE(rb.ok());
   CHECK(rb.points == ra.points);

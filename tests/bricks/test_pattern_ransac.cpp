@@ -52,9 +52,10 @@ TEST_CASE("PatternRansac fits the pattern seen from the front and from behind", 
       const auto d = faces(m, T, side, rng, 0.01, all);
       const double y = side == PatternSide::front ? 3.0 : -3.0;
       const Eigen::Vector2d sensor = T * Eigen::Vector2d(rng.uniform(-2, 2), y);
-      const PatternRansacResult r = fit.fit(d, sensor, m, PatternRansacParams{});
+      fit.set_params(PatternRansacParams{});
+      const PatternRansacResult r = fit.fit(d, sensor, m);
       INFO("trial " << trial << " side " << to_string(side) << ": " << to_string(r.status));
-      REQUIRE(r.found());
+      REQUIRE(r.ok());
       CHECK(r.side == side);
       CHECK(r.bricks == 16);
       CHECK(r.inliers == 16);
@@ -74,35 +75,41 @@ TEST_CASE("PatternRansac start conditions, all-inliers rule and ambiguity", "[br
   PatternRansacParams p;
   // Four red bricks: not enough to start (condition (a) needs five).
   auto d = faces(m, T, PatternSide::front, rng, 0.005, four_red);
-  PatternRansacResult r = fit.fit(d, front, m, p);
+  fit.set_params(p);
+  PatternRansacResult r = fit.fit(d, front, m);
   CHECK(r.status == PatternRansacStatus::not_started);
   CHECK(r.bricks == 4);
   // Eight red bricks from the front: condition (a).
   d = faces(m, T, PatternSide::front, rng, 0.005, red_only);
-  r = fit.fit(d, front, m, p);
-  CHECK(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
+  CHECK(r.ok());
   CHECK(r.tried_front);
   CHECK(!r.tried_rear);
   // Red only from behind: the rear model needs two colours (condition (c)), and the front model
   // turned by π explains the red pile's rear faces exactly (the pile is symmetric): the thesis's
   // conditions take it for a front view and the pose comes out turned by π ...
   d = faces(m, T, PatternSide::rear, rng, 0.005, red_only);
-  r = fit.fit(d, rear, m, p);
-  REQUIRE(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, rear, m);
+  REQUIRE(r.ok());
   CHECK(r.side == PatternSide::front);
   CHECK(std::abs(angle_diff(r.T_map_pattern.yaw, T.yaw + pi_v<double>)) < deg_to_rad(1.0));
   // ... unless a prior direction (the EM cluster fit's) rules the turned pose out.
   const double prior = T.yaw + 0.3;
-  r = fit.fit(d, rear, m, p, &prior);
+  fit.set_params(p);
+  r = fit.fit(d, rear, m, &prior);
   CHECK(r.status == PatternRansacStatus::no_consensus);
   // Eight red bricks from the front with the prior: found, unambiguous.
   d = faces(m, T, PatternSide::front, rng, 0.005, red_only);
-  r = fit.fit(d, front, m, p, &prior);
-  CHECK(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, front, m, &prior);
+  CHECK(r.ok());
   // Green and blue from behind: condition (c).
   d = faces(m, T, PatternSide::rear, rng, 0.005, green_blue);
-  r = fit.fit(d, rear, m, p);
-  REQUIRE(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, rear, m);
+  REQUIRE(r.ok());
   CHECK(r.side == PatternSide::rear);
   // A false brick (a red detection 0.4 m in front of the pile) breaks the all-inliers rule.
   DetectedBrick fake;
@@ -110,21 +117,25 @@ TEST_CASE("PatternRansac start conditions, all-inliers rule and ambiguity", "[br
   fake.colour = BrickClass::red;
   d = faces(m, T, PatternSide::front, rng, 0.005, all);
   d.push_back(fake);
-  r = fit.fit(d, front, m, p);
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
   CHECK(r.status == PatternRansacStatus::no_consensus);
   p.require_all_inliers = false;
-  r = fit.fit(d, front, m, p);
-  CHECK(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
+  CHECK(r.ok());
   CHECK(r.inliers == 16);
   // Fig. 3.4: the middle two red bricks of both layers fit two poses one brick apart.
   p = PatternRansacParams{};
   p.front_min_red = 4;
   d = faces(m, T, PatternSide::front, rng, 0.005, middle_red);
-  r = fit.fit(d, front, m, p);
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
   CHECK(r.status == PatternRansacStatus::ambiguous);
   p.reject_ambiguous = false;
-  r = fit.fit(d, front, m, p);
-  CHECK(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
+  CHECK(r.ok());
 }
 
 TEST_CASE("PatternRansac: the visibility test picks the side facing the sensor; bad input", "[bricks][pattern_ransac]") {
@@ -138,22 +149,28 @@ TEST_CASE("PatternRansac: the visibility test picks the side facing the sensor; 
   const Eigen::Vector2d front = T * Eigen::Vector2d(1, 4);
   // Without the test, front and rear models explain the same faces; the rear fit is 0.2 m off.
   p.try_front = false;
-  PatternRansacResult r = fit.fit(d, front, m, p);
-  REQUIRE(r.found());
+  fit.set_params(p);
+  PatternRansacResult r = fit.fit(d, front, m);
+  REQUIRE(r.ok());
   CHECK(std::hypot(r.T_map_pattern.x - T.x, r.T_map_pattern.y - T.y) == Approx(0.2).margin(0.02));
   p.check_visibility = true;
-  r = fit.fit(d, front, m, p);
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
   CHECK(r.status == PatternRansacStatus::no_consensus);
   p.try_front = true;
-  r = fit.fit(d, front, m, p);
-  REQUIRE(r.found());
+  fit.set_params(p);
+  r = fit.fit(d, front, m);
+  REQUIRE(r.ok());
   CHECK(r.side == PatternSide::front);
   CHECK(std::hypot(r.T_map_pattern.x - T.x, r.T_map_pattern.y - T.y) < 0.02);
 
-  CHECK(fit.fit(Span<const DetectedBrick>{}, front, m, p).status == PatternRansacStatus::empty_input);
+  fit.set_params(p);
+  CHECK(fit.fit(Span<const DetectedBrick>{}, front, m).status == PatternRansacStatus::empty_input);
   std::vector<DetectedBrick> nan(3);
   for (auto& b : nan) b.xy = Eigen::Vector2d(std::nan(""), 0);
-  CHECK(fit.fit(nan, front, m, p).status == PatternRansacStatus::empty_input);
+  fit.set_params(p);
+  CHECK(fit.fit(nan, front, m).status == PatternRansacStatus::empty_input);
   p.inlier_distance_m = 0;
-  CHECK(fit.fit(d, front, m, p).status == PatternRansacStatus::invalid_params);
+  fit.set_params(p);
+  CHECK(fit.fit(d, front, m).status == PatternRansacStatus::invalid_params);
 }

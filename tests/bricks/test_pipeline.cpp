@@ -119,7 +119,7 @@ TEMPLATE_TEST_CASE("brick pipeline on the arena: piles, segment precision, RANSA
       (truth.cls == s.cls ? tp : fp) += 1;
     }
     for (const BrickPile& p : pipe.piles()) ((p.center - arena.pile_center(p.colour)).norm() < 0.5 ? piles_true : piles_false) += 1;
-    if (r.ransac == PatternRansacStatus::found) {
+    if (r.ransac == PatternRansacStatus::ok) {
       ++ransac;
       const Pose2d T = r.pattern_ransac.T_map_pattern, G = arena.T_map_pattern();
       worst_pos = std::max(worst_pos, std::hypot(T.x - G.x, T.y - G.y));
@@ -173,7 +173,7 @@ TEST_CASE("brick pipeline: the pile detector on the last frames' segments report
   CHECK(double(reports_false[1]) <= 0.02 * double(reports_true[1]));
   BrickPipelineParams bad;
   bad.pile_history_frames = 0;
-  CHECK(bad.validate().message().find("pile_history_frames") != std::string::npos);
+  CHECK(validate(bad).message().find("pile_history_frames") != std::string::npos);
 }
 
 TEMPLATE_TEST_CASE("brick pipeline: the UAV wall's own pattern, side from the segment directions", "[bricks][pipeline][wall]",
@@ -254,14 +254,14 @@ TEST_CASE("brick pipeline: empty, all-NaN, bad pose and bad parameters", "[brick
   CHECK(r.status == BrickPipelineStatus::invalid_pose);
   BrickPipelineParams p;
   p.segment_confidence = 0.0;
-  CHECK_FALSE(p.validate().ok());
-  CHECK(p.validate().message().find("segment_confidence") != std::string::npos);
+  CHECK_FALSE(validate(p).ok());
+  CHECK(validate(p).message().find("segment_confidence") != std::string::npos);
   BrickPipeline<float> broken(p);
   r = broken.process(nan.view(), Rigid3d::Identity());
   CHECK(r.status == BrickPipelineStatus::invalid_params);
   p = BrickPipelineParams{};
   p.split.cluster_distance_m = -1.0;
-  CHECK(p.validate().message().find("cluster_distance_m") != std::string::npos);
+  CHECK(validate(p).message().find("cluster_distance_m") != std::string::npos);
 }
 
 TEST_CASE("brick pipeline: a finite but absurd pose (1e20 m away) is a frame outside the arena", "[bricks][pipeline]") {

@@ -84,9 +84,9 @@ TEST_CASE("brick pipeline: footprint_min_coherence is validated",
           "[bricks][pipeline][footprint]") {
   lidarloc::BrickPipelineParams p;
   p.footprint_min_coherence = 1.5;
-  CHECK(p.validate().message().find("footprint_min_coherence") != std::string::npos);
+  CHECK(validate(p).message().find("footprint_min_coherence") != std::string::npos);
   p.footprint_min_coherence = 0.5;
-  CHECK(p.validate().ok());
+  CHECK(validate(p).ok());
 }
 
 TEST_CASE("pile_footprint_center: the middle of the members' extent along the row, closed form",

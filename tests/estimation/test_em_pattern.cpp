@@ -57,7 +57,8 @@ TEST_CASE("EM pattern fit converges from mu = 0, phi = 0 to the sampled pattern 
     p.population = 1;
     p.max_iterations = 200;
     EmPatternFitter<double> fit;
-    const auto r = fit.fit(s.xy, s.type, s.w, kPiles, p, &mu0, &phi0);
+    fit.set_params(p);
+    const auto r = fit.fit(s.xy, s.type, s.w, kPiles, &mu0, &phi0);
     INFO("M-step " << to_string(m) << ": mu " << r.mu.transpose() << " phi " << r.phi << " after " << r.iterations);
     REQUIRE(r.ok());
     CHECK(r.start == PatternStart::initial);
@@ -78,7 +79,8 @@ TEMPLATE_TEST_CASE("EM pattern fit recovers exact data, float and double", "[est
     type.push_back(c.type);
   }
   EmPatternFitter<TestType> fit;
-  const auto r = fit.fit(xy, type, Span<const TestType>{}, kPiles, EmPatternParams{});
+  fit.set_params(EmPatternParams{});
+  const auto r = fit.fit(xy, type, Span<const TestType>{}, kPiles);
   REQUIRE(r.ok());
   const double tol = std::is_same<TestType, float>::value ? 1e-4 : 1e-9;
   CHECK((r.mu.template cast<double>() - mu).norm() < tol);
@@ -96,17 +98,20 @@ TEST_CASE("EM pattern fit: confidences as priors, outlier weight, missing colour
   for (int k = 0; k < 4; ++k) s.add(centre(mu, phi, -2.9) + Eigen::Vector2d(0.3, -0.4), 0, 0.05);
   EmPatternFitter<double> fit;
   EmPatternParams p;
-  auto r = fit.fit(s.xy, s.type, s.w, kPiles, p);
+  fit.set_params(p);
+  auto r = fit.fit(s.xy, s.type, s.w, kPiles);
   REQUIRE(r.ok());
   CHECK(close_to(r, mu, phi, 0.02, deg_to_rad(0.5)));
   p.use_priors = false;
-  r = fit.fit(s.xy, s.type, s.w, kPiles, p);
+  fit.set_params(p);
+  r = fit.fit(s.xy, s.type, s.w, kPiles);
   CHECK(!close_to(r, mu, phi, 0.02, deg_to_rad(0.5)));
   // Only the red and orange piles seen: still a fit; confidence counts the missing piles.
   Samples two;
   two.add(centre(mu, phi, -2.9), 0);
   two.add(centre(mu, phi, 2.75), 3);
-  r = fit.fit(two.xy, two.type, two.w, kPiles, EmPatternParams{});
+  fit.set_params(EmPatternParams{});
+  r = fit.fit(two.xy, two.type, two.w, kPiles);
   REQUIRE(r.ok());
   CHECK(r.active_components == 2);
   CHECK(close_to(r, mu, phi, 1e-6, 1e-6));
@@ -115,14 +120,18 @@ TEST_CASE("EM pattern fit: confidences as priors, outlier weight, missing colour
   Samples one;
   one.add(mu, 1);
   one.add(mu + Eigen::Vector2d(1, 0), 1);
-  CHECK(fit.fit(one.xy, one.type, one.w, kPiles, EmPatternParams{}).status == EmStatus::too_few_components);
-  CHECK(fit.fit(Span<const Eigen::Vector2d>{}, Span<const std::uint32_t>{}, Span<const double>{}, kPiles, EmPatternParams{})
+  fit.set_params(EmPatternParams{});
+  CHECK(fit.fit(one.xy, one.type, one.w, kPiles).status == EmStatus::too_few_components);
+  fit.set_params(EmPatternParams{});
+  CHECK(fit.fit(Span<const Eigen::Vector2d>{}, Span<const std::uint32_t>{}, Span<const double>{}, kPiles)
             .status == EmStatus::empty_input);
   EmPatternParams bad;
   bad.sigma_m = -1;
-  CHECK(fit.fit(two.xy, two.type, two.w, kPiles, bad).status == EmStatus::invalid_params);
+  fit.set_params(bad);
+  CHECK(fit.fit(two.xy, two.type, two.w, kPiles).status == EmStatus::invalid_params);
   const std::vector<PatternComponent> single = {{0, 1.0}};
-  CHECK(fit.fit(two.xy, two.type, two.w, single, EmPatternParams{}).status == EmStatus::invalid_params);
+  fit.set_params(EmPatternParams{});
+  CHECK(fit.fit(two.xy, two.type, two.w, single).status == EmStatus::invalid_params);
 }
 
 TEST_CASE("the local optimum of Fig. 3.7 and its escapes", "[estimation][em][pattern]") {
@@ -141,7 +150,8 @@ TEST_CASE("the local optimum of Fig. 3.7 and its escapes", "[estimation][em][pat
   p.flip_restart = false;
   p.population = 1;
   EmPatternFitter<double> fit;
-  const auto stuck = fit.fit(s.xy, s.type, s.w, kPiles, p, &mu, &phi0);
+  fit.set_params(p);
+  const auto stuck = fit.fit(s.xy, s.type, s.w, kPiles, &mu, &phi0);
   REQUIRE(stuck.ok());
   CHECK(std::abs(angle_diff(double(stuck.phi), phi + pi_v<double>)) < deg_to_rad(1.0));  // the local optimum
   // Fig. 3.7 (right): with μ fixed, the likelihood over φ has a local maximum at φ + π below the global one.
@@ -151,7 +161,8 @@ TEST_CASE("the local optimum of Fig. 3.7 and its escapes", "[estimation][em][pat
   CHECK(fit.log_likelihood_at(mu, phi + pi_v<double>) > fit.log_likelihood_at(mu, phi + pi_v<double> - 0.2));
   // Escape 1: the φ + π restart.
   p.flip_restart = true;
-  const auto flipped = fit.fit(s.xy, s.type, s.w, kPiles, p, &mu, &phi0);
+  fit.set_params(p);
+  const auto flipped = fit.fit(s.xy, s.type, s.w, kPiles, &mu, &phi0);
   CHECK(flipped.flip_improved);
   CHECK(flipped.start == PatternStart::flip);
   CHECK(close_to(flipped, mu, phi, 1e-6, 1e-6));
@@ -159,7 +170,8 @@ TEST_CASE("the local optimum of Fig. 3.7 and its escapes", "[estimation][em][pat
   // Escape 2: a population of starts (no flip).
   p.flip_restart = false;
   p.population = 8;
-  const auto pop = fit.fit(s.xy, s.type, s.w, kPiles, p, &mu, &phi0);
+  fit.set_params(p);
+  const auto pop = fit.fit(s.xy, s.type, s.w, kPiles, &mu, &phi0);
   CHECK(pop.population_improved);
   CHECK(pop.start == PatternStart::population);
   CHECK(close_to(pop, mu, phi, 1e-6, 1e-6));
@@ -204,17 +216,22 @@ TEST_CASE("how often the escapes are needed on sparse noisy maps", "[estimation]
     p.outlier_weight = eps;
     p.flip_restart = false;
     p.population = 72;
-    const auto oracle = fit.fit(s.xy, s.type, s.w, kPiles, p);
+    fit.set_params(p);
+    const auto oracle = fit.fit(s.xy, s.type, s.w, kPiles);
     near_truth += close_to(oracle, mu, phi, 0.5, deg_to_rad(15.0));  // the right basin (noise-limited)
     p.population = 1;
-    const auto r0 = fit.fit(s.xy, s.type, s.w, kPiles, p);
+    fit.set_params(p);
+    const auto r0 = fit.fit(s.xy, s.type, s.w, kPiles);
     p.flip_restart = true;
-    const auto r1 = fit.fit(s.xy, s.type, s.w, kPiles, p);
+    fit.set_params(p);
+    const auto r1 = fit.fit(s.xy, s.type, s.w, kPiles);
     p.flip_restart = false;
     p.population = 8;
-    const auto r2 = fit.fit(s.xy, s.type, s.w, kPiles, p);
+    fit.set_params(p);
+    const auto r2 = fit.fit(s.xy, s.type, s.w, kPiles);
     p.flip_restart = true;
-    const auto r3 = fit.fit(s.xy, s.type, s.w, kPiles, p);
+    fit.set_params(p);
+    const auto r3 = fit.fit(s.xy, s.type, s.w, kPiles);
     plain += same(r0, oracle);
     with_flip += same(r1, oracle);
     with_pop += same(r2, oracle);

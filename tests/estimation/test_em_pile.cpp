@@ -137,7 +137,8 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
       xy.push_back(it.xy[i].cast<TestType>());
       h.push_back(TestType(it.h[i]));
     }
-    return d.detect(xy, h, Span<const TestType>{}, p);
+    d.set_params(p);
+    return d.detect(xy, h, Span<const TestType>{});
   };
   EmPileDetector<TestType> det;
   EmPileParams p;
@@ -146,7 +147,7 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
     add_red_pile(it, 10, 10);
     for (double z = 0.1; z < 1.7; z += 0.15) it.add(11.8, 10.6, z);  // a person: tall
     const auto r = run(it, p, det);
-    REQUIRE(r.found());
+    REQUIRE(r.ok());
     CHECK((r.center - Vec2(10, 10)).norm() < TestType(0.35));
     CHECK(r.unique_heights >= 2);
     CHECK(r.unique_places == 4);
@@ -174,7 +175,7 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
     int k = 0;
     for (double z = 0.03; z < 0.4; z += 0.02, ++k) close.add(8 + 0.3 * (k % 4), 5 + 0.1 * (k % 3), z);
     const auto r = run(close, p, det);
-    REQUIRE(r.found());
+    REQUIRE(r.ok());
     CHECK(r.unique_heights >= 7);  // groups of 0.05 m from 0.03 to 0.39
     CHECK(r.unique_heights <= 8);
   }
@@ -187,7 +188,7 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
     EmPileParams waived = p;
     waived.min_unique_places = 1;
     const auto rw = run(stack, waived, det);
-    REQUIRE(rw.found());
+    REQUIRE(rw.ok());
     CHECK(rw.members == 4);
   }
   SECTION("a rejected hypothesis is deleted and EM runs again (Algorithm 4)") {
@@ -196,7 +197,7 @@ TEMPLATE_TEST_CASE("EmPileDetector finds a pile and rejects people, single rings
     // A denser false pile (a person's many rings) that EM reaches first, 2.5 m away.
     for (int k = 0; k < 40; ++k) it.add(17.5, 5, 0.1 + 0.04 * k);
     const auto r = run(it, p, det);
-    REQUIRE(r.found());
+    REQUIRE(r.ok());
     CHECK(r.rounds >= 2);
     CHECK(r.deleted >= 40);
     CHECK((r.center - Vec2(20, 5)).norm() < TestType(0.35));

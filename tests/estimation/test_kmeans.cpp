@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/estimation/kmeans.hpp"
 
@@ -42,6 +43,23 @@ double best_two_means(const std::vector<Eigen::Vector2d>& p) {
     best = std::min(best, j);
   }
   return best;
+}
+/// One fit with a fresh KMeans2: the result and a copy of its accessors.
+template <typename Scalar>
+struct KMeansFit : KMeansResult<Scalar> {
+  std::vector<Eigen::Matrix<Scalar, 2, 1>> centers;
+  std::vector<std::uint32_t> labels;
+  std::vector<std::size_t> sizes;
+};
+template <typename Scalar>
+KMeansFit<Scalar> kmeans_2d(const std::vector<Eigen::Matrix<Scalar, 2, 1>>& points, const KMeansParams& params = {}) {
+  KMeans2<Scalar> km(params);
+  KMeansFit<Scalar> f;
+  static_cast<KMeansResult<Scalar>&>(f) = km.fit(points);
+  f.centers = km.centers();
+  f.labels = km.labels();
+  f.sizes = km.sizes();
+  return f;
 }
 }  // namespace
 
@@ -114,13 +132,14 @@ TEST_CASE("kmeans_2d is deterministic and KMeans2 reuses its buffers", "[estimat
   const auto pts = blobs<float>(rng, {{0, 0}, {5, 5}, {10, 0}}, 30, 1.0);
   KMeansParams p;
   p.k = 3;
-  KMeans2<float> km;
-  const auto first = km.run(pts, p);  // copy
-  const auto* labels_data = km.result().labels.data();
-  const auto& again = km.run(pts, p);
-  CHECK(again.labels == first.labels);
+  KMeans2<float> km(p);
+  const auto first = km.fit(pts);
+  const std::vector<std::uint32_t> first_labels = km.labels();
+  const auto* labels_data = km.labels().data();
+  const auto again = km.fit(pts);
+  CHECK(km.labels() == first_labels);
   CHECK(again.inertia == first.inertia);
-  CHECK(km.result().labels.data() == labels_data);
+  CHECK(km.labels().data() == labels_data);
   p.seed = 99;
   const auto other = kmeans_2d<float>(pts, p);
   CHECK(other.inertia == Approx(first.inertia).epsilon(1e-5));  // same optimum from another seed
@@ -157,7 +176,8 @@ TEMPLATE_TEST_CASE("kmeans_2d degenerate input", "[estimation][kmeans]", float, 
   KMeansParams bad;
   bad.k = 0;
   CHECK(kmeans_2d<Scalar>(with_nan, bad).status == KMeansStatus::invalid_params);
-  CHECK_FALSE(bad.validate().ok());
+  CHECK(bad.invalid_reason() != nullptr);
+  CHECK_FALSE(validate(bad).ok());
   // One Lloyd iteration cannot converge on a hard case: reported, result still filled.
   Rng rng(74);
   std::vector<Vec2> pts;
@@ -178,10 +198,10 @@ TEST_CASE("KMeans2 reuse keeps non-finite points unlabelled", "[estimation][kmea
   const float nan = std::numeric_limits<float>::quiet_NaN();
   KMeans2<float> km;
   std::vector<Eigen::Vector2f> pts = {{0, 0}, {0, 1}, {10, 0}, {10, 1}, {5, 5}};
-  REQUIRE(km.run(pts, KMeansParams{}).ok());
+  REQUIRE(km.fit(pts).ok());
   pts[4] = Eigen::Vector2f(nan, nan);  // same size, a point becomes invalid
-  const auto& r = km.run(pts, KMeansParams{});
+  const auto r = km.fit(pts);
   REQUIRE(r.ok());
-  CHECK(r.labels[4] == KMeansResult<float>::no_label);
+  CHECK(km.labels()[4] == KMeansResult<float>::no_label);
   CHECK(r.n_skipped == 1);
 }

@@ -131,7 +131,7 @@ TEST_CASE("one flange, no candidates, none passing and invalid parameters", "[fl
   bad = fixed_params();
   bad.tolerance = 1.5;
   CHECK(sel.select(span(one), bad).status == CandidateStatus::invalid_params);
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
   // lidar_depth needs the camera and the projected LiDAR points.
   CHECK(sel.select(span(one), FlangeCandidateParams{}).status == CandidateStatus::invalid_params);
 }

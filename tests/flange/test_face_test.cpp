@@ -177,13 +177,13 @@ TEST_CASE("face test: an artefact on a wall, few returns, bad input", "[flange][
   CHECK(unset.judge(px, 40.0, true, sp.geometry, fp).verdict == FaceVerdict::undecided);
   FlangeFaceTestParams bad;
   bad.range_sigma_m = 0;
-  CHECK(std::string(bad.first_invalid_field()).find("range_sigma_m") != std::string::npos);
+  CHECK(std::string(bad.invalid_reason()).find("range_sigma_m") != std::string::npos);
   bad = FlangeFaceTestParams{};
   bad.max_view_angle_rad = 2.0;
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
   FlangeCandidateParams cp;
   cp.face_test.depth_window = 1.5;
-  CHECK(std::string(cp.first_invalid_field()).find("depth_window") != std::string::npos);
+  CHECK(std::string(cp.invalid_reason()).find("depth_window") != std::string::npos);
   for (const FaceVerdict v : {FaceVerdict::undecided, FaceVerdict::flange, FaceVerdict::not_flange}) CHECK(std::string(to_string(v)) != "unknown");
 }
 
@@ -206,11 +206,11 @@ TEST_CASE("locator with stray circles: the LiDAR decides, never a wrong flange",
     strays += int(f.truth.strays.size());
     const FlangeLocation& a = off.locate(f.lidar.cloud.view(), span(f.candidates));
     const bool was_ambiguous = a.status == FlangeStatus::ambiguous;
-    found_off += a.found();
+    found_off += a.ok();
     ambiguous_off += was_ambiguous;
     const FlangeLocation& r = on.locate(f.lidar.cloud.view(), span(f.candidates));
     ambiguous_on += r.status == FlangeStatus::ambiguous;
-    if (!r.found()) continue;
+    if (!r.ok()) continue;
     ++found_on;
     const double err = (r.center_cam - f.truth.flanges[1].center_cam).norm();
     INFO("frame " << k << " err " << err);
@@ -260,7 +260,7 @@ TEST_CASE("locator with stray circles: a bolt head 20 % farther is ruled out, th
   INFO(to_string(r.status) << ": " << r.reason << "; ruled out " << after.candidates().lidar_rejected << " ("
                            << after.candidates().lidar_reason << ")");
   CHECK(after.candidates().lidar_rejected == 1);
-  REQUIRE(r.found());
+  REQUIRE(r.ok());
   CHECK((r.center_cam - right.center_cam).norm() < 0.03);
 }
 
@@ -309,5 +309,5 @@ TEST_CASE("locator with stray circles: where the LiDAR cannot tell, it still ref
   CHECK(loc.candidates().groups == 3);
   CHECK(loc.candidates().lidar_rejected == 0);
   CHECK(r.status == FlangeStatus::ambiguous);
-  CHECK_FALSE(r.found());
+  CHECK_FALSE(r.ok());
 }

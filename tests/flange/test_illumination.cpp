@@ -31,7 +31,7 @@ TEST_CASE("mean grey level of 8-bit images", "[flange][illumination]") {
 
 TEST_CASE("illumination levels and parameter sets", "[flange][illumination]") {
   const IlluminationParams p;
-  REQUIRE(p.validate().ok());
+  REQUIRE(validate(p).ok());
   CHECK(p.classify(0.1) == IlluminationLevel::low);
   CHECK(p.classify(0.3) == IlluminationLevel::normal);
   CHECK(p.classify(0.5) == IlluminationLevel::normal);
@@ -55,11 +55,11 @@ TEST_CASE("illumination levels and parameter sets", "[flange][illumination]") {
 
   IlluminationParams bad;
   bad.low_below = 0.8;
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
   bad = IlluminationParams{};
   bad.high.canny_low = 0.5;  // above canny_high
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
   bad = IlluminationParams{};
   bad.normal.circle_sensitivity = 1.0;
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
 }

@@ -37,7 +37,7 @@ TEMPLATE_TEST_CASE("the locator finds the right flange of simulated rigs", "[fla
     if (!test::make_rig_frame(sp, 0.02, rng, f, scene)) continue;
     ++frames;
     const FlangeLocation& r = loc.locate(f.lidar.cloud.view(), span(f.candidates));
-    if (!r.found()) {
+    if (!r.ok()) {
       // Allowed reasons: the data cannot decide; never a silent wrong answer.
       CHECK((r.status == FlangeStatus::ambiguous || r.status == FlangeStatus::poorly_constrained ||
              r.status == FlangeStatus::inconsistent || r.status == FlangeStatus::single_scanline ||
@@ -77,7 +77,7 @@ TEST_CASE("the paper's method and the camera-ray method run on the same frames",
     REQUIRE(loc.set_camera(sp.camera, sp.T_cam_lidar).ok());
     const FlangeLocation& r = loc.locate(f.lidar.cloud.view(), span(f.candidates));
     INFO(to_string(m) << ": " << r.reason);
-    if (!r.found()) continue;
+    if (!r.ok()) continue;
     CHECK(r.method == m);
     // The paper's fixed-radius fit to annulus points is centimetre-level; the others better.
     CHECK((r.center_cam - f.truth.flanges[1].center_cam).norm() < (m == FlangeFitMethod::paper ? 0.15 : 0.04));
@@ -103,7 +103,7 @@ TEST_CASE("locator failure reasons", "[flange][locator]") {
     const std::vector<CircleCandidate> none;
     const FlangeLocation& r = loc.locate(f.lidar.cloud.view(), span(none));
     CHECK(r.status == FlangeStatus::no_candidates);
-    CHECK_FALSE(r.found());
+    CHECK_FALSE(r.ok());
     CHECK(std::string(r.reason).size() > 0);
   }
   SECTION("only one flange in view") {
@@ -122,7 +122,8 @@ TEST_CASE("locator failure reasons", "[flange][locator]") {
   SECTION("too few ROI points (fixed-scale filter, empty or all-NaN cloud)") {
     FlangeLocatorParams p;
     p.candidates.radius_filter = RadiusFilter::fixed_scale;
-    REQUIRE(loc.set_params(p).ok());
+    loc.set_params(p);
+    REQUIRE(p.invalid_reason() == nullptr);
     const auto c = fixed_pair(400, 900, 360);
     PointCloud<float> empty;
     CHECK(loc.locate(empty.view(), span(c)).status == FlangeStatus::too_few_roi_points);
@@ -136,7 +137,8 @@ TEST_CASE("locator failure reasons", "[flange][locator]") {
   SECTION("plane failure: the ROI points are all on one line") {
     FlangeLocatorParams p;
     p.candidates.radius_filter = RadiusFilter::fixed_scale;
-    REQUIRE(loc.set_params(p).ok());
+    loc.set_params(p);
+    REQUIRE(p.invalid_reason() == nullptr);
     // Points on the camera ray through pixel (900, 360) at depths 1.2 … 2.2 m: they project to
     // one pixel, inside the ROI, and span a line only.
     Eigen::Vector3d ray = Eigen::Vector3d::Zero();
@@ -155,21 +157,23 @@ TEST_CASE("locator failure reasons", "[flange][locator]") {
   SECTION("invalid parameters") {
     FlangeLocatorParams p;
     p.roi_radius_px = -1;
-    CHECK_FALSE(loc.set_params(p).ok());
+    loc.set_params(p);
+    CHECK(p.invalid_reason() != nullptr);
     CHECK(loc.locate(f.lidar.cloud.view(), span(f.candidates)).status == FlangeStatus::invalid_params);
     p = FlangeLocatorParams{};
     p.candidates.kmeans.k = 3;
-    CHECK_FALSE(p.validate().ok());
+    CHECK_FALSE(validate(p).ok());
   }
   SECTION("the target is the right flange, or the left one when asked") {
     const FlangeLocation& r = loc.locate(f.lidar.cloud.view(), span(f.candidates));
-    REQUIRE(r.found());
+    REQUIRE(r.ok());
     CHECK((r.center_cam - f.truth.flanges[1].center_cam).norm() < 0.03);
     FlangeLocatorParams p;
     p.target = FlangeTarget::left;
-    REQUIRE(loc.set_params(p).ok());
+    loc.set_params(p);
+    REQUIRE(p.invalid_reason() == nullptr);
     const FlangeLocation& l = loc.locate(f.lidar.cloud.view(), span(f.candidates));
-    if (l.found()) CHECK((l.center_cam - f.truth.flanges[0].center_cam).norm() < 0.03);
+    if (l.ok()) CHECK((l.center_cam - f.truth.flanges[0].center_cam).norm() < 0.03);
   }
   for (const char* s : {to_string(FlangeStatus::ok), to_string(FlangeStatus::plane_failed), to_string(FlangeFitMethod::fused)})
     CHECK(std::string(s) != "unknown");
@@ -207,7 +211,7 @@ TEST_CASE("a flat wall seen through flange-sized circles is not a flange", "[fla
     const FlangeLocation& r = loc.locate(frame.cloud.view(), span(c));
     INFO(to_string(m) << ": " << to_string(r.status) << " " << r.reason);
     CHECK(loc.candidates().ok());
-    CHECK_FALSE(r.found());
+    CHECK_FALSE(r.ok());
   }
   FlangeLocator<float> loc;
   REQUIRE(loc.set_camera(sp.camera, sp.T_cam_lidar).ok());

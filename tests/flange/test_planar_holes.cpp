@@ -153,7 +153,7 @@ TEST_CASE("planar holes: bad input gives a reason", "[flange][planar_holes]") {
   // Invalid parameters name the field.
   PlanarHolesParams bad;
   bad.max_chord_m = 0.01;
-  CHECK(std::string(bad.validate().message()).find("max_chord_m") != std::string::npos);
+  CHECK(std::string(validate(bad).message()).find("max_chord_m") != std::string::npos);
   const auto& r2 = finder.find(nan_cloud.view(), {}, bad, rng);
   CHECK(r2.status == PlanarHolesStatus::invalid_params);
   CHECK(std::string(to_string(r2.status)) == "invalid_params");

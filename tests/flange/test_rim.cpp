@@ -125,7 +125,7 @@ TEST_CASE("rim extraction: occluders, truncated subsets, gates and bad input", "
   // Bad input: invalid params, a non-finite plane, interior flags of the wrong size.
   RimParams bad;
   bad.gap_steps = 0.5;
-  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(validate(bad).ok());
   CHECK_FALSE(ex.extract(frame.cloud.view(), subset, plane, bad, {}, rims).ok);
   Plane<double> nan_plane;
   nan_plane.offset = NAN;

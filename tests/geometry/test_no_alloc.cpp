@@ -47,7 +47,6 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
   CircleRansacWorkspace<float> cws;
   std::vector<std::uint32_t> cin;
   KMeans2<float> km;
-  const KMeansParams kp;
 
   auto frame = [&] {
     bool ok = true;
@@ -58,7 +57,7 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
     ok &= fit_circle_fixed_radius<float>(rim, 0.07f).ok();
     ok &= fit_circle_geometric<float>(rim).ok();
     ok &= fit_circle_ransac<float>(rim, cp, cws, cin).ok();
-    ok &= km.run(rim, kp).status != KMeansStatus::invalid_params;
+    ok &= km.fit(rim).status != KMeansStatus::invalid_params;
     return ok;
   };
   bool warm = false;

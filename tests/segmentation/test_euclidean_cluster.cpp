@@ -251,7 +251,7 @@ TEST_CASE("euclidean clustering: empty, NaN-only, degenerate and invalid input",
                       +[](EuclideanClusterParams& q) { q.max_intensity_diff = -1.f; }}) {
     EuclideanClusterParams q;
     mutate(q);
-    CHECK_FALSE(q.validate().ok());
+    CHECK_FALSE(validate(q).ok());
     EuclideanCluster<float> e(q);
     CHECK(e.extract(make_point_view(same)).status == ClusterStatus::invalid_params);
     CHECK(std::string(to_string(ClusterStatus::invalid_params)) == "invalid_params");

@@ -83,7 +83,8 @@ TEST_CASE("RingSplitter by ring field keeps scan order, counts NaN and out-of-ra
   RingSplitter<float> rs;
   RingSplitParams p;
   p.max_rings = 16;
-  const RingSplitResult r = rs.split(c.view(), p);
+  rs.set_params(p);
+  const RingSplitResult r = rs.split(c.view());
   REQUIRE(r.ok());
   CHECK(r.source_used == RingSource::ring_field);
   CHECK(r.rings == 3);
@@ -113,7 +114,8 @@ TEST_CASE("RingSplitter by elevation bins to the nearest beam without trigonomet
   }
   c.push_back(1.0, 0.0, 1.0);  // 45°: outside the VLP-16's span
   RingSplitter<double> rs;
-  const RingSplitResult r = rs.split(c.view(), RingSplitParams{});
+  rs.set_params(RingSplitParams{});
+  const RingSplitResult r = rs.split(c.view());
   REQUIRE(r.ok());
   CHECK(r.source_used == RingSource::elevation);
   CHECK(r.n_out_of_range == 1);
@@ -123,10 +125,12 @@ TEST_CASE("RingSplitter by elevation bins to the nearest beam without trigonomet
 
   RingSplitParams pf;
   pf.source = RingSource::ring_field;
-  CHECK(rs.split(c.view(), pf).status == RingSplitStatus::missing_field);
+  rs.set_params(pf);
+  CHECK(rs.split(c.view()).status == RingSplitStatus::missing_field);
   RingSplitParams bad;
   bad.elevation_step_rad = 0.0;
-  const RingSplitResult rb = rs.split(c.view(), bad);
+  rs.set_params(bad);
+  const RingSplitResult rb = rs.split(c.view());
   CHECK(rb.status == RingSplitStatus::invalid_params);
   CHECK(std::string(rb.reason).find("elevation_step_rad") != std::string::npos);
   CHECK(rs.ring_count() == 0);
@@ -145,7 +149,8 @@ TEST_CASE("RingSplitter sorts shuffled rings by azimuth on request", "[segmentat
   p.sort_by_azimuth = true;
   for (const bool cw : {true, false}) {
     p.clockwise = cw;
-    REQUIRE(rs.split(c.view(), p).ok());
+    rs.set_params(p);
+    REQUIRE(rs.split(c.view()).ok());
     for (std::size_t ring = 0; ring < 2; ++ring) {
       const IndexSpan idx = rs.ring(ring);
       REQUIRE(idx.size() == 100);
@@ -155,7 +160,8 @@ TEST_CASE("RingSplitter sorts shuffled rings by azimuth on request", "[segmentat
       }
     }
   }
-  CHECK(rs.split(PointView{}, p).status == RingSplitStatus::empty_input);
+  rs.set_params(p);
+  CHECK(rs.split(PointView{}).status == RingSplitStatus::empty_input);
 }
 
 TEMPLATE_TEST_CASE("SplitMerge finds the corners of a polyline and the clusters of a gapped ring", "[segmentation][split_merge]",
@@ -169,7 +175,8 @@ TEMPLATE_TEST_CASE("SplitMerge finds the corners of a polyline and the clusters 
   SplitMerge<TestType> sm;
   SplitMergeParams p;
   p.closed_ring = false;
-  const SplitMergeResult r = sm.segment_ring(c.view(), idx, p, 7);
+  sm.set_params(p);
+  const SplitMergeResult r = sm.segment_ring(c.view(), idx, 7);
   REQUIRE(r.ok());
   CHECK(r.clusters == 2);
   CHECK(r.splits == 1);
@@ -189,7 +196,8 @@ TEMPLATE_TEST_CASE("SplitMerge finds the corners of a polyline and the clusters 
   // A gap of 0.1 m split the last piece from the L; with C = 0.12 it joins (and is split again).
   p.cluster_distance_m = 0.12;
   sm.clear();
-  const SplitMergeResult r2 = sm.segment_ring(c.view(), idx, p);
+  sm.set_params(p);
+  const SplitMergeResult r2 = sm.segment_ring(c.view(), idx);
   CHECK(r2.clusters == 1);
 }
 
@@ -217,7 +225,8 @@ TEMPLATE_TEST_CASE("SplitMerge equals a recursive reference IEPF on noisy random
     reference_iepf(p2, 0, p2.size() - 1, p.split_distance_m, p.min_points, ref);
     SplitMerge<TestType> sm;
     const std::vector<std::uint32_t> idx = iota_indices(c.size());
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     REQUIRE(sm.segments().size() == ref.size());
     for (std::size_t k = 0; k < ref.size(); ++k) {
       const auto pts = sm.points(sm.segments()[k]);
@@ -238,13 +247,15 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     for (int i = 0; i < 50; ++i) c.push_back(-3.0 + 0.05 * i, 4.0 - 0.2 * i, 0.0);
     for (int i = 0; i < 50; ++i) c.push_back(3.0, -0.5 + 0.01 * i, 0.0);
     const auto idx = iota_indices(c.size());
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     bool found = false;
     for (const auto& s : sm.segments()) found = found || std::abs(double(s.length_m) - 0.99) < 1e-3;
     CHECK(found);
     p.closed_ring = false;
     sm.clear();
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     for (const auto& s : sm.segments()) CHECK(std::abs(double(s.length_m) - 0.99) > 0.1);
   }
   SECTION("VLP-16-like noise on a straight face causes no spurious split") {
@@ -255,7 +266,8 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     for (int i = 0; i <= 85; ++i) c.push_back(4.0 + rng.normal(0, 0.010), -0.6 + 0.014 * i, -0.2);
     const auto idx = iota_indices(c.size());
     p.closed_ring = false;
-    const SplitMergeResult r = sm.segment_ring(c.view(), idx, p);
+    sm.set_params(p);
+    const SplitMergeResult r = sm.segment_ring(c.view(), idx);
     REQUIRE(r.ok());
     CHECK(r.clusters == 1);
     INFO("IEPF splits: " << r.splits);
@@ -264,7 +276,8 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     CHECK(r.splits <= 1);
     p.split_line = LineFitMethod::least_squares;
     sm.clear();
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     REQUIRE(sm.segments().size() == 1);
     CHECK(sm.segments()[0].length_m == Approx(1.2).margin(0.05));
     CHECK(sm.segments()[0].rms_m < TestType(0.02));
@@ -274,20 +287,23 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     const PointCloudd c = polyline({{2.0, 0.0}, {2.0, 1.0}, {2.1, 1.02}, {2.0, 1.04}, {2.0, 2.0}}, 0.01);
     const auto idx = iota_indices(c.size());
     p.closed_ring = false;
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     const std::size_t unmerged = sm.segments().size();
     CHECK(unmerged >= 3);
     p.merge_collinear = true;
     p.merge_max_gap_m = 0.3;
     sm.clear();
-    const SplitMergeResult r = sm.segment_ring(c.view(), idx, p);
+    sm.set_params(p);
+    const SplitMergeResult r = sm.segment_ring(c.view(), idx);
     CHECK(r.merges == 0);  // the kink pieces are not parallel to the long ones
     // Without the kink: two collinear pieces split only by a tiny bump that IEPF cuts out.
     const PointCloudd c2 = polyline({{2.0, 0.0}, {2.0, 1.0}, {2.09, 1.01}, {2.0, 1.02}, {2.0, 2.0}}, 0.01);
     const auto idx2 = iota_indices(c2.size());
     p.min_points = 5;
     sm.clear();
-    const SplitMergeResult r2 = sm.segment_ring(c2.view(), idx2, p);
+    sm.set_params(p);
+    const SplitMergeResult r2 = sm.segment_ring(c2.view(), idx2);
     (void)r2;
     // Pieces of the bump have < 5 points and are dropped; the two long pieces are then neighbours
     // only through the dropped points, so they stay separate (merging needs contiguous pieces).
@@ -298,7 +314,8 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     const auto idx = iota_indices(c.size());
     p.closed_ring = false;
     p.split_line = LineFitMethod::least_squares;
-    REQUIRE(sm.segment_ring(c.view(), idx, p).ok());
+    sm.set_params(p);
+    REQUIRE(sm.segment_ring(c.view(), idx).ok());
     REQUIRE(sm.segments().size() == 2);
     CHECK(sm.segments()[0].length_m == Approx(1.0).margin(0.02));
     CHECK(sm.segments()[1].length_m == Approx(1.0).margin(0.02));
@@ -311,19 +328,23 @@ TEMPLATE_TEST_CASE("SplitMerge: closed rings, noise, merging, least squares, bad
     c.push_back(5, 5, 0);
     const auto idx = iota_indices(c.size());
     p.closed_ring = false;
-    const SplitMergeResult r = sm.segment_ring(c.view(), idx, p);
+    sm.set_params(p);
+    const SplitMergeResult r = sm.segment_ring(c.view(), idx);
     CHECK(r.ok());
     CHECK(r.segments == 0);
     CHECK(r.dropped_short == 2);
-    CHECK(sm.segment_ring(c.view(), IndexSpan{}, p).status == SplitMergeStatus::empty_input);
+    sm.set_params(p);
+    CHECK(sm.segment_ring(c.view(), IndexSpan{}).status == SplitMergeStatus::empty_input);
     PointCloudd nan;
     for (int i = 0; i < 5; ++i) nan.push_back(std::nan(""), 0, 0);
     const auto idn = iota_indices(5);
-    const SplitMergeResult rn = sm.segment_ring(nan.view(), idn, p);
+    sm.set_params(p);
+    const SplitMergeResult rn = sm.segment_ring(nan.view(), idn);
     CHECK(rn.status == SplitMergeStatus::empty_input);
     CHECK(rn.n_non_finite == 5);
     p.split_distance_m = -1;
-    const SplitMergeResult rb = sm.segment_ring(c.view(), idx, p);
+    sm.set_params(p);
+    const SplitMergeResult rb = sm.segment_ring(c.view(), idx);
     CHECK(rb.status == SplitMergeStatus::invalid_params);
     CHECK(std::string(rb.reason).find("split_distance_m") != std::string::npos);
   }
@@ -345,9 +366,11 @@ TEMPLATE_TEST_CASE("Rings of a simulated VLP-16 frame give the faces of a box as
   for (std::uint32_t i = 0; i < f.size(); ++i)
     if (f.label[i] != 0) keep.push_back(i);
   RingSplitter<TestType> rs;
-  REQUIRE(rs.split(f.cloud.view(), keep, RingSplitParams{}).ok());
+  rs.set_params(RingSplitParams{});
+  REQUIRE(rs.split(f.cloud.view(), keep).ok());
   SplitMerge<TestType> sm;
-  const SplitMergeResult r = sm.segment_rings(f.cloud.view(), rs, SplitMergeParams{});
+  sm.set_params(SplitMergeParams{});
+  const SplitMergeResult r = sm.segment_rings(f.cloud.view(), rs);
   REQUIRE(r.ok());
   int faces = 0;
   for (const auto& s : sm.segments()) {

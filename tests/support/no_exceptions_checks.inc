@@ -30,8 +30,9 @@
   const auto cf = fit_circle_fixed_radius<float>(Span<const Eigen::Vector2f>(rim, 4), 1.f);
   check(cf.ok() && cf.circle.center.norm() < 1e-5f, "geometry: known-radius circle");
   const Eigen::Vector2f km_pts[4] = {{0, 0}, {0, 1}, {10, 0}, {10, 1}};
-  const auto km = kmeans_2d<float>(Span<const Eigen::Vector2f>(km_pts, 4));
-  check(km.ok() && km.centers.size() == 2 && std::abs(km.centers[1].x() - 10.f) < 1e-5f, "estimation: kmeans");
+  static KMeans2<float> kmeans;
+  const auto km = kmeans.fit(Span<const Eigen::Vector2f>(km_pts, 4));
+  check(km.ok() && kmeans.centers().size() == 2 && std::abs(kmeans.centers()[1].x() - 10.f) < 1e-5f, "estimation: kmeans");
 }
 {  // sim: a small synthetic LiDAR frame (ground plane, 4 beams x 90 columns) without exceptions
   sim::Scene sim_scene;

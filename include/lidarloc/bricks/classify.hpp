@@ -53,10 +53,6 @@ struct BrickClassifyParams {
     if (!(layer_height_m > 0.0)) return "BrickClassifyParams::layer_height_m must be > 0";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
 /// Why a segment got no class (for the per-class statistics of the pipeline).

@@ -46,7 +46,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/bricks/brick_types.hpp"
-#include "lidarloc/bricks/colour_cluster.hpp"
+#include "lidarloc/bricks/colour_clusterer.hpp"
 #include "lidarloc/core/image.hpp"
 #include "lidarloc/camera/projection.hpp"
 #include "lidarloc/core/point_view.hpp"
@@ -88,10 +88,6 @@ struct BrickColourParams {
     if (!(min_coloured_fraction >= 0.0 && min_coloured_fraction <= 1.0)) return "BrickColourParams::min_coloured_fraction must be in [0, 1]";
     if (!(partial_min_length_m >= 0.0)) return "BrickColourParams::partial_min_length_m must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
   }
 };
 
@@ -238,7 +234,7 @@ class BrickColourStage {
     return pieces_;
   }
 
-  /// rgb_to_lab (colour_cluster.hpp) as the colour path computes it: the sRGB linearisation from
+  /// rgb_to_lab (colour_clusterer.hpp) as the colour path computes it: the sRGB linearisation from
   /// a 256-entry table, float XYZ, and CIELAB's f(t) (cube root above (6/29)³, linear below) by
   /// linear interpolation in a 4097-entry table over [0, 1.0625] instead of cbrtf (≈ 30 % of the
   /// colour path's time). f is C¹ (its linear part is tangent to the cube root at (6/29)³), so

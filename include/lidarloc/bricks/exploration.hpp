@@ -43,10 +43,6 @@ struct ExplorationParams {
     if (!std::isfinite(check_step_m) || !(check_step_m > 0.0)) return "ExplorationParams::check_step_m must be > 0";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
 enum class ExplorationStatus { ok = 0, invalid_params, invalid_polygon };

@@ -42,6 +42,7 @@
 
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
@@ -75,42 +76,26 @@ struct PatternRansacParams {
   std::uint64_t seed = 0x7061747465726eULL;
 
   const char* invalid_reason() const {
-    if (!(inlier_distance_m > 0.0) || !std::isfinite(inlier_distance_m)) return "PatternRansacParams::inlier_distance_m must be > 0";
+    if (!(inlier_distance_m > 0.0) || !std::isfinite(inlier_distance_m)) return "PatternRansacParams.inlier_distance_m must be > 0";
     if (!(pair_distance_tolerance_m > 0.0) || !std::isfinite(pair_distance_tolerance_m))
-      return "PatternRansacParams::pair_distance_tolerance_m must be > 0";
-    if (!(merge_distance_m >= 0.0) || !std::isfinite(merge_distance_m)) return "PatternRansacParams::merge_distance_m must be >= 0";
-    if (max_iterations < 1) return "PatternRansacParams::max_iterations must be >= 1";
+      return "PatternRansacParams.pair_distance_tolerance_m must be > 0";
+    if (!(merge_distance_m >= 0.0) || !std::isfinite(merge_distance_m)) return "PatternRansacParams.merge_distance_m must be >= 0";
+    if (max_iterations < 1) return "PatternRansacParams.max_iterations must be >= 1";
     if (!(ambiguity_distance_m > 0.0) || !(ambiguity_angle_rad > 0.0)) return "PatternRansacParams: ambiguity bounds must be > 0";
     if (!(prior_phi_tolerance_rad > 0.0) || !std::isfinite(prior_phi_tolerance_rad))
-      return "PatternRansacParams::prior_phi_tolerance_rad must be > 0";
+      return "PatternRansacParams.prior_phi_tolerance_rad must be > 0";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-enum class PatternRansacStatus {
-  found = 0,
-  not_started,   ///< no start condition holds for any side tried
-  no_consensus,  ///< no hypothesis made every brick an inlier (facing the sensor)
-  ambiguous,     ///< several clearly different poses explain every brick
-  invalid_params,
-  empty_input,
-};
-
-inline const char* to_string(PatternRansacStatus s) {
-  switch (s) {
-    case PatternRansacStatus::found: return "found";
-    case PatternRansacStatus::not_started: return "not_started";
-    case PatternRansacStatus::no_consensus: return "no_consensus";
-    case PatternRansacStatus::ambiguous: return "ambiguous";
-    case PatternRansacStatus::invalid_params: return "invalid_params";
-    case PatternRansacStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_PATTERN_RANSAC_STATUS(X)                                                      \
+  X(ok)             /* the pattern's pose was found */                                        \
+  X(invalid_params) /* the reason names the field */                                          \
+  X(empty_input)    /* no bricks */                                                           \
+  X(not_started)    /* no start condition holds for any side tried */                         \
+  X(no_consensus)   /* no hypothesis made every brick an inlier (facing the sensor) */        \
+  X(ambiguous)      /* several clearly different poses explain every brick */
+LIDARLOC_ENUM(PatternRansacStatus, std::uint8_t, LIDARLOC_PATTERN_RANSAC_STATUS)
 
 struct PatternRansacResult {
   PatternRansacStatus status = PatternRansacStatus::empty_input;
@@ -123,20 +108,29 @@ struct PatternRansacResult {
   std::uint32_t iterations = 0;    ///< RANSAC samples over the sides tried
   bool tried_front = false, tried_rear = false;
 
-  bool found() const { return status == PatternRansacStatus::found; }
+  bool ok() const { return status == PatternRansacStatus::ok; }
 };
 
 class PatternRansac {
  public:
+  explicit PatternRansac(const PatternRansacParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const PatternRansacParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const PatternRansacParams& params() const { return params_; }
+
   /// Fits `model` to the detections; `sensor_xy` is the sensor's map position (visibility test);
   /// `prior_phi` (optional): the pattern direction expected (see the file comment).
   PatternRansacResult fit(Span<const DetectedBrick> detections, const Eigen::Vector2d& sensor_xy,
-                          const BrickPatternModel& model, const PatternRansacParams& params,
-                          const double* prior_phi = nullptr) {
+                          const BrickPatternModel& model, const double* prior_phi = nullptr) {
+    const PatternRansacParams& params = params_;
     PatternRansacResult res;
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       res.status = PatternRansacStatus::invalid_params;
-      res.reason = why;
+      res.reason = invalid_;
       return res;
     }
     merge(detections, params.merge_distance_m);
@@ -188,7 +182,7 @@ class PatternRansac {
       }
     }
     if (found) {
-      res.status = PatternRansacStatus::found;
+      res.status = PatternRansacStatus::ok;
       res.reason = "";
     } else if (ambiguous) {
       res.status = PatternRansacStatus::ambiguous;
@@ -357,6 +351,8 @@ class PatternRansac {
     }
   }
 
+  PatternRansacParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   std::vector<DetectedBrick> bricks_;
   std::vector<double> counts_;
   std::vector<Face> faces_;

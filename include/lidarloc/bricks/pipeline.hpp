@@ -35,9 +35,11 @@
 #include "lidarloc/bricks/classify.hpp"
 #include "lidarloc/bricks/colour_segments.hpp"
 #include "lidarloc/bricks/detail/pile_footprint.hpp"
+#include "lidarloc/bricks/frame_objects.hpp"
 #include "lidarloc/segmentation/ground_filter.hpp"
 #include "lidarloc/bricks/pattern_ransac.hpp"
 #include "lidarloc/bricks/symbolic_map.hpp"
+#include "lidarloc/bricks/wall_pattern.hpp"
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/pose2.hpp"
@@ -192,88 +194,38 @@ struct BrickPipelineParams {
     if (const char* w = pile.invalid_reason()) return w;
     if (const char* w = pattern.invalid_reason()) return w;
     if (const char* w = ransac.invalid_reason()) return w;
-    if (!(segment_confidence > 0.0) || !std::isfinite(segment_confidence)) return "BrickPipelineParams::segment_confidence must be > 0";
-    if (!(pile_confidence > 0.0) || !std::isfinite(pile_confidence)) return "BrickPipelineParams::pile_confidence must be > 0";
-    if (!(min_cluster_confidence >= 0.0)) return "BrickPipelineParams::min_cluster_confidence must be >= 0";
-    if (!(min_em_confidence >= 0.0 && min_em_confidence <= 1.0)) return "BrickPipelineParams::min_em_confidence must be in [0, 1]";
+    if (!(segment_confidence > 0.0) || !std::isfinite(segment_confidence)) return "BrickPipelineParams.segment_confidence must be > 0";
+    if (!(pile_confidence > 0.0) || !std::isfinite(pile_confidence)) return "BrickPipelineParams.pile_confidence must be > 0";
+    if (!(min_cluster_confidence >= 0.0)) return "BrickPipelineParams.min_cluster_confidence must be >= 0";
+    if (!(min_em_confidence >= 0.0 && min_em_confidence <= 1.0)) return "BrickPipelineParams.min_em_confidence must be in [0, 1]";
     if (!(clear_cell_m >= 0.0) || !(clear_max_height_m > clear_min_height_m))
       return "BrickPipelineParams: clear_cell_m >= 0 and clear_max_height_m > clear_min_height_m required";
-    if (!(max_brick_range_m > 0.0)) return "BrickPipelineParams::max_brick_range_m must be > 0";
-    if (!(pattern_gate_m >= 0.0)) return "BrickPipelineParams::pattern_gate_m must be >= 0";
-    if (!(pile_gap_m >= 0.0 && pile_gap_m <= 5.0)) return "BrickPipelineParams::pile_gap_m must be in [0, 5] m";
+    if (!(max_brick_range_m > 0.0)) return "BrickPipelineParams.max_brick_range_m must be > 0";
+    if (!(pattern_gate_m >= 0.0)) return "BrickPipelineParams.pattern_gate_m must be >= 0";
+    if (!(pile_gap_m >= 0.0 && pile_gap_m <= 5.0)) return "BrickPipelineParams.pile_gap_m must be in [0, 5] m";
     if (!(pile_extent_tolerance_m >= 0.0) || !std::isfinite(pile_extent_tolerance_m))
-      return "BrickPipelineParams::pile_extent_tolerance_m must be >= 0";
+      return "BrickPipelineParams.pile_extent_tolerance_m must be >= 0";
     if (!(pile_overlap_tolerance_m >= 0.0) || !std::isfinite(pile_overlap_tolerance_m))
-      return "BrickPipelineParams::pile_overlap_tolerance_m must be >= 0";
+      return "BrickPipelineParams.pile_overlap_tolerance_m must be >= 0";
     if (!(footprint_min_coherence >= 0.0 && footprint_min_coherence <= 1.0))
-      return "BrickPipelineParams::footprint_min_coherence must be in [0, 1]";
-    if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams::max_bulge_m must be >= 0";
-    if (pattern_every_n_frames < 1) return "BrickPipelineParams::pattern_every_n_frames must be >= 1";
-    if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams::pile_history_frames must be in [1, 1000]";
-    if (!(wall_min_cluster_confidence >= 0.0)) return "BrickPipelineParams::wall_min_cluster_confidence must be >= 0";
+      return "BrickPipelineParams.footprint_min_coherence must be in [0, 1]";
+    if (!(max_bulge_m >= 0.0)) return "BrickPipelineParams.max_bulge_m must be >= 0";
+    if (pattern_every_n_frames < 1) return "BrickPipelineParams.pattern_every_n_frames must be >= 1";
+    if (pile_history_frames < 1 || pile_history_frames > 1000) return "BrickPipelineParams.pile_history_frames must be in [1, 1000]";
+    if (!(wall_min_cluster_confidence >= 0.0)) return "BrickPipelineParams.wall_min_cluster_confidence must be >= 0";
     if (const char* w = colour.invalid_reason()) return w;
     if (wall_direction_memory < 1 || wall_direction_memory > 100000)
-      return "BrickPipelineParams::wall_direction_memory must be in [1, 100000]";
+      return "BrickPipelineParams.wall_direction_memory must be in [1, 100000]";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-/// A classified line segment of the frame, map frame.
-struct BrickSegment {
-  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();  ///< endpoints (map frame)
-  Eigen::Vector2d mid = Eigen::Vector2d::Zero();  ///< xy midpoint (map frame)
-  double length_m = 0.0;   ///< corrected length estimate
-  double height_m = 0.0;   ///< mean height above the local ground
-  BrickClass cls = BrickClass::none;
-  int layer = 0;
-  std::uint32_t segment = 0;  ///< index into BrickPipeline::line_segments()
-  /// Colour path: a partial face assigned by its colour (pile evidence, not a RANSAC brick).
-  bool partial = false;
-};
-
-/// A pile accepted by the EM pile detector in this frame.
-struct BrickPile {
-  BrickClass colour = BrickClass::red;
-  Eigen::Vector2d center = Eigen::Vector2d::Zero();  ///< map frame (footprint_center() applied)
-  Eigen::Vector2d detector_center = Eigen::Vector2d::Zero();  ///< the pile detector's (EM + mean shift)
-  std::uint32_t members = 0;                         ///< segments within the pile radius
-  /// Unit direction of its row (map frame) from its members (detail::pile_axis); zero when their
-  /// directions disagree (footprint_min_coherence).
-  Eigen::Vector2d axis = Eigen::Vector2d::Zero();
-};
-
-enum class PatternSource : std::uint8_t { none, em, ransac };
-inline const char* to_string(PatternSource s) {
-  switch (s) {
-    case PatternSource::none: return "none";
-    case PatternSource::em: return "em";
-    case PatternSource::ransac: return "ransac";
-  }
-  return "unknown";
-}
-
-struct BrickPatternEstimate {
-  PatternSource source = PatternSource::none;
-  Pose2d T_map_pattern;     ///< (x, y, φ): μ and the direction v of eq. 3.1
-  double confidence = 0.0;  ///< EM: support in [0, 1]; RANSAC: 1
-  std::uint32_t frame = 0;  ///< frame of the estimate
-  bool valid() const { return source != PatternSource::none; }
-};
-
-enum class BrickPipelineStatus { ok = 0, invalid_params, invalid_pose, empty_input };
-inline const char* to_string(BrickPipelineStatus s) {
-  switch (s) {
-    case BrickPipelineStatus::ok: return "ok";
-    case BrickPipelineStatus::invalid_params: return "invalid_params";
-    case BrickPipelineStatus::invalid_pose: return "invalid_pose";
-    case BrickPipelineStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_BRICK_PIPELINE_STATUS(X)                                              \
+  X(ok)                                                                               \
+  X(invalid_params) /* the reason names the field */                                  \
+  X(invalid_pose)   /* T_map_sensor is not finite */                                  \
+  X(empty_input)    /* no finite point */
+LIDARLOC_ENUM(BrickPipelineStatus, std::uint8_t, LIDARLOC_BRICK_PIPELINE_STATUS)
 
 struct BrickFrameResult {
   BrickPipelineStatus status = BrickPipelineStatus::empty_input;
@@ -321,13 +273,32 @@ template <typename Scalar = float>
 class BrickPipeline {
  public:
   using Segment = RingSegment<Scalar>;
-  BrickPipeline() { reset(BrickPipelineParams{}); }
-  explicit BrickPipeline(const BrickPipelineParams& p) { reset(p); }
+  explicit BrickPipeline(const BrickPipelineParams& params = {}) { set_params(params); }
 
-  /// New parameters, empty map, no estimate.
-  Status reset(const BrickPipelineParams& p) {
-    params_ = p;
-    status_ = p.validate();
+  /// Replaces and re-validates the parameters; the map and the estimates start empty (reset()).
+  void set_params(const BrickPipelineParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+    ground_.set_params(params_.ground);
+    rings_.set_params(params_.rings);
+    lines_.set_params(params_.split);
+    pile_detector_.set_params(params_.pile);
+    EmPileParams single_stack = params_.pile;
+    single_stack.min_unique_places = 1;  // rule (b) is waived for the single-stack piles (§3.3)
+    single_stack_detector_.set_params(single_stack);
+    em_.set_params(params_.pattern);
+    WallPatternParams wp;
+    wp.pattern = params_.pattern;
+    wp.direction_memory = params_.wall_direction_memory;
+    wp.min_cluster_confidence = params_.wall_min_cluster_confidence;
+    wall_.set_params(wp);
+    ransac_.set_params(params_.ransac);
+    reset();
+  }
+
+  /// Empties the map and forgets every estimate and the frame history (the parameters stay).
+  void reset() {
+    const BrickPipelineParams& p = params_;
     map_.reset(p.map);
     model_ = BrickPatternModel::mbzirc2020(p.pile_gap_m);
     for (std::size_t c = 0; c < kBrickColourCount; ++c)
@@ -347,15 +318,8 @@ class BrickPipeline {
     em_est_ = ransac_est_ = BrickPatternEstimate{};
     frame_ = 0;
     history_.clear();
-    if (status_.ok()) history_.reserve(std::size_t(p.pile_history_frames) * 64);
-    for (std::size_t k = 0; k < wall_components_.size(); ++k)
-      wall_components_[k] = PatternComponent{std::uint32_t(index_of(BrickClass::wall)), kWallOffsetsM[k]};
-    wall_est_ = BrickPatternEstimate{};
-    wall_dirs_.clear();
-    wall_dir_next_ = 0;
-    wall_votes_for_ = wall_votes_against_ = 0;
-    if (status_.ok()) wall_dirs_.reserve(p.wall_direction_memory);
-    return status_;
+    if (!invalid_) history_.reserve(std::size_t(p.pile_history_frames) * 64);
+    wall_.reset();
   }
   const BrickPipelineParams& params() const { return params_; }
 
@@ -379,9 +343,9 @@ class BrickPipeline {
     pile_member_segments_.clear();
     pile_member_begin_.assign(1, 0u);
     bricks_.clear();
-    if (!status_.ok()) {
+    if (invalid_) {
       r.status = BrickPipelineStatus::invalid_params;
-      r.reason = params_.invalid_reason();
+      r.reason = invalid_;
       return r;
     }
     if (!T_map_sensor.matrix().allFinite()) {
@@ -389,7 +353,7 @@ class BrickPipeline {
       r.reason = "T_map_sensor is not finite";
       return r;
     }
-    const GroundFilterResult g = ground_.apply(view, params_.ground);
+    const GroundFilterResult g = ground_.apply(view);
     r.points = g.points;
     r.ground_points = g.ground_points;
     if (!g.ok()) {
@@ -406,8 +370,8 @@ class BrickPipeline {
       if (!ground_.is_ground(i) && std::isfinite(double(heights[i]))) keep_.push_back(i);
     r.status = BrickPipelineStatus::ok;
     r.reason = "";
-    if (!keep_.empty() && rings_.split(view, IndexSpan(keep_.data(), keep_.size()), params_.rings).ok()) {
-      lines_.segment_rings(view, rings_, params_.split);
+    if (!keep_.empty() && rings_.split(view, IndexSpan(keep_.data(), keep_.size())).ok()) {
+      lines_.segment_rings(view, rings_);
       index_rings(view.size());
     } else {
       lines_.clear();
@@ -450,7 +414,7 @@ class BrickPipeline {
   const GroundFilter<Scalar>& ground() const { return ground_; }
   const BrickPatternEstimate& pattern() const { return current_; }
   /// The UAV wall's pattern estimate (valid once its EM confidence reached min_em_confidence).
-  const BrickPatternEstimate& wall() const { return wall_est_; }
+  const BrickPatternEstimate& wall() const { return wall_.estimate(); }
   const BrickPatternModel& model() const { return model_; }
 
  private:
@@ -461,10 +425,17 @@ class BrickPipeline {
     r.pattern = current_;
     r.pattern_em = em_est_;
     r.pattern_ransac = ransac_est_;
-    r.wall = wall_est_.valid() && wall_est_.confidence >= params_.min_em_confidence ? wall_est_ : BrickPatternEstimate{};
-    r.wall_votes_for = wall_votes_for_;
-    r.wall_votes_against = wall_votes_against_;
+    const BrickPatternEstimate& wall = wall_.estimate();
+    r.wall = wall.valid() && wall.confidence >= params_.min_em_confidence ? wall : BrickPatternEstimate{};
+    r.wall_votes_for = wall_.votes_for();
+    r.wall_votes_against = wall_.votes_against();
     r.map_objects = map_.size();
+  }
+
+  /// The pile detector of the colour being detected (detect_piles()).
+  EmPileDetector<double>& active_pile_detector() { return single_stack_active_ ? single_stack_detector_ : pile_detector_; }
+  const EmPileDetector<double>& active_pile_detector() const {
+    return single_stack_active_ ? single_stack_detector_ : pile_detector_;
   }
 
   std::uint64_t cell_key(double x, double y) const {
@@ -726,22 +697,22 @@ class BrickPipeline {
         r.pile_reason[c] = "fewer segments than min_segments";
         continue;
       }
-      EmPileParams pp = params_.pile;
       // Rule (b) is waived for the single-stack piles (thesis §3.3: orange and blue).
-      if (BrickClass(c) == BrickClass::blue || BrickClass(c) == BrickClass::orange) pp.min_unique_places = 1;
-      EmPileResult<double> pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
-                                                      Span<const double>(pile_h_.data(), pile_h_.size()), Span<const double>(), pp);
+      single_stack_active_ = BrickClass(c) == BrickClass::blue || BrickClass(c) == BrickClass::orange;
+      EmPileDetector<double>& detector = active_pile_detector();
+      EmPileResult<double> pr = detector.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
+                                                Span<const double>(pile_h_.data(), pile_h_.size()));
       r.pile_rejected_by[c] = pr.rejected_by;
-      if (!pr.found()) {
+      if (!pr.ok()) {
         r.pile_reason[c] = pr.reason;
         continue;
       }
       if (params_.pile_extent_check && !fits_one_pile(c)) {
         // More than one pile: the detector again on the window's members alone.
         ++r.piles_split;
-        pr = pile_detector_.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
-                                   Span<const double>(pile_h_.data(), pile_h_.size()), Span<const double>(), pp);
-        if (!pr.found()) {
+        pr = detector.detect(Span<const Eigen::Vector2d>(pile_xy_.data(), pile_xy_.size()),
+                             Span<const double>(pile_h_.data(), pile_h_.size()));
+        if (!pr.ok()) {
           r.pile_reason[c] = "the segments span more than one pile; the best-supported one alone is no pile";
           continue;
         }
@@ -765,7 +736,7 @@ class BrickPipeline {
       p.members = std::uint32_t(pr.members);
       p.axis = member_axis();
       piles_.push_back(p);
-      for (const std::uint32_t m : pile_detector_.members()) {
+      for (const std::uint32_t m : detector.members()) {
         const HistorySegment& h = history_[pile_src_[m]];
         if (h.frame == r.frame) pile_member_segments_.push_back(h.segment);  // RANSAC: this frame's view only
       }
@@ -791,7 +762,7 @@ class BrickPipeline {
   /// The row direction of the detector's members (pile_axis), zero when they disagree
   /// (footprint_min_coherence).
   Eigen::Vector2d member_axis() const {
-    const Span<const std::uint32_t> members = pile_detector_.members();
+    const Span<const std::uint32_t> members = active_pile_detector().members();
     const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
       const HistorySegment& h = history_[pile_src_[members[k]]];
       a = h.a;
@@ -859,7 +830,7 @@ class BrickPipeline {
   /// sensor (when the sensor was beyond that end) — 2 false red piles (0.79 m off, frame 0 of
   /// seeds 4 and 8: the two red bricks seen were not those at the end nearer the sensor).
   Eigen::Vector2d footprint_center(std::size_t c, const Eigen::Vector2d& center) const {
-    const Span<const std::uint32_t> members = pile_detector_.members();
+    const Span<const std::uint32_t> members = active_pile_detector().members();
     const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
       const HistorySegment& h = history_[pile_src_[members[k]]];
       a = h.a;
@@ -872,7 +843,7 @@ class BrickPipeline {
   /// detector's input (pile_xy_, pile_h_, pile_src_) becomes the members of the best window
   /// (detail::pile_footprint_window), in place.
   bool fits_one_pile(std::size_t c) {
-    const Span<const std::uint32_t> members = pile_detector_.members();
+    const Span<const std::uint32_t> members = active_pile_detector().members();
     const auto endpoints = [&](std::size_t k, Eigen::Vector2d& a, Eigen::Vector2d& b) {
       const HistorySegment& h = history_[pile_src_[members[k]]];
       a = h.a;
@@ -935,7 +906,7 @@ class BrickPipeline {
     const EmPatternResult<double> e = em_.fit(
         Span<const Eigen::Vector2d>(em_xy_.data(), em_xy_.size()), Span<const std::uint32_t>(em_type_.data(), em_type_.size()),
         Span<const double>(em_w_.data(), em_w_.size()),
-        Span<const PatternComponent>(components_.data(), components_.size()), params_.pattern, init_mu, init_phi);
+        Span<const PatternComponent>(components_.data(), components_.size()), init_mu, init_phi);
     r.em = e.status;
     r.em_ran = true;
     if (!e.ok()) return;
@@ -947,107 +918,11 @@ class BrickPipeline {
     em_est_.frame = r.frame;
   }
 
-  /// Direction (mod π) of segment k of the wall pattern posed at φ: φ ± 45° (even k: +45°).
-  static double wall_segment_direction(double phi, std::size_t k) {
-    return phi + (k % 2 == 0 ? 1.0 : -1.0) * 0.25 * pi_v<double>;
-  }
-  /// |a − b| of two undirected line directions, in [0, π/2].
-  static double line_angle_diff(double a, double b) {
-    const double d = std::abs(wrap_angle(2.0 * (a - b))) * 0.5;
-    return d;
-  }
-  /// Wall segments of this frame whose direction agrees (within 20°) with the pose's prediction
-  /// for the nearest segment centre (within 1.5 m), and those that disagree.
-  void wall_votes(const Pose2d& T, std::uint32_t& agree, std::uint32_t& disagree) const {
-    agree = disagree = 0;
-    for (const WallDirection& w : wall_dirs_) {
-      std::size_t best = 0;
-      double best_d = 1e300;
-      for (std::size_t k = 0; k < kWallOffsetsM.size(); ++k) {
-        const double d = (T * Eigen::Vector2d(kWallOffsetsM[k], 0.0) - w.mid).norm();
-        if (d < best_d) {
-          best_d = d;
-          best = k;
-        }
-      }
-      if (best_d > 1.5) continue;
-      const double diff = line_angle_diff(w.angle, wall_segment_direction(T.yaw, best));
-      if (diff < deg_to_rad(20.0)) ++agree;
-      else if (diff > deg_to_rad(70.0)) ++disagree;
-    }
-  }
+  /// The UAV wall's pattern from this frame's wall segments and the map (wall_pattern.hpp).
   void fit_wall(BrickFrameResult& r) {
     // The map's wall clusters change only with a wall segment: no new evidence, no new fit.
     if (r.per_class[index_of(BrickClass::wall)] == 0) return;
-    // Directions of this frame's wall segments into a ring buffer (no allocation: reserved).
-    for (const BrickSegment& s : segments_) {
-      if (s.cls != BrickClass::wall) continue;
-      WallDirection w;
-      w.mid = s.mid;
-      w.angle = std::atan2(s.b.y() - s.a.y(), s.b.x() - s.a.x());
-      if (wall_dirs_.size() < params_.wall_direction_memory) {
-        wall_dirs_.push_back(w);
-      } else {
-        wall_dirs_[wall_dir_next_] = w;
-        wall_dir_next_ = (wall_dir_next_ + 1) % params_.wall_direction_memory;
-      }
-    }
-    em_xy_.clear();
-    em_type_.clear();
-    em_w_.clear();
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    double wsum = 0.0;
-    for (const MapObject& o : map_.objects()) {
-      if (BrickClass(o.type) != BrickClass::wall || o.confidence < params_.wall_min_cluster_confidence) continue;
-      em_xy_.push_back(o.position);
-      em_type_.push_back(o.type);
-      em_w_.push_back(o.confidence);
-      mean += o.confidence * o.position;
-      wsum += o.confidence;
-    }
-    if (em_xy_.size() < 2) return;
-    // Two starts, the better likelihood wins: the previous estimate (refined, no escapes), and
-    // the clusters' weighted mean (the W's centre once its four segments are in the map) with
-    // the fitter's population of directions. Warm starts alone stay in the local optimum of a W
-    // shifted by one segment and turned by π (three of four centres explained, and the segment
-    // directions agree with it too) when the first fit saw only three segments. A warm fit
-    // that supports all four components (confidence 1) cannot be that optimum: the cold start
-    // is skipped then.
-    const Eigen::Vector2d mean_mu = mean / wsum;
-    const double phi_zero = 0.0;
-    const auto fit_from = [&](const Eigen::Vector2d* mu0, const double* phi0, const EmPatternParams& ep) {
-      return wall_em_.fit(Span<const Eigen::Vector2d>(em_xy_.data(), em_xy_.size()),
-                          Span<const std::uint32_t>(em_type_.data(), em_type_.size()), Span<const double>(em_w_.data(), em_w_.size()),
-                          Span<const PatternComponent>(wall_components_.data(), wall_components_.size()), ep, mu0, phi0);
-    };
-    EmPatternResult<double> e;
-    if (wall_est_.valid()) {
-      EmPatternParams refine = params_.pattern;
-      refine.flip_restart = false;
-      refine.population = 1;
-      const Eigen::Vector2d prev_mu = wall_est_.T_map_pattern.translation();
-      const double prev_phi = wall_est_.T_map_pattern.yaw;
-      e = fit_from(&prev_mu, &prev_phi, refine);
-    }
-    if (!e.ok() || e.confidence < 1.0 - 1e-9) {
-      const EmPatternResult<double> c = fit_from(&mean_mu, &phi_zero, params_.pattern);
-      if (c.ok() && (!e.ok() || c.log_likelihood > e.log_likelihood + 1e-9)) e = c;
-    }
-    if (!e.ok()) return;
-    // The centres cannot tell φ from φ + π; the segments' directions can.
-    Pose2d T(e.mu.x(), e.mu.y(), e.phi);
-    std::uint32_t agree = 0, disagree = 0;
-    wall_votes(T, agree, disagree);
-    if (disagree > agree) {
-      T = Pose2d(e.mu.x(), e.mu.y(), wrap_angle(e.phi + pi_v<double>));
-      std::swap(agree, disagree);
-    }
-    wall_votes_for_ = agree;
-    wall_votes_against_ = disagree;
-    wall_est_.source = PatternSource::em;
-    wall_est_.T_map_pattern = T;
-    wall_est_.confidence = agree > disagree ? e.confidence : 0.0;  // no side: no estimate
-    wall_est_.frame = r.frame;
+    wall_.update(Span<const BrickSegment>(segments_.data(), segments_.size()), map_, r.frame);
   }
 
   void fit_pattern_ransac(const Rigid3d& T, BrickFrameResult& r) {
@@ -1063,9 +938,9 @@ class BrickPipeline {
     }
     const Eigen::Vector2d sensor_xy = T.translation().template head<2>();
     const PatternRansacResult pr = ransac_.fit(Span<const DetectedBrick>(bricks_.data(), bricks_.size()), sensor_xy,
-                                               model_, params_.ransac, prior);
+                                               model_, prior);
     r.ransac = pr.status;
-    if (!pr.found()) return;
+    if (!pr.ok()) return;
     ransac_est_.source = PatternSource::ransac;
     ransac_est_.T_map_pattern = pr.T_map_pattern;
     ransac_est_.confidence = 1.0;
@@ -1073,12 +948,14 @@ class BrickPipeline {
   }
 
   BrickPipelineParams params_{};
-  Status status_;
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   GroundFilter<Scalar> ground_;
   RingSplitter<Scalar> rings_;
   SplitMerge<Scalar> lines_;
   SymbolicMap map_;
   EmPileDetector<double> pile_detector_;
+  EmPileDetector<double> single_stack_detector_;  ///< params_.pile with rule (b) waived (blue, orange)
+  bool single_stack_active_ = false;  ///< the current colour's detector is single_stack_detector_
   EmPatternFitter<double> em_;
   PatternRansac ransac_;
   BrickPatternModel model_;
@@ -1105,17 +982,7 @@ class BrickPipeline {
     std::uint32_t segment = 0;  ///< index into segments_ while frame is the current one
   };
   std::vector<HistorySegment> history_;
-  /// A wall segment seen: xy midpoint and direction (map frame).
-  struct WallDirection {
-    Eigen::Vector2d mid = Eigen::Vector2d::Zero();
-    double angle = 0.0;
-  };
-  std::vector<WallDirection> wall_dirs_;
-  std::size_t wall_dir_next_ = 0;
-  EmPatternFitter<double> wall_em_;
-  std::array<PatternComponent, 4> wall_components_{};
-  BrickPatternEstimate wall_est_;
-  std::uint32_t wall_votes_for_ = 0, wall_votes_against_ = 0;  ///< of the latest wall fit
+  WallPatternFitter wall_;
   std::vector<BrickSegment> segments_;
   std::vector<BrickPile> piles_;
   std::vector<std::uint32_t> pile_member_segments_, pile_member_begin_;  ///< pile_members()

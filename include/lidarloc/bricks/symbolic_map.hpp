@@ -47,10 +47,6 @@ struct SymbolicMapParams {
     if (max_objects < 1) return "SymbolicMapParams::max_objects must be >= 1";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
   bool inside(double x, double y) const { return x >= min_x_m && x <= max_x_m && y >= min_y_m && y <= max_y_m; }
 };
 
@@ -97,7 +93,7 @@ class SymbolicMap {
   /// invalid; see status()).
   Status reset(const SymbolicMapParams& params) {
     params_ = params;
-    status_ = params.validate();
+    status_ = lidarloc::validate(params);
     objects_.clear();
     next_.clear();
     cell_key_.clear();

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
@@ -36,33 +37,19 @@ struct EmGaussianParams {
   double tolerance_m = 0.0;
 
   const char* invalid_reason() const {
-    if (!std::isfinite(sigma_m) || !(sigma_m > 0.0)) return "EmGaussianParams::sigma_m must be finite and > 0";
-    if (iterations < 1) return "EmGaussianParams::iterations must be >= 1";
-    if (!std::isfinite(tolerance_m) || tolerance_m < 0.0) return "EmGaussianParams::tolerance_m must be >= 0";
+    if (!std::isfinite(sigma_m) || !(sigma_m > 0.0)) return "EmGaussianParams.sigma_m must be finite and > 0";
+    if (iterations < 1) return "EmGaussianParams.iterations must be >= 1";
+    if (!std::isfinite(tolerance_m) || tolerance_m < 0.0) return "EmGaussianParams.tolerance_m must be >= 0";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-enum class EmStatus {
-  ok = 0,
-  invalid_params,  ///< the reason names the field
-  empty_input,     ///< no finite sample with positive weight
-  too_few_components,  ///< (pattern fit) fewer than two model components have samples
-};
-
-inline const char* to_string(EmStatus s) {
-  switch (s) {
-    case EmStatus::ok: return "ok";
-    case EmStatus::invalid_params: return "invalid_params";
-    case EmStatus::empty_input: return "empty_input";
-    case EmStatus::too_few_components: return "too_few_components";
-  }
-  return "unknown";
-}
+#define LIDARLOC_EM_STATUS(X)                                                                 \
+  X(ok)                                                                                       \
+  X(invalid_params)     /* the reason names the field */                                      \
+  X(empty_input)        /* no finite sample with positive weight */                           \
+  X(too_few_components) /* (pattern fit) fewer than two model components have samples */
+LIDARLOC_ENUM(EmStatus, std::uint8_t, LIDARLOC_EM_STATUS)
 
 template <typename Scalar>
 struct EmGaussianResult {

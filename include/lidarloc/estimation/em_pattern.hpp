@@ -46,6 +46,7 @@
 
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/em_gaussian.hpp"
 
@@ -59,16 +60,8 @@ struct PatternComponent {
   double offset_m = 0.0;
 };
 
-enum class PatternMStep { thesis, conditional, joint };
-
-inline const char* to_string(PatternMStep m) {
-  switch (m) {
-    case PatternMStep::thesis: return "thesis";
-    case PatternMStep::conditional: return "conditional";
-    case PatternMStep::joint: return "joint";
-  }
-  return "unknown";
-}
+#define LIDARLOC_PATTERN_M_STEP(X) X(thesis) X(conditional) X(joint)
+LIDARLOC_ENUM(PatternMStep, std::uint8_t, LIDARLOC_PATTERN_M_STEP)
 
 struct EmPatternParams {
   double sigma_m = 0.3;              ///< Table 4.1: σx = σy = 0.3 m
@@ -92,32 +85,20 @@ struct EmPatternParams {
   double confidence_saturation = 1.0;  ///< S_m giving full support to a component
 
   const char* invalid_reason() const {
-    if (!std::isfinite(sigma_m) || !(sigma_m > 0.0)) return "EmPatternParams::sigma_m must be finite and > 0";
-    if (max_iterations < 1) return "EmPatternParams::max_iterations must be >= 1";
-    if (!std::isfinite(tolerance_m) || tolerance_m < 0.0) return "EmPatternParams::tolerance_m must be >= 0";
-    if (!std::isfinite(outlier_weight) || outlier_weight < 0.0) return "EmPatternParams::outlier_weight must be >= 0";
-    if (population > 360) return "EmPatternParams::population must be <= 360";
+    if (!std::isfinite(sigma_m) || !(sigma_m > 0.0)) return "EmPatternParams.sigma_m must be finite and > 0";
+    if (max_iterations < 1) return "EmPatternParams.max_iterations must be >= 1";
+    if (!std::isfinite(tolerance_m) || tolerance_m < 0.0) return "EmPatternParams.tolerance_m must be >= 0";
+    if (!std::isfinite(outlier_weight) || outlier_weight < 0.0) return "EmPatternParams.outlier_weight must be >= 0";
+    if (population > 360) return "EmPatternParams.population must be <= 360";
     if (!std::isfinite(confidence_saturation) || !(confidence_saturation > 0.0))
-      return "EmPatternParams::confidence_saturation must be > 0";
+      return "EmPatternParams.confidence_saturation must be > 0";
     return nullptr;
-  }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
   }
 };
 
 /// Which start produced the returned fit.
-enum class PatternStart : std::uint8_t { initial, flip, population };
-
-inline const char* to_string(PatternStart s) {
-  switch (s) {
-    case PatternStart::initial: return "initial";
-    case PatternStart::flip: return "flip";
-    case PatternStart::population: return "population";
-  }
-  return "unknown";
-}
+#define LIDARLOC_PATTERN_START(X) X(initial) X(flip) X(population)
+LIDARLOC_ENUM(PatternStart, std::uint8_t, LIDARLOC_PATTERN_START)
 
 template <typename Scalar>
 struct EmPatternResult {
@@ -148,16 +129,25 @@ class EmPatternFitter {
  public:
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
 
+  explicit EmPatternFitter(const EmPatternParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const EmPatternParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const EmPatternParams& params() const { return params_; }
+
   /// Fits the pattern `components` to samples (xy[i], type[i], weight[i]); `weight` may be empty
   /// (all 1). `init_mu` / `init_phi` (optional, both or neither): the start; otherwise μ₀ from the
   /// components' weighted centroids and φ₀ = 0.
   EmPatternResult<Scalar> fit(Span<const Vec2> xy, Span<const std::uint32_t> type, Span<const Scalar> weight,
-                              Span<const PatternComponent> components, const EmPatternParams& params,
-                              const Vec2* init_mu = nullptr, const Scalar* init_phi = nullptr) {
+                              Span<const PatternComponent> components, const Vec2* init_mu = nullptr,
+                              const Scalar* init_phi = nullptr) {
     EmPatternResult<Scalar> res;
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       res.status = EmStatus::invalid_params;
-      res.reason = why;
+      res.reason = invalid_;
       return res;
     }
     if (components.size() < 2 || components.size() > kMaxPatternComponents) {
@@ -165,9 +155,9 @@ class EmPatternFitter {
       res.reason = "EmPatternFitter: between 2 and kMaxPatternComponents components are needed";
       return res;
     }
+    const EmPatternParams& params = params_;
     LIDARLOC_ASSERT(type.size() == xy.size(), "one type per sample");
     LIDARLOC_ASSERT(weight.empty() || weight.size() == xy.size(), "one weight per sample");
-    params_ = params;
     prepare(xy, type, weight, components, res);
     if (res.samples == 0) {
       res.reason = xy.empty() ? "no samples" : "no finite sample of a component's type with a positive weight";
@@ -422,6 +412,7 @@ class EmPatternFitter {
   }
 
   EmPatternParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   std::size_t nc_ = 0;
   std::array<double, kMaxPatternComponents> k_{};
   std::array<bool, kMaxPatternComponents> active_{};

@@ -35,6 +35,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/estimation/em_gaussian.hpp"
 
@@ -59,52 +60,29 @@ struct EmPileParams {
 
   const char* invalid_reason() const {
     if (const char* why = em.invalid_reason()) return why;
-    if (!std::isfinite(pile_radius_m) || !(pile_radius_m > 0.0)) return "EmPileParams::pile_radius_m must be > 0";
-    if (min_segments < 1) return "EmPileParams::min_segments must be >= 1";
-    if (!(height_tolerance_m >= 0.0)) return "EmPileParams::height_tolerance_m must be >= 0";
-    if (!(place_tolerance_m >= 0.0)) return "EmPileParams::place_tolerance_m must be >= 0";
-    if (!(max_height_span_m > 0.0)) return "EmPileParams::max_height_span_m must be > 0";
+    if (!std::isfinite(pile_radius_m) || !(pile_radius_m > 0.0)) return "EmPileParams.pile_radius_m must be > 0";
+    if (min_segments < 1) return "EmPileParams.min_segments must be >= 1";
+    if (!(height_tolerance_m >= 0.0)) return "EmPileParams.height_tolerance_m must be >= 0";
+    if (!(place_tolerance_m >= 0.0)) return "EmPileParams.place_tolerance_m must be >= 0";
+    if (!(max_height_span_m > 0.0)) return "EmPileParams.max_height_span_m must be > 0";
     if (std::isnan(min_x_m) || std::isnan(max_x_m) || std::isnan(min_y_m) || std::isnan(max_y_m) ||
         !(max_x_m > min_x_m) || !(max_y_m > min_y_m))
       return "EmPileParams: the arena bounds must satisfy min < max";
-    if (max_rounds < 1) return "EmPileParams::max_rounds must be >= 1";
+    if (max_rounds < 1) return "EmPileParams.max_rounds must be >= 1";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-/// Which is_pile rule rejected a hypothesis.
-enum class PileRule : std::uint8_t { unique_heights = 0, unique_places = 1, height_span = 2, inside_arena = 3 };
+/// Which is_pile rule rejected a hypothesis (indices of EmPileResult::rejected_by).
+#define LIDARLOC_PILE_RULE(X) X(unique_heights) X(unique_places) X(height_span) X(inside_arena)
+LIDARLOC_ENUM(PileRule, std::uint8_t, LIDARLOC_PILE_RULE)
 
-inline const char* to_string(PileRule r) {
-  switch (r) {
-    case PileRule::unique_heights: return "unique_heights";
-    case PileRule::unique_places: return "unique_places";
-    case PileRule::height_span: return "height_span";
-    case PileRule::inside_arena: return "inside_arena";
-  }
-  return "unknown";
-}
-
-enum class PileStatus {
-  found = 0,
-  no_pile,         ///< every hypothesis failed, or too few segments remain
-  invalid_params,
-  empty_input,
-};
-
-inline const char* to_string(PileStatus s) {
-  switch (s) {
-    case PileStatus::found: return "found";
-    case PileStatus::no_pile: return "no_pile";
-    case PileStatus::invalid_params: return "invalid_params";
-    case PileStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_PILE_STATUS(X)                                                    \
+  X(ok)             /* a pile was found */                                         \
+  X(invalid_params) /* the reason names the field */                               \
+  X(empty_input)    /* no finite item */                                           \
+  X(no_pile)        /* every hypothesis failed, or too few segments remain */
+LIDARLOC_ENUM(PileStatus, std::uint8_t, LIDARLOC_PILE_STATUS)
 
 template <typename Scalar>
 struct EmPileResult {
@@ -120,7 +98,7 @@ struct EmPileResult {
   double height_span_m = 0.0;
   std::array<std::uint32_t, 4> rejected_by{};  ///< rejections per PileRule
 
-  bool found() const { return status == PileStatus::found; }
+  bool ok() const { return status == PileStatus::ok; }
 };
 
 template <typename Scalar = double>
@@ -128,14 +106,23 @@ class EmPileDetector {
  public:
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
 
+  explicit EmPileDetector(const EmPileParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const EmPileParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const EmPileParams& params() const { return params_; }
+
   /// Algorithm 4 over items (xy[i], height[i], weight[i]); `weight` may be empty (all 1).
-  EmPileResult<Scalar> detect(Span<const Vec2> xy, Span<const Scalar> height, Span<const Scalar> weight,
-                              const EmPileParams& params) {
+  EmPileResult<Scalar> detect(Span<const Vec2> xy, Span<const Scalar> height, Span<const Scalar> weight = {}) {
+    const EmPileParams& params = params_;
     EmPileResult<Scalar> r;
     members_.clear();
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       r.status = PileStatus::invalid_params;
-      r.reason = why;
+      r.reason = invalid_;
       return r;
     }
     LIDARLOC_ASSERT(height.size() == xy.size(), "one height per item");
@@ -188,7 +175,7 @@ class EmPileDetector {
       else if (!(cx >= params.min_x_m && cx <= params.max_x_m && cy >= params.min_y_m && cy <= params.max_y_m))
         failed = int(PileRule::inside_arena);
       if (failed < 0) {
-        r.status = PileStatus::found;
+        r.status = PileStatus::ok;
         r.reason = "";
         r.center = refine(xy, weight, em.mean, params);
         r.members = members_.size();
@@ -214,7 +201,7 @@ class EmPileDetector {
     return r;
   }
 
-  /// The item indices of the accepted pile (valid after a `found` detect()).
+  /// The item indices of the accepted pile (valid after an ok() detect(), until the next call).
   Span<const std::uint32_t> members() const { return Span<const std::uint32_t>(members_.data(), members_.size()); }
 
  private:
@@ -274,6 +261,8 @@ class EmPileDetector {
     return std::uint32_t(reps_.size());
   }
 
+  EmPileParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   std::vector<std::uint32_t> alive_, members_, reps_, scratch_;
   std::vector<Vec2> pts_;
   std::vector<Scalar> w_;

@@ -24,7 +24,8 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/rng.hpp"
 #include "lidarloc/core/span.hpp"
 
@@ -37,50 +38,33 @@ struct KMeansParams {
   bool sort_centers = true;           ///< canonical order: by x, then y
   std::uint64_t seed = 0x9E3779B97F4A7C15ULL;
 
-  const char* first_invalid_field() const {
-    if (k < 1) return "KMeansParams::k must be >= 1";
-    if (k > 4096) return "KMeansParams::k must be <= 4096";
-    if (restarts < 1) return "KMeansParams::restarts must be >= 1";
-    if (max_iterations < 1) return "KMeansParams::max_iterations must be >= 1";
+  const char* invalid_reason() const {
+    if (k < 1) return "KMeansParams.k must be >= 1";
+    if (k > 4096) return "KMeansParams.k must be <= 4096";
+    if (restarts < 1) return "KMeansParams.restarts must be >= 1";
+    if (max_iterations < 1) return "KMeansParams.max_iterations must be >= 1";
     return nullptr;
   }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
-  }
 };
 
-enum class KMeansStatus {
-  ok = 0,
-  invalid_params,
-  empty_input,               ///< no finite point
-  too_few_points,            ///< fewer finite points than k
-  too_few_distinct_points,   ///< fewer distinct points than k; centres = the distinct points
-  not_converged,             ///< best restart hit max_iterations (result still usable)
-};
+#define LIDARLOC_KMEANS_STATUS(X)                                                                    \
+  X(ok)                                                                                              \
+  X(invalid_params)          /* the reason names the field */                                        \
+  X(empty_input)             /* no finite point */                                                   \
+  X(too_few_points)          /* fewer finite points than k */                                        \
+  X(too_few_distinct_points) /* fewer distinct points than k; centres = the distinct points */       \
+  X(not_converged)           /* best restart hit max_iterations (result still usable) */
+LIDARLOC_ENUM(KMeansStatus, std::uint8_t, LIDARLOC_KMEANS_STATUS)
 
-inline const char* to_string(KMeansStatus s) {
-  switch (s) {
-    case KMeansStatus::ok: return "ok";
-    case KMeansStatus::invalid_params: return "invalid_params";
-    case KMeansStatus::empty_input: return "empty_input";
-    case KMeansStatus::too_few_points: return "too_few_points";
-    case KMeansStatus::too_few_distinct_points: return "too_few_distinct_points";
-    case KMeansStatus::not_converged: return "not_converged";
-  }
-  return "unknown";
-}
-
+/// The outcome of KMeans2::fit; the centres, labels and cluster sizes are accessors of the
+/// object (valid until its next fit).
 template <typename Scalar>
 struct KMeansResult {
-  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   static constexpr std::uint32_t no_label = std::numeric_limits<std::uint32_t>::max();
 
   KMeansStatus status = KMeansStatus::empty_input;
   const char* reason = "no points";
-  std::vector<Vec2> centers;           ///< k centres (fewer for too_few_distinct_points)
-  std::vector<std::uint32_t> labels;   ///< per input point: cluster index, or no_label
-  std::vector<std::size_t> sizes;      ///< points per cluster
+  std::size_t clusters = 0;            ///< centres found: k (fewer for too_few_distinct_points)
   Scalar inertia = 0;                  ///< J = Σ ‖p − μ‖² of the finite points
   std::uint32_t iterations = 0;        ///< Lloyd iterations of the kept restart
   std::uint32_t best_restart = 0;
@@ -96,23 +80,25 @@ class KMeans2 {
  public:
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
 
-  /// Clusters the points (indices into `points` are the labels' positions). The result is valid
-  /// until the next call.
-  const KMeansResult<Scalar>& run(Span<const Vec2> points, const KMeansParams& params) {
-    KMeansResult<Scalar>& r = result_;
-    r.status = KMeansStatus::empty_input;
-    r.reason = "no points";
-    r.centers.clear();
-    r.sizes.clear();
-    r.labels.assign(points.size(), KMeansResult<Scalar>::no_label);
-    r.inertia = 0;
-    r.iterations = 0;
-    r.best_restart = 0;
-    r.n_used = 0;
-    r.n_skipped = 0;
-    if (const char* bad = params.first_invalid_field()) {
+  explicit KMeans2(const KMeansParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const KMeansParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const KMeansParams& params() const { return params_; }
+
+  /// Clusters the points (indices into `points` are the labels' positions).
+  KMeansResult<Scalar> fit(Span<const Vec2> points) {
+    const KMeansParams& params = params_;
+    KMeansResult<Scalar> r;
+    out_.centers.clear();
+    out_.sizes.clear();
+    out_.labels.assign(points.size(), KMeansResult<Scalar>::no_label);
+    if (invalid_) {
       r.status = KMeansStatus::invalid_params;
-      r.reason = bad;
+      r.reason = invalid_;
       return r;
     }
     // Scratch labels start unlabelled: positions of non-finite points must stay no_label even if
@@ -132,7 +118,7 @@ class KMeans2 {
     }
     if (n < k) {
       r.status = KMeansStatus::too_few_points;
-      r.reason = "fewer finite points than KMeansParams::k";
+      r.reason = "fewer finite points than KMeansParams.k";
       return r;
     }
     // Distinct points, up to k (O(n k)): fewer than k cannot be split into k non-empty clusters.
@@ -144,10 +130,11 @@ class KMeans2 {
       if (!seen) centers_.push_back(p);
     }
     if (centers_.size() < k) {
-      r.centers = centers_;
-      assign(points, r.centers, r.labels, r.sizes, r.inertia);
+      out_.centers = centers_;
+      assign(points, out_.centers, out_.labels, out_.sizes, r.inertia);
       r.status = KMeansStatus::too_few_distinct_points;
-      r.reason = "fewer distinct points than KMeansParams::k";
+      r.reason = "fewer distinct points than KMeansParams.k";
+      r.clusters = out_.centers.size();
       sort_output(params);
       return r;
     }
@@ -173,21 +160,28 @@ class KMeans2 {
       if (!have || inertia < r.inertia) {
         have = true;
         r.inertia = inertia;
-        r.centers = centers_;
-        r.labels = labels_;
-        r.sizes = sizes_;
+        out_.centers = centers_;
+        out_.labels = labels_;
+        out_.sizes = sizes_;
         r.iterations = it;
         r.best_restart = restart;
         best_converged = converged;
       }
     }
     r.status = best_converged ? KMeansStatus::ok : KMeansStatus::not_converged;
-    r.reason = best_converged ? "" : "the best restart hit KMeansParams::max_iterations";
+    r.reason = best_converged ? "" : "the best restart hit KMeansParams.max_iterations";
+    r.clusters = out_.centers.size();
     sort_output(params);
     return r;
   }
 
-  const KMeansResult<Scalar>& result() const { return result_; }
+  /// The centres of the last fit (KMeansResult::clusters of them; by x, then y, when
+  /// sort_centers).
+  const std::vector<Vec2>& centers() const { return out_.centers; }
+  /// Per input point of the last fit: its cluster index, or KMeansResult::no_label.
+  const std::vector<std::uint32_t>& labels() const { return out_.labels; }
+  /// Points per cluster of the last fit.
+  const std::vector<std::size_t>& sizes() const { return out_.sizes; }
 
  private:
   /// Labels every finite point with its nearest centre; returns whether any label changed.
@@ -285,7 +279,7 @@ class KMeans2 {
 
   void sort_output(const KMeansParams& params) {
     if (!params.sort_centers) return;
-    KMeansResult<Scalar>& r = result_;
+    Output& r = out_;
     const std::size_t k = r.centers.size();
     order_.resize(k);
     for (std::size_t c = 0; c < k; ++c) order_[c] = std::uint32_t(c);
@@ -308,7 +302,16 @@ class KMeans2 {
       if (l != KMeansResult<Scalar>::no_label) l = rank_[l];
   }
 
-  KMeansResult<Scalar> result_;
+  /// The kept restart's centres, labels and sizes.
+  struct Output {
+    std::vector<Vec2> centers;
+    std::vector<std::uint32_t> labels;
+    std::vector<std::size_t> sizes;
+  };
+
+  KMeansParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
+  Output out_;
   std::vector<std::uint32_t> ids_;     // finite points
   std::vector<Vec2> centers_, sums_;
   std::vector<std::uint32_t> labels_;
@@ -316,12 +319,5 @@ class KMeans2 {
   std::vector<Scalar> d2_;
   std::vector<std::uint32_t> order_, rank_;
 };
-
-/// Convenience: one-shot K-means (allocates its buffers).
-template <typename Scalar>
-KMeansResult<Scalar> kmeans_2d(Span<const Eigen::Matrix<Scalar, 2, 1>> points, const KMeansParams& params = {}) {
-  KMeans2<Scalar> km;
-  return km.run(points, params);
-}
 
 }  // namespace lidarloc

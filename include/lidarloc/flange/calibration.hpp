@@ -243,7 +243,7 @@ inline Result<FlangeCalibration> parse_flange_calibration(const std::string& tex
   c.T_cam_lidar.translation() = Eigen::Vector3d(get("t", 0), get("t", 1), get("t", 2));
   c.geometry.outer_diameter_m = get("flange_outer_diameter");
   c.geometry.hole_diameter_m = get("flange_inner_diameter");
-  if (const char* bad = c.geometry.first_invalid_field())
+  if (const char* bad = c.geometry.invalid_reason())
     return error(line_of(std::string(bad).find("hole") != std::string::npos ? "flange_inner_diameter" : "flange_outer_diameter"),
                  std::string(bad) + " (flange_outer_diameter, flange_inner_diameter in metres)");
   return c;

@@ -94,24 +94,20 @@ struct FlangeCandidateParams {
   /// detector missed or the test ruled out wrongly (`ambiguous` instead).
   double lone_circle_max_interval = 0.25;
 
-  const char* first_invalid_field() const {
-    if (const char* bad = geometry.first_invalid_field()) return bad;
+  const char* invalid_reason() const {
+    if (const char* bad = geometry.invalid_reason()) return bad;
     if (!(geometry.hole_diameter_m > 0.0)) return "FlangeCandidateParams::geometry.hole_diameter_m must be > 0";
     if (!(mm2pixel > 0.0) || !std::isfinite(mm2pixel)) return "FlangeCandidateParams::mm2pixel must be > 0";
     if (!(tolerance > 0.0 && tolerance < 1.0)) return "FlangeCandidateParams::tolerance must be in (0, 1)";
     if (min_depth_support < 1) return "FlangeCandidateParams::min_depth_support must be >= 1";
     if (!(outer_weight > 0.0) || !(hole_weight > 0.0)) return "FlangeCandidateParams: weights must be > 0";
-    if (const char* bad = kmeans.first_invalid_field()) return bad;
+    if (const char* bad = kmeans.invalid_reason()) return bad;
     if (kmeans.k != 2) return "FlangeCandidateParams::kmeans.k must be 2 (left and right flange)";
     if (!(consistency_outer_radii > 0.0)) return "FlangeCandidateParams::consistency_outer_radii must be > 0";
     if (!(min_separation_outer_radii >= 0.0)) return "FlangeCandidateParams::min_separation_outer_radii must be >= 0";
-    if (const char* bad = face_test.first_invalid_field()) return bad;
+    if (const char* bad = face_test.invalid_reason()) return bad;
     if (!(lone_circle_max_interval >= 0.0)) return "FlangeCandidateParams::lone_circle_max_interval must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -190,7 +186,7 @@ class FlangeCandidateSelector {
     r.side.assign(n, std::int8_t(-1));
     r.depth_m.assign(n, std::numeric_limits<double>::quiet_NaN());
     r.face.assign(n, FaceVerdict::undecided);
-    if (const char* bad = params.first_invalid_field()) return fail(CandidateStatus::invalid_params, bad);
+    if (const char* bad = params.invalid_reason()) return fail(CandidateStatus::invalid_params, bad);
     if (params.radius_filter == RadiusFilter::lidar_depth && (camera == nullptr || lidar == nullptr))
       return fail(CandidateStatus::invalid_params, "lidar_depth radius filter needs the camera and the projected LiDAR points");
     if (n == 0) return fail(CandidateStatus::no_candidates, "no candidate circles");
@@ -216,10 +212,11 @@ class FlangeCandidateSelector {
     std::size_t clusters = 1;
     labels_.assign(kept_.size(), 0u);
     if (kept_.size() >= 2) {
-      const KMeansResult<double>& km = kmeans_.run(Span<const Eigen::Vector2d>(centers_.data(), centers_.size()), params.kmeans);
+      kmeans_.set_params(params.kmeans);  // (the selector's parameters come with each call)
+      const KMeansResult<double> km = kmeans_.fit(Span<const Eigen::Vector2d>(centers_.data(), centers_.size()));
       if (km.status == KMeansStatus::ok || km.status == KMeansStatus::not_converged) {
         clusters = 2;
-        for (std::size_t k = 0; k < kept_.size(); ++k) labels_[k] = km.labels[k];
+        for (std::size_t k = 0; k < kept_.size(); ++k) labels_[k] = kmeans_.labels()[k];
       }
     }
     for (std::size_t c = 0; c < clusters; ++c) summarise(candidates, params, std::uint32_t(c), r.flanges[c]);

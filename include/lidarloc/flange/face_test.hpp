@@ -144,7 +144,7 @@ struct FlangeFaceTestParams {
   double hole_max_share = 0.03;
   std::uint64_t seed = 0xFACE7E57ULL; ///< hypothesis sampling (deterministic: the same frame gives the same verdict)
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(range_sigma_m > 0.0) || !std::isfinite(range_sigma_m)) return "FlangeFaceTestParams::range_sigma_m must be > 0";
     if (!(band_sigmas > 0.0) || !(plane_sigmas > 0.0)) return "FlangeFaceTestParams::band_sigmas / plane_sigmas must be > 0";
     if (pair_hypotheses + triple_hypotheses < 1) return "FlangeFaceTestParams::pair_hypotheses + triple_hypotheses must be >= 1";
@@ -164,10 +164,6 @@ struct FlangeFaceTestParams {
     if (!(hole_margin_m >= 0.0) || !(hole_max_share >= 0.0)) return "FlangeFaceTestParams::hole_margin_m / hole_max_share must be >= 0";
     if (!(through_margin_m >= 0.0) || !(through_max_share >= 0.0)) return "FlangeFaceTestParams::through_margin_m / through_max_share must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 

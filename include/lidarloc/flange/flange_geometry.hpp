@@ -16,16 +16,12 @@ struct FlangeGeometry {
   double outer_radius_m() const { return 0.5 * outer_diameter_m; }
   double hole_radius_m() const { return 0.5 * hole_diameter_m; }
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(outer_diameter_m > 0.0) || !std::isfinite(outer_diameter_m))
       return "FlangeGeometry::outer_diameter_m must be > 0 and finite";
     if (!(hole_diameter_m >= 0.0) || !(hole_diameter_m < outer_diameter_m))
       return "FlangeGeometry::hole_diameter_m must be in [0, outer_diameter_m)";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 

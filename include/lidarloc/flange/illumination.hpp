@@ -45,7 +45,7 @@ struct IlluminationParams {
   ImageFrontEndSet normal{3, 0.15, 0.30, 0.86};
   ImageFrontEndSet high{5, 0.25, 0.40, 0.80};
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(low_below >= 0.0 && low_below <= high_above && high_above <= 1.0))
       return "IlluminationParams: need 0 <= low_below <= high_above <= 1";
     for (const ImageFrontEndSet* s : {&low, &normal, &high}) {
@@ -56,10 +56,6 @@ struct IlluminationParams {
         return "IlluminationParams: circle_sensitivity must be in (0, 1)";
     }
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 
   IlluminationLevel classify(double mean_level) const {

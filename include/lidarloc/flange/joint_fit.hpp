@@ -55,7 +55,7 @@ struct FlangeFitParams {
   double tilt_prior_sigma_rad = 0.0;
   Eigen::Vector3d tilt_prior_axis = Eigen::Vector3d::UnitZ();
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(range_sigma_m > 0.0) || !std::isfinite(range_sigma_m)) return "FlangeFitParams::range_sigma_m must be > 0";
     if (!(camera_sigma_px > 0.0) || !std::isfinite(camera_sigma_px)) return "FlangeFitParams::camera_sigma_px must be > 0";
     if (!(rim_sigma_floor_m > 0.0)) return "FlangeFitParams::rim_sigma_floor_m must be > 0";
@@ -65,10 +65,6 @@ struct FlangeFitParams {
     if (!(tilt_prior_sigma_rad >= 0.0)) return "FlangeFitParams::tilt_prior_sigma_rad must be >= 0";
     if (tilt_prior_sigma_rad > 0.0 && !(tilt_prior_axis.norm() > 0.0)) return "FlangeFitParams::tilt_prior_axis must be non-zero";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -267,7 +263,7 @@ FlangeFitResult fit_flange(const FlangeFitProblem<Scalar>& pb, const Eigen::Vect
   using detail::Mat5;
   using detail::Vec5;
   FlangeFitResult res;
-  if (const char* bad = prm.first_invalid_field()) {
+  if (const char* bad = prm.invalid_reason()) {
     res.status = FitStatus::invalid_params;
     res.reason = bad;
     return res;

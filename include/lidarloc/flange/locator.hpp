@@ -50,6 +50,7 @@
 #include "lidarloc/camera/extrinsics.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
 #include "lidarloc/camera/projection.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rigid3.hpp"
@@ -66,58 +67,29 @@
 
 namespace lidarloc {
 
-enum class FlangeFitMethod : std::uint8_t { paper, camera_ray, rim, fused };
+#define LIDARLOC_FLANGE_FIT_METHOD(X) X(paper) X(camera_ray) X(rim) X(fused)
+LIDARLOC_ENUM(FlangeFitMethod, std::uint8_t, LIDARLOC_FLANGE_FIT_METHOD)
 
-inline const char* to_string(FlangeFitMethod m) {
-  switch (m) {
-    case FlangeFitMethod::paper: return "paper";
-    case FlangeFitMethod::camera_ray: return "camera_ray";
-    case FlangeFitMethod::rim: return "rim";
-    case FlangeFitMethod::fused: return "fused";
-  }
-  return "unknown";
-}
+#define LIDARLOC_FLANGE_TARGET(X) X(right) X(left)
+LIDARLOC_ENUM(FlangeTarget, std::uint8_t, LIDARLOC_FLANGE_TARGET)
 
-enum class FlangeTarget : std::uint8_t { right, left };
-
-enum class FlangeStatus : std::uint8_t {
-  ok,
-  invalid_params,
-  no_camera,            ///< set_camera() was not called or failed
-  no_candidates,        ///< the detector found no circle
-  no_flange_circle,     ///< no candidate has a flange's size / LiDAR support
-  one_flange,           ///< only one flange in view: left and right cannot be told apart
-  too_few_roi_points,   ///< the ROI holds fewer than min_roi_points LiDAR points
-  plane_failed,         ///< no plane in the ROI
-  too_few_face_points,
-  too_few_rim_points,
-  single_scanline,      ///< one scanline across the face and no camera term to fix the tilt
-  ambiguous,            ///< one scanline: two mirror solutions too far apart to choose
-  fit_failed,
-  poorly_constrained,   ///< the centre's σ exceeds max_center_sigma_m
-  inconsistent,         ///< LiDAR centre and camera centre disagree
-};
-
-inline const char* to_string(FlangeStatus s) {
-  switch (s) {
-    case FlangeStatus::ok: return "ok";
-    case FlangeStatus::invalid_params: return "invalid_params";
-    case FlangeStatus::no_camera: return "no_camera";
-    case FlangeStatus::no_candidates: return "no_candidates";
-    case FlangeStatus::no_flange_circle: return "no_flange_circle";
-    case FlangeStatus::one_flange: return "one_flange";
-    case FlangeStatus::too_few_roi_points: return "too_few_roi_points";
-    case FlangeStatus::plane_failed: return "plane_failed";
-    case FlangeStatus::too_few_face_points: return "too_few_face_points";
-    case FlangeStatus::too_few_rim_points: return "too_few_rim_points";
-    case FlangeStatus::single_scanline: return "single_scanline";
-    case FlangeStatus::ambiguous: return "ambiguous";
-    case FlangeStatus::fit_failed: return "fit_failed";
-    case FlangeStatus::poorly_constrained: return "poorly_constrained";
-    case FlangeStatus::inconsistent: return "inconsistent";
-  }
-  return "unknown";
-}
+#define LIDARLOC_FLANGE_STATUS(X)                                                                  \
+  X(ok)                                                                                            \
+  X(invalid_params)      /* the reason names the field */                                          \
+  X(no_camera)           /* set_camera() was not called or failed */                               \
+  X(no_candidates)       /* the detector found no circle */                                        \
+  X(no_flange_circle)    /* no candidate has a flange's size / LiDAR support */                    \
+  X(one_flange)          /* only one flange in view: left and right cannot be told apart */        \
+  X(too_few_roi_points)  /* the ROI holds fewer than min_roi_points LiDAR points */                \
+  X(plane_failed)        /* no plane in the ROI */                                                 \
+  X(too_few_face_points) /* too few LiDAR points on the flange face */                             \
+  X(too_few_rim_points)  /* too few rim points on the flange's edges */                            \
+  X(single_scanline)     /* one scanline across the face and no camera term to fix the tilt */     \
+  X(ambiguous)           /* one scanline: two mirror solutions too far apart to choose */          \
+  X(fit_failed)          /* the fit or the camera ray failed */                                    \
+  X(poorly_constrained)  /* the centre's sigma exceeds max_center_sigma_m */                       \
+  X(inconsistent)        /* LiDAR centre and camera centre, or face and rim, disagree */
+LIDARLOC_ENUM(FlangeStatus, std::uint8_t, LIDARLOC_FLANGE_STATUS)
 
 struct FlangeLocatorParams {
   /// Candidate stage; its face_test.range_sigma_m and ring_gap_rad are overwritten with
@@ -162,6 +134,37 @@ struct FlangeLocatorParams {
   double outside_max_share = 0.25;
   bool clamp_depth_to_roi = false;     ///< paper Alg. 1 step 44 (camera z into the ROI's range)
 
+  // The rim stage's windows (docs/algorithms/flange.md, "Face seed and gates"), all ≥ 0:
+  /// Wide-set points within this share of its pixel radius are "interior" (RimExtractor: rim
+  /// candidates must border them). 0.8.
+  double rim_interior_share = 0.8;
+  /// Face seed, in the image: within this × the outer pixel radius of the target's centre (1.05:
+  /// the detected circle's radius error).
+  double seed_radius_outer_radii = 1.05;
+  /// Face seed, in depth: within seed_depth_outer_radii × R_outer + seed_depth_sigmas × σ of the
+  /// candidate stage's LiDAR depth (1.5 R: the face of a flange tilted up to ≈ 56°; 3σ: the range
+  /// noise).
+  double seed_depth_outer_radii = 1.5;
+  double seed_depth_sigmas = 3.0;
+  /// The seed's RANSAC plane (MSAC) and its scanline line: inlier threshold this × σ (2σ; the
+  /// paper's 0.01 m is half the noise of a ±2 cm sensor).
+  double seed_ransac_sigmas = 2.0;
+  /// A single scanline's line: its two defining points at least this × R_outer apart.
+  double scanline_min_baseline_outer_radii = 0.5;
+  /// First annulus gate round the camera ray's point: [R_hole − g, R_outer + g] with
+  /// g = first_gate_outer_radii × R_outer + first_gate_margin_m (0.3 R + 0.01 m).
+  double first_gate_outer_radii = 0.3;
+  double first_gate_margin_m = 0.01;
+  /// Gate-and-refit passes after the first joint fit (≤ 8).
+  std::uint32_t gate_passes = 2;
+  /// camera_ray: perspective-offset corrections of the ray (≥ 1, ≤ 16).
+  std::uint32_t perspective_iterations = 3;
+  /// One scanline: the two mirror fits start from the normal turned by ± this about the line.
+  double mirror_start_rad = 0.5;
+  /// The outside test reads the projected points within this × outside_outer_radii × the outer
+  /// pixel radius (1.1: the pixel radius's error).
+  double outside_pixel_margin = 1.1;
+
   static PlaneRansacParams paper_plane() {
     PlaneRansacParams p;
     p.ransac.threshold = 0.01;
@@ -171,38 +174,50 @@ struct FlangeLocatorParams {
     return p;
   }
 
-  const char* first_invalid_field() const {
-    if (const char* bad = candidates.first_invalid_field()) return bad;
+  const char* invalid_reason() const {
+    if (const char* bad = candidates.invalid_reason()) return bad;
     if (const char* bad = roi_window.first_invalid_field()) return bad;
-    if (!(roi_radius_px > 0.0)) return "FlangeLocatorParams::roi_radius_px must be > 0";
-    if (!(roi_radius_outer_radii >= 0.0)) return "FlangeLocatorParams::roi_radius_outer_radii must be >= 0";
-    if (min_roi_points < 3) return "FlangeLocatorParams::min_roi_points must be >= 3";
+    if (!(roi_radius_px > 0.0)) return "FlangeLocatorParams.roi_radius_px must be > 0";
+    if (!(roi_radius_outer_radii >= 0.0)) return "FlangeLocatorParams.roi_radius_outer_radii must be >= 0";
+    if (min_roi_points < 3) return "FlangeLocatorParams.min_roi_points must be >= 3";
     if (const char* bad = plane.first_invalid_field()) return bad;
-    if (!(face_band_sigmas > 0.0)) return "FlangeLocatorParams::face_band_sigmas must be > 0";
-    if (!(rim_search_outer_radii > 1.0)) return "FlangeLocatorParams::rim_search_outer_radii must be > 1";
-    if (!(rim_min_depth_m > 0.0) || !(rim_depth_margin_m >= 0.0)) return "FlangeLocatorParams::rim depth window is invalid";
-    if (!(gate_margin_m >= 0.0)) return "FlangeLocatorParams::gate_margin_m must be >= 0";
-    if (const char* bad = fit.first_invalid_field()) return bad;
-    if (!(max_center_sigma_m > 0.0)) return "FlangeLocatorParams::max_center_sigma_m must be > 0";
-    if (!(max_ambiguity_m > 0.0)) return "FlangeLocatorParams::max_ambiguity_m must be > 0";
-    if (!(max_image_disagreement_outer_radii > 0.0)) return "FlangeLocatorParams::max_image_disagreement_outer_radii must be > 0";
-    if (!(max_normalized_rms > 0.0)) return "FlangeLocatorParams::max_normalized_rms must be > 0";
-    if (!(outside_margin_m >= 0.0) || !(outside_max_share >= 0.0) || !(outside_outer_radii > 1.0)) return "FlangeLocatorParams::outside_margin_m / outside_max_share must be >= 0";
-    if (min_rim_points < 1) return "FlangeLocatorParams::min_rim_points must be >= 1";
+    if (!(face_band_sigmas > 0.0)) return "FlangeLocatorParams.face_band_sigmas must be > 0";
+    if (!(rim_search_outer_radii > 1.0)) return "FlangeLocatorParams.rim_search_outer_radii must be > 1";
+    if (!(rim_min_depth_m > 0.0) || !(rim_depth_margin_m >= 0.0)) return "FlangeLocatorParams.rim depth window is invalid";
+    if (!(gate_margin_m >= 0.0)) return "FlangeLocatorParams.gate_margin_m must be >= 0";
+    if (const char* bad = fit.invalid_reason()) return bad;
+    if (!(max_center_sigma_m > 0.0)) return "FlangeLocatorParams.max_center_sigma_m must be > 0";
+    if (!(max_ambiguity_m > 0.0)) return "FlangeLocatorParams.max_ambiguity_m must be > 0";
+    if (!(max_image_disagreement_outer_radii > 0.0)) return "FlangeLocatorParams.max_image_disagreement_outer_radii must be > 0";
+    if (!(max_normalized_rms > 0.0)) return "FlangeLocatorParams.max_normalized_rms must be > 0";
+    if (!(outside_margin_m >= 0.0) || !(outside_max_share >= 0.0) || !(outside_outer_radii > 1.0)) return "FlangeLocatorParams.outside_margin_m / outside_max_share must be >= 0";
+    if (min_rim_points < 1) return "FlangeLocatorParams.min_rim_points must be >= 1";
+    if (!(rim_interior_share > 0.0 && rim_interior_share <= 1.0)) return "FlangeLocatorParams.rim_interior_share must be in (0, 1]";
+    if (!(seed_radius_outer_radii > 0.0) || !std::isfinite(seed_radius_outer_radii))
+      return "FlangeLocatorParams.seed_radius_outer_radii must be > 0";
+    if (!(seed_depth_outer_radii >= 0.0) || !(seed_depth_sigmas >= 0.0) || !std::isfinite(seed_depth_outer_radii) ||
+        !std::isfinite(seed_depth_sigmas))
+      return "FlangeLocatorParams.seed_depth_outer_radii and seed_depth_sigmas must be >= 0";
+    if (!(seed_ransac_sigmas > 0.0) || !std::isfinite(seed_ransac_sigmas)) return "FlangeLocatorParams.seed_ransac_sigmas must be > 0";
+    if (!(scanline_min_baseline_outer_radii >= 0.0) || !std::isfinite(scanline_min_baseline_outer_radii))
+      return "FlangeLocatorParams.scanline_min_baseline_outer_radii must be >= 0";
+    if (!(first_gate_outer_radii >= 0.0) || !(first_gate_margin_m >= 0.0) || !std::isfinite(first_gate_outer_radii) ||
+        !std::isfinite(first_gate_margin_m))
+      return "FlangeLocatorParams.first_gate_outer_radii and first_gate_margin_m must be >= 0";
+    if (gate_passes > 8) return "FlangeLocatorParams.gate_passes must be <= 8";
+    if (perspective_iterations < 1 || perspective_iterations > 16) return "FlangeLocatorParams.perspective_iterations must be in [1, 16]";
+    if (!(mirror_start_rad > 0.0 && mirror_start_rad < 1.5)) return "FlangeLocatorParams.mirror_start_rad must be in (0, 1.5)";
+    if (!(outside_pixel_margin >= 1.0) || !std::isfinite(outside_pixel_margin)) return "FlangeLocatorParams.outside_pixel_margin must be >= 1";
     RimParams r = rim;
     r.face_threshold_m = 1.0;
-    return r.first_invalid_field();
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
+    return r.invalid_reason();
   }
 };
 
 struct FlangeLocation {
   FlangeStatus status = FlangeStatus::no_camera;
   const char* reason = "no camera";
-  bool found() const { return status == FlangeStatus::ok; }
+  bool ok() const { return status == FlangeStatus::ok; }
 
   FlangeFitMethod method = FlangeFitMethod::fused;
   CandidateStatus candidate_status = CandidateStatus::no_candidates;
@@ -236,13 +251,13 @@ class FlangeLocator {
 
   explicit FlangeLocator(const FlangeLocatorParams& params = {}) { set_params(params); }
 
-  Status set_params(const FlangeLocatorParams& params) {
+  /// Replaces and re-validates the parameters.
+  void set_params(const FlangeLocatorParams& params) {
     params_ = params;
     candidate_params_ = params.candidates;
     candidate_params_.face_test.range_sigma_m = params.fit.range_sigma_m;
     candidate_params_.face_test.ring_gap_rad = params.rim.ring_gap_rad;
-    params_status_ = params.validate();
-    return params_status_;
+    invalid_ = params_.invalid_reason();  // static text: it outlives any later set_params()
   }
   const FlangeLocatorParams& params() const { return params_; }
 
@@ -259,157 +274,25 @@ class FlangeLocator {
     return camera_status_;
   }
 
-  /// Locates the target flange. The result stays valid until the next call.
-  const FlangeLocation& locate(const PointView& cloud, Span<const CircleCandidate> candidates) {
-    FlangeLocation& r = result_;
-    r = FlangeLocation{};
-    r.method = params_.method;
-    cloud_ = cloud;
-    r.radius_m = params_.candidates.geometry.outer_radius_m();
-    roi_.clear();
-    wide_.clear();
-    wide_k_.clear();
-    interior_.clear();
-    face_.clear();
-    rims_.clear();
-    rim_stats_ = RimStats{};
-    if (!params_status_.ok()) return fail(FlangeStatus::invalid_params, params_status_.message().c_str());
+  /// Locates the target flange; result() keeps a copy until the next call.
+  FlangeLocation locate(const PointView& cloud, Span<const CircleCandidate> candidates) {
+    begin_frame(cloud);
+    if (invalid_) return fail(FlangeStatus::invalid_params, invalid_);
     if (!camera_status_.ok()) return fail(FlangeStatus::no_camera, "no valid camera (set_camera)");
-
-    // 1. Projection (a window wide enough for the rim stage; the ROI applies the paper's).
-    ProjectionParams pw = params_.roi_window;
-    pw.min_depth_m = std::min(params_.rim_min_depth_m, params_.roi_window.min_depth_m);
-    pw.max_depth_m = params_.roi_window.max_depth_m + params_.rim_depth_margin_m;
-    projector_.project(cloud, pw, projected_);
-
-    // 2. Candidates.
-    const PinholeCamera<Scalar>& cam_s = projector_.camera();
-    face_test_.set_frame(cloud, projected_);
-    const FlangeCandidateResult& cr = selector_.select(candidates, candidate_params_, &cam_s, &projected_, &face_test_);
-    r.candidate_status = cr.status;
-    if (cr.count == 2) {
-      r.has_left = r.has_right = true;
-      r.left_px = cr.flanges[0].pixel;
-      r.right_px = cr.flanges[1].pixel;
-    }
-    switch (cr.status) {
-      case CandidateStatus::ok: break;
-      case CandidateStatus::invalid_params: return fail(FlangeStatus::invalid_params, cr.reason);
-      case CandidateStatus::no_candidates: return fail(FlangeStatus::no_candidates, "no candidate circles");
-      case CandidateStatus::none_passed_filter:
-        return fail(FlangeStatus::no_flange_circle, "no candidate circle has a flange's size at the LiDAR depth");
-      case CandidateStatus::one_flange:
-        return fail(FlangeStatus::one_flange, "only one flange in view: cannot tell left from right");
-      case CandidateStatus::ambiguous:
-        return fail(FlangeStatus::ambiguous, "more than two flange-like groups of circles in the image");
-    }
-    const FlangeImageCenter& tgt = params_.target == FlangeTarget::right ? cr.flanges[1] : cr.flanges[0];
-    r.target_px = tgt.pixel;
-    r.outer_radius_px = tgt.outer_radius_px;
-
-    // 3. ROI (eq. (21) and the depth window).
-    const double roi_r = params_.roi_radius_outer_radii > 0 ? params_.roi_radius_outer_radii * tgt.outer_radius_px
-                                                            : params_.roi_radius_px;
-    const double wide_r = params_.rim_search_outer_radii * tgt.outer_radius_px;
-    const double roi_r2 = roi_r * roi_r, wide_r2 = wide_r * wide_r, interior_r2 = 0.8 * 0.8 * wide_r2;
-    for (std::size_t k = 0; k < projected_.size(); ++k) {
-      const double du = double(projected_.pixel[k].x()) - tgt.pixel.x();
-      const double dv = double(projected_.pixel[k].y()) - tgt.pixel.y();
-      const double d2 = du * du + dv * dv;
-      const double z = double(projected_.p_cam[k].z());
-      if (d2 <= roi_r2 && z >= params_.roi_window.min_depth_m && z <= params_.roi_window.max_depth_m)
-        roi_.push_back(projected_.index[k]);
-      if (d2 <= wide_r2) {
-        wide_.push_back(projected_.index[k]);
-        wide_k_.push_back(std::uint32_t(k));
-        interior_.push_back(d2 <= interior_r2 ? 1 : 0);
-      }
-    }
-    r.roi_points = roi_.size();
-    if (roi_.size() < params_.min_roi_points) return fail(FlangeStatus::too_few_roi_points, "too few LiDAR points in the ROI");
-
-    // 4. RANSAC plane (paper §3.5.3).
-    const PlaneRansacResult<Scalar> pr = fit_plane_ransac<Scalar>(cloud, IndexSpan(roi_.data(), roi_.size()), params_.plane,
-                                                                  ransac_ws_, inliers_);
-    r.plane_inliers = pr.inlier_count;
-    if (!pr.ok()) return fail(FlangeStatus::plane_failed, pr.reason);
-    Plane<double> plane = pr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
-
-    // The camera's measurement: ideal normalized centre, and its ray in the LiDAR frame.
-    const UndistortResult<double> und = camera_.undistort(tgt.pixel);
-    if (!und.converged) return fail(FlangeStatus::fit_failed, "the flange's pixel centre does not undistort");
-    m_meas_ = und.normalized;
-    ray_origin_ = T_lidar_cam_.translation();
-    ray_dir_ = (T_lidar_cam_.linear() * Eigen::Vector3d(m_meas_.x(), m_meas_.y(), 1.0)).normalized();
-
+    project_frame(cloud);                                    // 1.
+    const FlangeImageCenter* tgt = select_target(cloud, candidates);  // 2.
+    if (tgt == nullptr) return result_;
+    if (!gather_roi(*tgt)) return result_;                   // 3.
+    Plane<double> plane;
+    if (!fit_roi_plane(cloud, plane)) return result_;        // 4.
+    if (!camera_measurement(*tgt)) return result_;
     if (params_.method == FlangeFitMethod::paper) return paper_fit(cloud, plane);
-
-    // 5. The face plane for the rim stage. The paper's 0.01 m RANSAC threshold is half the range
-    // noise of a ±2 cm sensor, which leaves its plane's tilt to chance with 20–30 points; here the
-    // seed is the part of the wide set on the flange in the image and at the LiDAR depth the
-    // candidate stage measured, and RANSAC runs at 2σ with MSAC scoring. A single scanline fixes
-    // only a line: the seed plane then contains it and faces the camera (the fit decides the tilt).
-    const double sigma = params_.fit.range_sigma_m;
-    double z_face = tgt.depth_m;
-    if (!std::isfinite(z_face)) {
-      depth_scratch_.clear();
-      for (const std::uint32_t i : inliers_) depth_scratch_.push_back((T_cam_lidar_ * cloud.point<double>(i)).z());
-      const auto mid = depth_scratch_.begin() + std::ptrdiff_t(depth_scratch_.size() / 2);
-      std::nth_element(depth_scratch_.begin(), mid, depth_scratch_.end());
-      z_face = depth_scratch_.empty() ? 0.0 : *mid;
-    }
-    const double slab = 1.5 * params_.candidates.geometry.outer_radius_m() + 3.0 * sigma;
-    const double seed_r2 = std::pow(1.05 * tgt.outer_radius_px, 2);
-    seed_.clear();
-    for (std::size_t w = 0; w < wide_.size(); ++w) {
-      const std::size_t k = wide_k_[w];
-      const double du = double(projected_.pixel[k].x()) - tgt.pixel.x();
-      const double dv = double(projected_.pixel[k].y()) - tgt.pixel.y();
-      if (du * du + dv * dv <= seed_r2 && std::abs(double(projected_.p_cam[k].z()) - z_face) <= slab) seed_.push_back(wide_[w]);
-    }
-    if (seed_.size() < 3) return fail(FlangeStatus::too_few_face_points, "too few LiDAR points on the flange face");
-    PlaneRansacParams sp = params_.plane;
-    sp.ransac.threshold = 2.0 * sigma;
-    sp.ransac.score = RansacScore::msac;
-    const PlaneRansacResult<Scalar> spr = fit_plane_ransac<Scalar>(cloud, IndexSpan(seed_.data(), seed_.size()), sp,
-                                                                   ransac_ws_, seed_inliers_);
-    const std::size_t seed_rings =
-        spr.ok() ? count_rings(cloud, IndexSpan(seed_inliers_.data(), seed_inliers_.size()), params_.rim.ring_gap_rad, depth_scratch_)
-                 : count_rings(cloud, IndexSpan(seed_.data(), seed_.size()), params_.rim.ring_gap_rad, depth_scratch_);
-    if (spr.ok() && seed_rings >= 2) {
-      plane = spr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
-    } else {
-      Line3<double> line;
-      if (!detail::robust_scanline_line(cloud, IndexSpan(seed_.data(), seed_.size()), 2.0 * sigma,
-                                        0.5 * params_.candidates.geometry.outer_radius_m(), seed_inliers_, line)) return fail(FlangeStatus::too_few_face_points, "the face points do not span a line");
-      const Eigen::Vector3d l = line.direction.normalized();
-      const Eigen::Vector3d v = -ray_dir_;
-      const Eigen::Vector3d n = v - v.dot(l) * l;
-      if (!(n.norm() > 1e-6)) return fail(FlangeStatus::plane_failed, "the scanline is parallel to the camera ray");
-      plane = Plane<double>::from_point_normal(line.point, n).oriented_toward(Eigen::Vector3d::Zero());
-    }
-    const double band = params_.face_band_sigmas * sigma;
+    if (!seed_face_plane(cloud, *tgt, plane)) return result_;  // 5.
     Eigen::Vector3d c0;
-    if (!ray_plane(m_meas_, plane, c0)) return fail(FlangeStatus::fit_failed, "the camera ray misses the LiDAR plane");
-
-    RimParams rp = params_.rim;
-    rp.face_threshold_m = band;
-    Plane<Scalar> plane_s = plane.template cast<Scalar>();
-    // A first, generous gate round the camera's centre keeps other surfaces near the plane out.
-    RimGate<Scalar> gate0;
-    const double ro = params_.candidates.geometry.outer_radius_m(), rh = params_.candidates.geometry.hole_radius_m();
-    const double g0 = 0.3 * ro + 0.01;
-    gate0.center = c0.cast<Scalar>();
-    gate0.r_min = Scalar(std::max(0.0, rh - g0));
-    gate0.r_max = Scalar(ro + g0);
-    RimStats rs = rim_.extract(cloud, IndexSpan(wide_.data(), wide_.size()), plane_s, rp,
-                               Span<const std::uint8_t>(interior_.data(), interior_.size()), rims_, &face_, &gate0);
-    if (params_.candidates.geometry.hole_radius_m() <= 0.0) drop_inner_rims();
-    record_rims(rs);
-    if (face_.size() < 3) return fail(FlangeStatus::too_few_face_points, "too few LiDAR points on the flange face");
-
+    RimStats rs;
+    if (!first_face_and_rims(cloud, plane, c0, rs)) return result_;
     if (params_.method == FlangeFitMethod::camera_ray) return camera_ray_fit(plane, c0, rs);
-    return joint_fit(cloud, plane, c0, rs);
+    return joint_fit(cloud, plane, c0, rs);                  // 5.–6.
   }
 
   const FlangeLocation& result() const { return result_; }
@@ -423,6 +306,206 @@ class FlangeLocator {
   const RimStats& rim_stats() const { return rim_stats_; }
 
  private:
+  /// Clears the per-frame state.
+  void begin_frame(const PointView& cloud) {
+    FlangeLocation& r = result_;
+    r = FlangeLocation{};
+    r.method = params_.method;
+    cloud_ = cloud;
+    r.radius_m = params_.candidates.geometry.outer_radius_m();
+    roi_.clear();
+    wide_.clear();
+    wide_k_.clear();
+    interior_.clear();
+    face_.clear();
+    rims_.clear();
+    rim_stats_ = RimStats{};
+  }
+
+  /// Step 1: the frame into the camera, in a depth window wide enough for the rim stage (the
+  /// ROI applies the paper's window).
+  void project_frame(const PointView& cloud) {
+    ProjectionParams pw = params_.roi_window;
+    pw.min_depth_m = std::min(params_.rim_min_depth_m, params_.roi_window.min_depth_m);
+    pw.max_depth_m = params_.roi_window.max_depth_m + params_.rim_depth_margin_m;
+    projector_.project(cloud, pw, projected_);
+  }
+
+  /// Step 2: the candidate circles → left/right pixel centres; the target flange, or nullptr
+  /// (result_ then holds the failure).
+  const FlangeImageCenter* select_target(const PointView& cloud, Span<const CircleCandidate> candidates) {
+    FlangeLocation& r = result_;
+    const PinholeCamera<Scalar>& cam_s = projector_.camera();
+    face_test_.set_frame(cloud, projected_);
+    const FlangeCandidateResult& cr = selector_.select(candidates, candidate_params_, &cam_s, &projected_, &face_test_);
+    r.candidate_status = cr.status;
+    if (cr.count == 2) {
+      r.has_left = r.has_right = true;
+      r.left_px = cr.flanges[0].pixel;
+      r.right_px = cr.flanges[1].pixel;
+    }
+    switch (cr.status) {
+      case CandidateStatus::ok: break;
+      case CandidateStatus::invalid_params: fail(FlangeStatus::invalid_params, cr.reason); return nullptr;
+      case CandidateStatus::no_candidates: fail(FlangeStatus::no_candidates, "no candidate circles"); return nullptr;
+      case CandidateStatus::none_passed_filter:
+        fail(FlangeStatus::no_flange_circle, "no candidate circle has a flange's size at the LiDAR depth");
+        return nullptr;
+      case CandidateStatus::one_flange:
+        fail(FlangeStatus::one_flange, "only one flange in view: cannot tell left from right");
+        return nullptr;
+      case CandidateStatus::ambiguous:
+        fail(FlangeStatus::ambiguous, "more than two flange-like groups of circles in the image");
+        return nullptr;
+    }
+    const FlangeImageCenter& tgt = params_.target == FlangeTarget::right ? cr.flanges[1] : cr.flanges[0];
+    r.target_px = tgt.pixel;
+    r.outer_radius_px = tgt.outer_radius_px;
+    return &tgt;
+  }
+
+  /// Step 3: the ROI (eq. (21) and the depth window) and the wide set of the rim stage (with
+  /// its interior flags: within interior_share of the wide radius).
+  bool gather_roi(const FlangeImageCenter& tgt) {
+    const double roi_r = params_.roi_radius_outer_radii > 0 ? params_.roi_radius_outer_radii * tgt.outer_radius_px
+                                                            : params_.roi_radius_px;
+    const double wide_r = params_.rim_search_outer_radii * tgt.outer_radius_px;
+    const double share = params_.rim_interior_share;
+    const double roi_r2 = roi_r * roi_r, wide_r2 = wide_r * wide_r, interior_r2 = share * share * wide_r2;
+    for (std::size_t k = 0; k < projected_.size(); ++k) {
+      const double du = double(projected_.pixel[k].x()) - tgt.pixel.x();
+      const double dv = double(projected_.pixel[k].y()) - tgt.pixel.y();
+      const double d2 = du * du + dv * dv;
+      const double z = double(projected_.p_cam[k].z());
+      if (d2 <= roi_r2 && z >= params_.roi_window.min_depth_m && z <= params_.roi_window.max_depth_m)
+        roi_.push_back(projected_.index[k]);
+      if (d2 <= wide_r2) {
+        wide_.push_back(projected_.index[k]);
+        wide_k_.push_back(std::uint32_t(k));
+        interior_.push_back(d2 <= interior_r2 ? 1 : 0);
+      }
+    }
+    result_.roi_points = roi_.size();
+    if (roi_.size() < params_.min_roi_points) {
+      fail(FlangeStatus::too_few_roi_points, "too few LiDAR points in the ROI");
+      return false;
+    }
+    return true;
+  }
+
+  /// Step 4: the RANSAC plane of the ROI (paper §3.5.3), oriented toward the LiDAR.
+  bool fit_roi_plane(const PointView& cloud, Plane<double>& plane) {
+    const PlaneRansacResult<Scalar> pr = fit_plane_ransac<Scalar>(cloud, IndexSpan(roi_.data(), roi_.size()), params_.plane,
+                                                                  ransac_ws_, inliers_);
+    result_.plane_inliers = pr.inlier_count;
+    if (!pr.ok()) {
+      fail(FlangeStatus::plane_failed, pr.reason);
+      return false;
+    }
+    plane = pr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
+    return true;
+  }
+
+  /// The camera's measurement: the ideal normalized centre, and its ray in the LiDAR frame.
+  bool camera_measurement(const FlangeImageCenter& tgt) {
+    const UndistortResult<double> und = camera_.undistort(tgt.pixel);
+    if (!und.converged) {
+      fail(FlangeStatus::fit_failed, "the flange's pixel centre does not undistort");
+      return false;
+    }
+    m_meas_ = und.normalized;
+    ray_origin_ = T_lidar_cam_.translation();
+    ray_dir_ = (T_lidar_cam_.linear() * Eigen::Vector3d(m_meas_.x(), m_meas_.y(), 1.0)).normalized();
+    return true;
+  }
+
+  /// Step 5a: the face plane for the rim stage. The seed is the part of the wide set on the
+  /// flange in the image (within seed_radius_outer_radii of the outer pixel radius) and within
+  /// seed_depth_outer_radii · R + seed_depth_sigmas · σ of the LiDAR depth the candidate stage
+  /// measured; RANSAC runs at seed_ransac_sigmas · σ with MSAC scoring. A single scanline fixes
+  /// only a line: the plane then contains it and faces the camera (the fit decides the tilt).
+  bool seed_face_plane(const PointView& cloud, const FlangeImageCenter& tgt, Plane<double>& plane) {
+    const double sigma = params_.fit.range_sigma_m;
+    const double ro = params_.candidates.geometry.outer_radius_m();
+    double z_face = tgt.depth_m;
+    if (!std::isfinite(z_face)) {
+      depth_scratch_.clear();
+      for (const std::uint32_t i : inliers_) depth_scratch_.push_back((T_cam_lidar_ * cloud.point<double>(i)).z());
+      const auto mid = depth_scratch_.begin() + std::ptrdiff_t(depth_scratch_.size() / 2);
+      std::nth_element(depth_scratch_.begin(), mid, depth_scratch_.end());
+      z_face = depth_scratch_.empty() ? 0.0 : *mid;
+    }
+    const double slab = params_.seed_depth_outer_radii * ro + params_.seed_depth_sigmas * sigma;
+    const double seed_r2 = std::pow(params_.seed_radius_outer_radii * tgt.outer_radius_px, 2);
+    seed_.clear();
+    for (std::size_t w = 0; w < wide_.size(); ++w) {
+      const std::size_t k = wide_k_[w];
+      const double du = double(projected_.pixel[k].x()) - tgt.pixel.x();
+      const double dv = double(projected_.pixel[k].y()) - tgt.pixel.y();
+      if (du * du + dv * dv <= seed_r2 && std::abs(double(projected_.p_cam[k].z()) - z_face) <= slab) seed_.push_back(wide_[w]);
+    }
+    if (seed_.size() < 3) {
+      fail(FlangeStatus::too_few_face_points, "too few LiDAR points on the flange face");
+      return false;
+    }
+    PlaneRansacParams sp = params_.plane;
+    sp.ransac.threshold = params_.seed_ransac_sigmas * sigma;
+    sp.ransac.score = RansacScore::msac;
+    const PlaneRansacResult<Scalar> spr = fit_plane_ransac<Scalar>(cloud, IndexSpan(seed_.data(), seed_.size()), sp,
+                                                                   ransac_ws_, seed_inliers_);
+    const std::size_t seed_rings =
+        spr.ok() ? count_rings(cloud, IndexSpan(seed_inliers_.data(), seed_inliers_.size()), params_.rim.ring_gap_rad, depth_scratch_)
+                 : count_rings(cloud, IndexSpan(seed_.data(), seed_.size()), params_.rim.ring_gap_rad, depth_scratch_);
+    if (spr.ok() && seed_rings >= 2) {
+      plane = spr.plane.template cast<double>().oriented_toward(Eigen::Vector3d::Zero());
+      return true;
+    }
+    Line3<double> line;
+    if (!detail::robust_scanline_line(cloud, IndexSpan(seed_.data(), seed_.size()), params_.seed_ransac_sigmas * sigma,
+                                      params_.scanline_min_baseline_outer_radii * ro, seed_inliers_, line)) {
+      fail(FlangeStatus::too_few_face_points, "the face points do not span a line");
+      return false;
+    }
+    const Eigen::Vector3d l = line.direction.normalized();
+    const Eigen::Vector3d v = -ray_dir_;
+    const Eigen::Vector3d n = v - v.dot(l) * l;
+    if (!(n.norm() > 1e-6)) {
+      fail(FlangeStatus::plane_failed, "the scanline is parallel to the camera ray");
+      return false;
+    }
+    plane = Plane<double>::from_point_normal(line.point, n).oriented_toward(Eigen::Vector3d::Zero());
+    return true;
+  }
+
+  /// Step 5b: the camera ray's point on the plane (c0), and the face and rim points within a
+  /// first, generous annulus round it ([R_hole − g, R_outer + g], g = first_gate_outer_radii · R
+  /// + first_gate_margin_m), which keeps other surfaces near the plane out.
+  bool first_face_and_rims(const PointView& cloud, const Plane<double>& plane, Eigen::Vector3d& c0, RimStats& rs) {
+    const double band = params_.face_band_sigmas * params_.fit.range_sigma_m;
+    if (!ray_plane(m_meas_, plane, c0)) {
+      fail(FlangeStatus::fit_failed, "the camera ray misses the LiDAR plane");
+      return false;
+    }
+    RimParams rp = params_.rim;
+    rp.face_threshold_m = band;
+    Plane<Scalar> plane_s = plane.template cast<Scalar>();
+    RimGate<Scalar> gate0;
+    const double ro = params_.candidates.geometry.outer_radius_m(), rh = params_.candidates.geometry.hole_radius_m();
+    const double g0 = params_.first_gate_outer_radii * ro + params_.first_gate_margin_m;
+    gate0.center = c0.cast<Scalar>();
+    gate0.r_min = Scalar(std::max(0.0, rh - g0));
+    gate0.r_max = Scalar(ro + g0);
+    rs = rim_.extract(cloud, IndexSpan(wide_.data(), wide_.size()), plane_s, rp,
+                      Span<const std::uint8_t>(interior_.data(), interior_.size()), rims_, &face_, &gate0);
+    if (params_.candidates.geometry.hole_radius_m() <= 0.0) drop_inner_rims();
+    record_rims(rs);
+    if (face_.size() < 3) {
+      fail(FlangeStatus::too_few_face_points, "too few LiDAR points on the flange face");
+      return false;
+    }
+    return true;
+  }
+
   const FlangeLocation& fail(FlangeStatus s, const char* why) {
     result_.status = s;
     result_.reason = why;
@@ -472,7 +555,7 @@ class FlangeLocator {
     const double r0 = ro + params_.outside_margin_m, r1 = params_.outside_outer_radii * ro;
     if (!(r1 > r0)) return false;
     const double band = params_.face_band_sigmas * params_.fit.range_sigma_m;
-    const double px_r2 = std::pow(1.1 * params_.outside_outer_radii * result_.outer_radius_px, 2);
+    const double px_r2 = std::pow(params_.outside_pixel_margin * params_.outside_outer_radii * result_.outer_radius_px, 2);
     std::size_t count = 0;
     for (std::size_t k = 0; k < projected_.size(); ++k) {
       const double du = double(projected_.pixel[k].x()) - result_.target_px.x();
@@ -569,7 +652,7 @@ class FlangeLocator {
     if (rs.rings_with_face < 2)
       return fail(FlangeStatus::single_scanline, "one scanline across the face: the plane's tilt is undetermined");
     FlangeCameraObservation obs = camera_observation(true);
-    for (int it = 0; it < 3; ++it) {
+    for (std::uint32_t it = 0; it < params_.perspective_iterations; ++it) {
       const Eigen::Vector2d delta = detail::perspective_offset(obs, c, plane.normal, params_.candidates.geometry.outer_radius_m(),
                                                                params_.candidates.geometry.hole_radius_m());
       if (!ray_plane(m_meas_ - delta, plane, c)) return fail(FlangeStatus::fit_failed, "the camera ray misses the LiDAR plane");
@@ -632,7 +715,7 @@ class FlangeLocator {
     // Gate the face to the annulus round the solution and fit again (twice at most).
     RimParams rp = params_.rim;
     rp.face_threshold_m = params_.face_band_sigmas * params_.fit.range_sigma_m;
-    for (int pass = 0; pass < 2 && (fr.ok() || fr.status == FitStatus::not_converged); ++pass) {
+    for (std::uint32_t pass = 0; pass < params_.gate_passes && (fr.ok() || fr.status == FitStatus::not_converged); ++pass) {
       RimGate<Scalar> gate;
       gate.center = fr.center.cast<Scalar>();
       gate.r_min = Scalar(std::max(0.0, rh - params_.gate_margin_m));
@@ -659,7 +742,7 @@ class FlangeLocator {
       line_direction(cloud, l);
       FlangeFitResult side[2];
       for (int s = 0; s < 2; ++s) {
-        const Eigen::Vector3d ns = Eigen::AngleAxisd((s ? -1.0 : 1.0) * 0.5, l) * fr.normal;
+        const Eigen::Vector3d ns = Eigen::AngleAxisd((s ? -1.0 : 1.0) * params_.mirror_start_rad, l) * fr.normal;
         side[s] = run_fit(cloud, fr.center, ns, true, true);
       }
       double spread = 0;
@@ -696,7 +779,7 @@ class FlangeLocator {
   }
 
   FlangeLocatorParams params_;
-  Status params_status_;
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   PinholeCamera<double> camera_;
   Rigid3d T_cam_lidar_ = Rigid3d::Identity(), T_lidar_cam_ = Rigid3d::Identity();
   Status camera_status_{ErrorCode::invalid_argument, "no camera"};

@@ -122,9 +122,9 @@ struct PlanarHolesParams {
     return p;
   }
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (const char* bad = plane.first_invalid_field()) return bad;
-    if (const char* bad = rim.first_invalid_field()) return bad;
+    if (const char* bad = rim.invalid_reason()) return bad;
     if (const char* bad = circle.first_invalid_field()) return bad;
     if (min_plane_points < 3) return "PlanarHolesParams::min_plane_points must be >= 3";
     if (!(min_chord_m >= 0.0) || !std::isfinite(min_chord_m)) return "PlanarHolesParams::min_chord_m must be >= 0";
@@ -139,10 +139,6 @@ struct PlanarHolesParams {
     if (!(refine_threshold_m > 0.0) || !std::isfinite(refine_threshold_m))
       return "PlanarHolesParams::refine_threshold_m must be > 0";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -220,7 +216,7 @@ class PlanarHoleFinder {
                                         Rng& rng) {
     PlanarHolesResult<Scalar>& res = result_;
     reset(res);
-    if (const char* bad = params.first_invalid_field()) {
+    if (const char* bad = params.invalid_reason()) {
       res.status = PlanarHolesStatus::invalid_params;
       res.reason = bad;
       return res;

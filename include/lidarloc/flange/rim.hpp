@@ -67,17 +67,13 @@ struct RimParams {
   double ring_gap_rad = 0.0035;    ///< without a ring field: elevation gap that starts a new ring
   double min_incidence_cos = 0.1;  ///< skip edge rays more grazing to the plane than this
 
-  const char* first_invalid_field() const {
+  const char* invalid_reason() const {
     if (!(face_threshold_m > 0.0) || !std::isfinite(face_threshold_m)) return "RimParams::face_threshold_m must be > 0";
     if (!(azimuth_step_rad >= 0.0) || !std::isfinite(azimuth_step_rad)) return "RimParams::azimuth_step_rad must be >= 0";
     if (!(gap_steps >= 1.0) || !std::isfinite(gap_steps)) return "RimParams::gap_steps must be >= 1";
     if (!(ring_gap_rad > 0.0)) return "RimParams::ring_gap_rad must be > 0";
     if (!(min_incidence_cos > 0.0 && min_incidence_cos < 1.0)) return "RimParams::min_incidence_cos must be in (0, 1)";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -141,7 +137,7 @@ class RimExtractor {
     RimStats st;
     rims.clear();
     if (face_out) face_out->clear();
-    if (params.first_invalid_field() || !plane.normal.allFinite() || !std::isfinite(plane.offset) ||
+    if (params.invalid_reason() || !plane.normal.allFinite() || !std::isfinite(plane.offset) ||
         (!interior.empty() && interior.size() != subset.size())) {
       st.ok = false;
       return st;

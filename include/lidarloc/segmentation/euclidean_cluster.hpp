@@ -56,10 +56,6 @@ struct EuclideanClusterParams {
   /// point with NaN intensity then links to nothing.
   float max_intensity_diff = std::numeric_limits<float>::infinity();
 
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
   /// Static text naming the bad field, or nullptr when valid.
   const char* invalid_reason() const {
     if (!std::isfinite(cluster_tolerance_m) || !(cluster_tolerance_m > 0.0))

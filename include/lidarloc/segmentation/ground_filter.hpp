@@ -54,8 +54,9 @@
 
 #include <Eigen/Core>
 
-#include "lidarloc/core/detail/fast_math.hpp"
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/detail/fast_math.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/rng.hpp"
@@ -66,28 +67,17 @@
 
 namespace lidarloc {
 
-enum class GroundMethod {
-  fixed_z,       ///< the thesis's baseline: z < fixed_z_m (sensor frame) is ground
-  local_planes,  ///< a RANSAC plane per polar cell, chained outwards (default)
-};
+#define LIDARLOC_GROUND_METHOD(X)                                                       \
+  X(fixed_z)      /* the thesis's baseline: z < fixed_z_m (sensor frame) is ground */   \
+  X(local_planes) /* a RANSAC plane per polar cell, chained outwards (default) */
+LIDARLOC_ENUM(GroundMethod, std::uint8_t, LIDARLOC_GROUND_METHOD)
 
-inline const char* to_string(GroundMethod m) { return m == GroundMethod::fixed_z ? "fixed_z" : "local_planes"; }
-
-/// How a cell's plane was obtained.
-enum class GroundCellStatus : std::uint8_t {
-  fitted,       ///< RANSAC plane accepted
-  offset_only,  ///< the prior's slope, height refitted to the inliers (one ring in the cell)
-  inherited,    ///< no usable support: the previous cell's plane carried on
-};
-
-inline const char* to_string(GroundCellStatus s) {
-  switch (s) {
-    case GroundCellStatus::fitted: return "fitted";
-    case GroundCellStatus::offset_only: return "offset_only";
-    case GroundCellStatus::inherited: return "inherited";
-  }
-  return "unknown";
-}
+/// How a cell's plane was obtained (a verdict per cell, not a status).
+#define LIDARLOC_GROUND_CELL_STATUS(X)                                                              \
+  X(fitted)      /* RANSAC plane accepted */                                                         \
+  X(offset_only) /* the prior's slope, height refitted to the inliers (one ring in the cell) */      \
+  X(inherited)   /* no usable support: the previous cell's plane carried on */
+LIDARLOC_ENUM(GroundCellStatus, std::uint8_t, LIDARLOC_GROUND_CELL_STATUS)
 
 struct GroundFilterParams {
   GroundMethod method = GroundMethod::local_planes;
@@ -123,54 +113,41 @@ struct GroundFilterParams {
   std::uint64_t seed = 0x67726f756e64ULL;
 
   const char* invalid_reason() const {
-    if (!std::isfinite(sensor_height_m) || sensor_height_m < 0.0) return "GroundFilterParams::sensor_height_m must be >= 0";
-    if (!std::isfinite(fixed_z_m)) return "GroundFilterParams::fixed_z_m must be finite";
-    if (!std::isfinite(ground_threshold_m)) return "GroundFilterParams::ground_threshold_m must be finite";
-    if (sectors < 1 || sectors > 720) return "GroundFilterParams::sectors must be in [1, 720]";
-    if (range_bins < 1 || range_bins > range_edges_m.size()) return "GroundFilterParams::range_bins must be in [1, 8]";
-    if (!(range_edges_m[0] >= 0.0)) return "GroundFilterParams::range_edges_m[0] must be >= 0";
+    if (!std::isfinite(sensor_height_m) || sensor_height_m < 0.0) return "GroundFilterParams.sensor_height_m must be >= 0";
+    if (!std::isfinite(fixed_z_m)) return "GroundFilterParams.fixed_z_m must be finite";
+    if (!std::isfinite(ground_threshold_m)) return "GroundFilterParams.ground_threshold_m must be finite";
+    if (sectors < 1 || sectors > 720) return "GroundFilterParams.sectors must be in [1, 720]";
+    if (range_bins < 1 || range_bins > range_edges_m.size()) return "GroundFilterParams.range_bins must be in [1, 8]";
+    if (!(range_edges_m[0] >= 0.0)) return "GroundFilterParams.range_edges_m[0] must be >= 0";
     for (std::uint32_t b = 1; b < range_bins; ++b)
       if (!(range_edges_m[b] > range_edges_m[b - 1]) || !std::isfinite(range_edges_m[b]))
-        return "GroundFilterParams::range_edges_m must be finite and increasing";
-    if (!(max_slope_rad > 0.0 && max_slope_rad < pi_v<double> / 2)) return "GroundFilterParams::max_slope_rad must be in (0, pi/2)";
+        return "GroundFilterParams.range_edges_m must be finite and increasing";
+    if (!(max_slope_rad > 0.0 && max_slope_rad < pi_v<double> / 2)) return "GroundFilterParams.max_slope_rad must be in (0, pi/2)";
     if (!(max_slope_change_rad > 0.0 && max_slope_change_rad < pi_v<double> / 2))
-      return "GroundFilterParams::max_slope_change_rad must be in (0, pi/2)";
+      return "GroundFilterParams.max_slope_change_rad must be in (0, pi/2)";
     if (!(max_below_fraction >= 0.0) || !std::isfinite(max_below_fraction))
-      return "GroundFilterParams::max_below_fraction must be >= 0";
-    if (!(slope_gain >= 0.0 && slope_gain < 1.0)) return "GroundFilterParams::slope_gain must be in [0, 1)";
-    if (!(inlier_distance_m > 0.0) || !std::isfinite(inlier_distance_m)) return "GroundFilterParams::inlier_distance_m must be > 0";
-    if (!(band_m > 0.0) || !std::isfinite(band_m)) return "GroundFilterParams::band_m must be > 0";
-    if (!(max_step_m > 0.0) || !std::isfinite(max_step_m)) return "GroundFilterParams::max_step_m must be > 0";
+      return "GroundFilterParams.max_below_fraction must be >= 0";
+    if (!(slope_gain >= 0.0 && slope_gain < 1.0)) return "GroundFilterParams.slope_gain must be in [0, 1)";
+    if (!(inlier_distance_m > 0.0) || !std::isfinite(inlier_distance_m)) return "GroundFilterParams.inlier_distance_m must be > 0";
+    if (!(band_m > 0.0) || !std::isfinite(band_m)) return "GroundFilterParams.band_m must be > 0";
+    if (!(max_step_m > 0.0) || !std::isfinite(max_step_m)) return "GroundFilterParams.max_step_m must be > 0";
     if (!(min_radial_extent_m >= 0.0) || !std::isfinite(min_radial_extent_m))
-      return "GroundFilterParams::min_radial_extent_m must be >= 0";
-    if (min_inliers < 3) return "GroundFilterParams::min_inliers must be >= 3";
-    if (!(vertical_extent_m > 0.0) || !std::isfinite(vertical_extent_m)) return "GroundFilterParams::vertical_extent_m must be > 0";
+      return "GroundFilterParams.min_radial_extent_m must be >= 0";
+    if (min_inliers < 3) return "GroundFilterParams.min_inliers must be >= 3";
+    if (!(vertical_extent_m > 0.0) || !std::isfinite(vertical_extent_m)) return "GroundFilterParams.vertical_extent_m must be > 0";
     if (sub_sectors < 1 || sub_sectors > 16 || sub_bins < 1 || sub_bins > 16)
-      return "GroundFilterParams::sub_sectors and sub_bins must be in [1, 16]";
+      return "GroundFilterParams.sub_sectors and sub_bins must be in [1, 16]";
     if (2 * sub_sectors * sub_bins < min_inliers) return "GroundFilterParams: 2 * sub_sectors * sub_bins must be >= min_inliers";
-    if (ransac_iterations < 1) return "GroundFilterParams::ransac_iterations must be >= 1";
+    if (ransac_iterations < 1) return "GroundFilterParams.ransac_iterations must be >= 1";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-enum class GroundFilterStatus {
-  ok = 0,
-  invalid_params,
-  empty_input,  ///< no finite point
-};
-
-inline const char* to_string(GroundFilterStatus s) {
-  switch (s) {
-    case GroundFilterStatus::ok: return "ok";
-    case GroundFilterStatus::invalid_params: return "invalid_params";
-    case GroundFilterStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_GROUND_FILTER_STATUS(X)                                       \
+  X(ok)                                                                        \
+  X(invalid_params) /* the reason names the field */                           \
+  X(empty_input)    /* no finite point */
+LIDARLOC_ENUM(GroundFilterStatus, std::uint8_t, LIDARLOC_GROUND_FILTER_STATUS)
 
 struct GroundFilterResult {
   GroundFilterStatus status = GroundFilterStatus::empty_input;
@@ -196,22 +173,31 @@ class GroundFilter {
     std::uint32_t inliers = 0;
   };
 
+  explicit GroundFilter(const GroundFilterParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const GroundFilterParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+    if (!invalid_) prepare_bins(params_);
+  }
+  const GroundFilterParams& params() const { return params_; }
+
   /// Estimates the ground of one frame (sensor frame). Heights and the ground mask are indexed
   /// like the view (non-finite points: NaN height, not ground).
-  GroundFilterResult apply(const PointView& view, const GroundFilterParams& params) {
+  GroundFilterResult apply(const PointView& view) {
+    const GroundFilterParams& params = params_;
     GroundFilterResult res;
     res.method = params.method;
     const std::size_t n = view.size();
     heights_.assign(n, std::numeric_limits<Scalar>::quiet_NaN());
     ground_.assign(n, 0u);
     cells_.clear();
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       res.status = GroundFilterStatus::invalid_params;
-      res.reason = why;
+      res.reason = invalid_;
       return res;
     }
-    params_ = params;
-    prepare_bins(params);
     if (params.method == GroundMethod::fixed_z) {
       apply_fixed(view, params, res);
     } else {
@@ -235,7 +221,7 @@ class GroundFilter {
 
   /// Height above the local ground of any sensor-frame point (after apply()).
   Scalar height_of(const Vec3& p) const {
-    if (params_.method == GroundMethod::fixed_z || cells_.empty()) return p.z() + Scalar(params_.sensor_height_m);
+    if (invalid_ || params_.method == GroundMethod::fixed_z || cells_.empty()) return p.z() + Scalar(params_.sensor_height_m);
     const Plane<Scalar>& pl = cells_[cell_index(p)].plane;
     return pl.normal.dot(p) + pl.offset;
   }
@@ -593,6 +579,7 @@ class GroundFilter {
   };
 
   GroundFilterParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   BinTable bins_;
   std::vector<SubBin> subs_;  ///< cell · (sub_sectors · sub_bins) + sub-bin
   /// cand_h_ in ascending order. Up to 64 candidates (2 × 32 sub-bins, the defaults): by rank,

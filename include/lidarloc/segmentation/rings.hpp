@@ -30,26 +30,18 @@
 #include <vector>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
 
-enum class RingSource {
-  automatic,   ///< the ring field when the view has one, else the elevation angle
-  ring_field,  ///< the view's ring field (missing_field when absent)
-  elevation,   ///< the elevation angle, binned to the nearest beam
-};
-
-inline const char* to_string(RingSource s) {
-  switch (s) {
-    case RingSource::automatic: return "automatic";
-    case RingSource::ring_field: return "ring_field";
-    case RingSource::elevation: return "elevation";
-  }
-  return "unknown";
-}
+#define LIDARLOC_RING_SOURCE(X)                                                     \
+  X(automatic)  /* the ring field when the view has one, else the elevation angle */ \
+  X(ring_field) /* the view's ring field (missing_field when absent) */              \
+  X(elevation)  /* the elevation angle, binned to the nearest beam */
+LIDARLOC_ENUM(RingSource, std::uint8_t, LIDARLOC_RING_SOURCE)
 
 struct RingSplitParams {
   RingSource source = RingSource::automatic;
@@ -66,39 +58,25 @@ struct RingSplitParams {
   bool clockwise = true;
 
   const char* invalid_reason() const {
-    if (max_rings < 1 || max_rings > 4096) return "RingSplitParams::max_rings must be in [1, 4096]";
+    if (max_rings < 1 || max_rings > 4096) return "RingSplitParams.max_rings must be in [1, 4096]";
     if (!std::isfinite(lowest_elevation_rad) || std::abs(lowest_elevation_rad) >= pi_v<double> / 2)
-      return "RingSplitParams::lowest_elevation_rad must be finite, within (-pi/2, pi/2)";
+      return "RingSplitParams.lowest_elevation_rad must be finite, within (-pi/2, pi/2)";
     if (!std::isfinite(elevation_step_rad) || !(elevation_step_rad > 0.0))
-      return "RingSplitParams::elevation_step_rad must be finite and > 0";
-    if (ring_count < 1 || ring_count > max_rings) return "RingSplitParams::ring_count must be in [1, max_rings]";
+      return "RingSplitParams.elevation_step_rad must be finite and > 0";
+    if (ring_count < 1 || ring_count > max_rings) return "RingSplitParams.ring_count must be in [1, max_rings]";
     if (lowest_elevation_rad + (double(ring_count) - 0.5) * elevation_step_rad >= pi_v<double> / 2)
       return "RingSplitParams: the highest beam (lowest_elevation_rad + (ring_count - 1) * elevation_step_rad) "
              "must be below pi/2";
     return nullptr;
   }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
-  }
 };
 
-enum class RingSplitStatus {
-  ok = 0,
-  invalid_params,  ///< the reason names the field
-  missing_field,   ///< RingSource::ring_field on a view without a ring field
-  empty_input,     ///< no finite point kept
-};
-
-inline const char* to_string(RingSplitStatus s) {
-  switch (s) {
-    case RingSplitStatus::ok: return "ok";
-    case RingSplitStatus::invalid_params: return "invalid_params";
-    case RingSplitStatus::missing_field: return "missing_field";
-    case RingSplitStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_RING_SPLIT_STATUS(X)                                                 \
+  X(ok)                                                                               \
+  X(invalid_params) /* the reason names the field */                                  \
+  X(missing_field)  /* RingSource::ring_field on a view without a ring field */       \
+  X(empty_input)    /* no finite point kept */
+LIDARLOC_ENUM(RingSplitStatus, std::uint8_t, LIDARLOC_RING_SPLIT_STATUS)
 
 struct RingSplitResult {
   RingSplitStatus status = RingSplitStatus::empty_input;
@@ -115,14 +93,20 @@ struct RingSplitResult {
 template <typename Scalar = float>
 class RingSplitter {
  public:
+  explicit RingSplitter(const RingSplitParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const RingSplitParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+    if (!invalid_) prepare_elevation_bins(params_);
+  }
+  const RingSplitParams& params() const { return params_; }
+
   /// Splits all points of the view.
-  RingSplitResult split(const PointView& view, const RingSplitParams& params) {
-    return run(view, nullptr, view.size(), params);
-  }
+  RingSplitResult split(const PointView& view) { return run(view, nullptr, view.size()); }
   /// Splits the points `subset` of the view (indices in the output are view indices).
-  RingSplitResult split(const PointView& view, IndexSpan subset, const RingSplitParams& params) {
-    return run(view, subset.data(), subset.size(), params);
-  }
+  RingSplitResult split(const PointView& view, IndexSpan subset) { return run(view, subset.data(), subset.size()); }
 
   /// Number of rings of the last split (0 after a failure).
   std::size_t ring_count() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
@@ -135,14 +119,14 @@ class RingSplitter {
   IndexSpan indices() const { return IndexSpan(indices_.data(), indices_.size()); }
 
  private:
-  RingSplitResult run(const PointView& view, const std::uint32_t* subset, std::size_t n,
-                      const RingSplitParams& params) {
+  RingSplitResult run(const PointView& view, const std::uint32_t* subset, std::size_t n) {
+    const RingSplitParams& params = params_;
     RingSplitResult res;
     offsets_.clear();
     indices_.clear();
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       res.status = RingSplitStatus::invalid_params;
-      res.reason = why;
+      res.reason = invalid_;
       return res;
     }
     const bool use_field = params.source == RingSource::ring_field ||
@@ -153,7 +137,6 @@ class RingSplitter {
       return res;
     }
     res.source_used = use_field ? RingSource::ring_field : RingSource::elevation;
-    if (!use_field) prepare_elevation_bins(params);
     // Pass 1: ring of every candidate point (kNone = skipped), and the counts per ring.
     ring_of_.resize(n);
     counts_.assign(params.max_rings, 0u);
@@ -241,6 +224,8 @@ class RingSplitter {
 
   static constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
+  RingSplitParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   std::vector<std::uint32_t> offsets_, indices_, ring_of_, counts_, fill_, order_, sorted_;
   std::vector<Scalar> bounds_;
   std::vector<double> azimuth_;

@@ -38,6 +38,7 @@
 #include <Eigen/Core>
 
 #include "lidarloc/core/angles.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
@@ -45,18 +46,10 @@
 
 namespace lidarloc {
 
-enum class LineFitMethod {
-  end_points,     ///< the chord through the first and last points (IEPF)
-  least_squares,  ///< the total-least-squares line of the points (xy)
-};
-
-inline const char* to_string(LineFitMethod m) {
-  switch (m) {
-    case LineFitMethod::end_points: return "end_points";
-    case LineFitMethod::least_squares: return "least_squares";
-  }
-  return "unknown";
-}
+#define LIDARLOC_LINE_FIT_METHOD(X)                                              \
+  X(end_points)    /* the chord through the first and last points (IEPF) */      \
+  X(least_squares) /* the total-least-squares line of the points (xy) */
+LIDARLOC_ENUM(LineFitMethod, std::uint8_t, LIDARLOC_LINE_FIT_METHOD)
 
 struct SplitMergeParams {
   double cluster_distance_m = 0.07;  ///< C (3D, > 0). Thesis Table 4.1: 0.07 (< the 0.1 m brick gap)
@@ -74,20 +67,16 @@ struct SplitMergeParams {
 
   const char* invalid_reason() const {
     if (!std::isfinite(cluster_distance_m) || !(cluster_distance_m > 0.0))
-      return "SplitMergeParams::cluster_distance_m must be finite and > 0";
+      return "SplitMergeParams.cluster_distance_m must be finite and > 0";
     if (!std::isfinite(split_distance_m) || !(split_distance_m > 0.0))
-      return "SplitMergeParams::split_distance_m must be finite and > 0";
-    if (min_points < 2) return "SplitMergeParams::min_points must be >= 2";
+      return "SplitMergeParams.split_distance_m must be finite and > 0";
+    if (min_points < 2) return "SplitMergeParams.min_points must be >= 2";
     if (!std::isfinite(merge_max_angle_rad) || merge_max_angle_rad < 0.0 || merge_max_angle_rad > pi_v<double> / 2)
-      return "SplitMergeParams::merge_max_angle_rad must be in [0, pi/2]";
-    if (!std::isfinite(merge_max_gap_m) || merge_max_gap_m < 0.0) return "SplitMergeParams::merge_max_gap_m must be >= 0";
+      return "SplitMergeParams.merge_max_angle_rad must be in [0, pi/2]";
+    if (!std::isfinite(merge_max_gap_m) || merge_max_gap_m < 0.0) return "SplitMergeParams.merge_max_gap_m must be >= 0";
     if (!std::isfinite(merge_max_offset_m) || merge_max_offset_m < 0.0)
-      return "SplitMergeParams::merge_max_offset_m must be >= 0";
+      return "SplitMergeParams.merge_max_offset_m must be >= 0";
     return nullptr;
-  }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
   }
 };
 
@@ -117,20 +106,11 @@ struct RingSegment {
   Scalar mean_spacing_m() const { return count > 1 ? length_m / Scalar(count - 1) : Scalar(0); }
 };
 
-enum class SplitMergeStatus {
-  ok = 0,
-  invalid_params,  ///< the reason names the field
-  empty_input,     ///< no finite point
-};
-
-inline const char* to_string(SplitMergeStatus s) {
-  switch (s) {
-    case SplitMergeStatus::ok: return "ok";
-    case SplitMergeStatus::invalid_params: return "invalid_params";
-    case SplitMergeStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_SPLIT_MERGE_STATUS(X)                       \
+  X(ok)                                                      \
+  X(invalid_params) /* the reason names the field */         \
+  X(empty_input)    /* no finite point */
+LIDARLOC_ENUM(SplitMergeStatus, std::uint8_t, LIDARLOC_SPLIT_MERGE_STATUS)
 
 struct SplitMergeResult {
   SplitMergeStatus status = SplitMergeStatus::empty_input;
@@ -162,6 +142,15 @@ class SplitMerge {
   using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   using Segment = RingSegment<Scalar>;
 
+  explicit SplitMerge(const SplitMergeParams& params = {}) { set_params(params); }
+
+  /// Replaces and re-validates the parameters.
+  void set_params(const SplitMergeParams& params) {
+    params_ = params;
+    invalid_ = params_.invalid_reason();
+  }
+  const SplitMergeParams& params() const { return params_; }
+
   /// Removes all segments (keeps the capacity).
   void clear() {
     segments_.clear();
@@ -170,12 +159,11 @@ class SplitMerge {
 
   /// Segments one ring: `ring` lists view indices in azimuth order. The segments are appended
   /// (call clear() between frames); `ring_id` is stored in them.
-  SplitMergeResult segment_ring(const PointView& view, IndexSpan ring, const SplitMergeParams& params,
-                                std::uint32_t ring_id = 0) {
+  SplitMergeResult segment_ring(const PointView& view, IndexSpan ring, std::uint32_t ring_id = 0) {
     SplitMergeResult res;
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       res.status = SplitMergeStatus::invalid_params;
-      res.reason = why;
+      res.reason = invalid_;
       return res;
     }
     gather(view, ring, res);
@@ -186,22 +174,22 @@ class SplitMerge {
     }
     res.status = SplitMergeStatus::ok;
     res.reason = "";
-    run(params, ring_id, res);
+    run(params_, ring_id, res);
     return res;
   }
 
   /// Segments every ring of a split (rings in order; ring_id = the ring's index). Clears first.
   template <typename S>
-  SplitMergeResult segment_rings(const PointView& view, const RingSplitter<S>& rings, const SplitMergeParams& params) {
+  SplitMergeResult segment_rings(const PointView& view, const RingSplitter<S>& rings) {
     clear();
     SplitMergeResult total;
-    if (const char* why = params.invalid_reason()) {
+    if (invalid_) {
       total.status = SplitMergeStatus::invalid_params;
-      total.reason = why;
+      total.reason = invalid_;
       return total;
     }
     for (std::size_t r = 0; r < rings.ring_count(); ++r) {
-      const SplitMergeResult one = segment_ring(view, rings.ring(r), params, std::uint32_t(r));
+      const SplitMergeResult one = segment_ring(view, rings.ring(r), std::uint32_t(r));
       total.accumulate(one);
     }
     total.status = total.points > 0 ? SplitMergeStatus::ok : SplitMergeStatus::empty_input;
@@ -414,6 +402,8 @@ class SplitMerge {
     segments_.push_back(seg);
   }
 
+  SplitMergeParams params_{};
+  const char* invalid_ = nullptr;  ///< params_.invalid_reason(), or nullptr
   std::vector<Segment> segments_;
   std::vector<std::uint32_t> point_indices_;
   // Workspace.

@@ -15,7 +15,7 @@
 /// Why left: the arena path (arena.hpp) circles the piles counter-clockwise, so they stay on the
 /// robot's left. On seed 1, of the frames with a pile centre within 8 m, the centre is inside the
 /// ±50° field of view in 7 % for a forward camera and 88 % for a left-looking one.
-/// Colours (arena_albedo): the bricks in the palette of bricks/colour_cluster.hpp (BrickPalette:
+/// Colours (arena_albedo): the bricks in the palette of bricks/brick_palette.hpp (BrickPalette:
 /// the MBZIRC red, green, blue, orange paints), the UAV wall light grey, the sand of the ground and
 /// the ridge, tree trunks brown and crowns dark green, people in one of six clothing colours
 /// (among them a red and a dark blue, on purpose: colour alone must not make a brick).
@@ -27,7 +27,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "lidarloc/bricks/colour_cluster.hpp"
+#include "lidarloc/bricks/brick_palette.hpp"
 #include "lidarloc/camera/extrinsics.hpp"
 #include "lidarloc/camera/pinhole_camera.hpp"
 #include "lidarloc/core/rigid3.hpp"

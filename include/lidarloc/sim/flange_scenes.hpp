@@ -117,7 +117,7 @@ struct FlangeSceneParams {
 
   Status validate() const {
     auto bad = [](const char* w) { return Status(ErrorCode::invalid_argument, std::string("FlangeSceneParams: ") + w); };
-    if (Status s = geometry.validate(); !s.ok()) return s;
+    if (Status s = lidarloc::validate(geometry); !s.ok()) return s;
     if (!(flange_thickness_m > 0.0) || !(pipe_length_m > flange_thickness_m)) return bad("thickness/pipe length");
     if (!(flange_spacing_m > geometry.outer_diameter_m)) return bad("flange_spacing_m must exceed the outer diameter");
     if (!(min_depth_m > 0.3) || !(max_depth_m >= min_depth_m)) return bad("depth range");

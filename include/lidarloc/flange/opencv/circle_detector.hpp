@@ -40,6 +40,7 @@
 
 #include "lidarloc/flange/candidates.hpp"
 #include "lidarloc/flange/illumination.hpp"
+#include "lidarloc/flange/radius_window.hpp"
 
 namespace lidarloc {
 
@@ -62,12 +63,6 @@ inline const char* to_string(ImageCirclesStatus s) {
   return "unknown";
 }
 
-/// A radius interval of one detection pass, pixels.
-struct PixelRadiusRange {
-  double min_px = 10;
-  double max_px = 80;
-};
-
 struct ImageCirclesParams {
   IlluminationParams illumination{};   ///< levels and the low/normal/high sets (§3.3.2)
   PixelRadiusRange ranges[2] = {{10, 80}, {0, 0}};  ///< passes; a range with max_px ≤ 0 is skipped
@@ -80,8 +75,18 @@ struct ImageCirclesParams {
   int max_circles_per_pass = 50;       ///< strongest kept (HoughCircles sorts by votes)
   bool equalize = true;                ///< histogram equalisation (the paper's "enhancement")
 
-  const char* first_invalid_field() const {
-    if (const char* bad = illumination.first_invalid_field()) return bad;
+  /// Defaults with the two passes set to a flange's circles over a depth window
+  /// (flange_radius_window: f·R/Z over [min_depth_m, max_depth_m], −20 % / +20 %).
+  static ImageCirclesParams for_flange(const FlangeGeometry& geometry, double focal_px, double min_depth_m, double max_depth_m) {
+    ImageCirclesParams p;
+    const FlangeRadiusWindow w = flange_radius_window(geometry, focal_px, min_depth_m, max_depth_m);
+    p.ranges[0] = w.outer;
+    p.ranges[1] = w.hole;
+    return p;
+  }
+
+  const char* invalid_reason() const {
+    if (const char* bad = illumination.invalid_reason()) return bad;
     bool any = false;
     for (const PixelRadiusRange& r : ranges) {
       if (!(r.max_px > 0)) continue;
@@ -97,10 +102,6 @@ struct ImageCirclesParams {
     if (!(smoothing_sigma_px >= 0 && smoothing_sigma_px <= 20)) return "ImageCirclesParams::smoothing_sigma_px must be in [0, 20]";
     if (max_circles_per_pass < 1) return "ImageCirclesParams::max_circles_per_pass must be >= 1";
     return nullptr;
-  }
-  Status validate() const {
-    const char* bad = first_invalid_field();
-    return bad ? Status(ErrorCode::invalid_argument, bad) : Status::success();
   }
 };
 
@@ -124,7 +125,7 @@ class ImageCircleDetector {
   ImageCirclesResult detect(const cv::Mat& image, const ImageCirclesParams& params, std::vector<CircleCandidate>& out) {
     ImageCirclesResult res;
     out.clear();
-    if (const char* bad = params.first_invalid_field()) {
+    if (const char* bad = params.invalid_reason()) {
       res.status = ImageCirclesStatus::invalid_params;
       res.reason = bad;
       return res;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Colour clustering of a coloured ring (paper 002, §3.6, Algorithm 6).
+/// ColourClusterer — colour clustering of a coloured ring (paper 002, §3.6, Algorithm 6).
 ///
 /// Bricks stacked without gaps make one straight lidar segment; their colours tell them apart.
 /// Algorithm 6 walks one ring ordered by azimuth and grows a cluster while the next point is
@@ -16,7 +16,7 @@
 /// next point matches the cluster again they join it (as points, not in the colour mean). Camera
 /// noise on dark paint (the blue brick) otherwise cuts a brick in two at every noisy pixel.
 /// A cluster's colour class is the nearest of the reference brick colours (within max_delta_e).
-/// Colours: core/colour.hpp (Rgb8, CIELAB, ΔE).
+/// Colours: core/colour.hpp (Rgb8, CIELAB, ΔE); the palette: brick_palette.hpp.
 /// Heap: the clusterer owns its buffers (allocation-free after the largest ring). Thread safety:
 /// one clusterer per thread; the free functions are pure. No exceptions.
 
@@ -30,46 +30,15 @@
 
 #include <Eigen/Core>
 
+#include "lidarloc/bricks/brick_palette.hpp"
 #include "lidarloc/bricks/brick_types.hpp"
 #include "lidarloc/core/colour.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/point_view.hpp"
 #include "lidarloc/core/result.hpp"
 #include "lidarloc/core/span.hpp"
 
 namespace lidarloc {
-
-/// Reference paint colours of the four bricks (sRGB), for naming a cluster's colour.
-struct BrickPalette {
-  std::array<Rgb8, kBrickColourCount> rgb = {Rgb8{200, 30, 35}, Rgb8{40, 150, 60}, Rgb8{30, 70, 180}, Rgb8{240, 130, 20}};
-  std::array<Lab, kBrickColourCount> lab() const {
-    std::array<Lab, kBrickColourCount> l;
-    for (std::size_t k = 0; k < kBrickColourCount; ++k) l[k] = rgb_to_lab(rgb[k]);
-    return l;
-  }
-};
-
-/// A palette's CIELAB, recomputed only when its sRGB colours change: rgb_to_lab costs three pow
-/// and three cbrt per colour, and the clusterer names every cluster (once per segment in the
-/// brick pipeline: hundreds per frame).
-class PaletteLabCache {
- public:
-  const std::array<Lab, kBrickColourCount>& get(const BrickPalette& p) {
-    bool same = valid_;
-    for (std::size_t k = 0; same && k < kBrickColourCount; ++k)
-      same = p.rgb[k].r == rgb_[k].r && p.rgb[k].g == rgb_[k].g && p.rgb[k].b == rgb_[k].b;
-    if (!same) {
-      rgb_ = p.rgb;
-      lab_ = p.lab();
-      valid_ = true;
-    }
-    return lab_;
-  }
-
- private:
-  bool valid_ = false;
-  std::array<Rgb8, kBrickColourCount> rgb_{};
-  std::array<Lab, kBrickColourCount> lab_{};
-};
 
 struct ColourClusterParams {
   double cluster_distance_m = 0.07;  ///< C (3D distance to the cluster's last point)
@@ -80,14 +49,10 @@ struct ColourClusterParams {
   BrickPalette palette{};
 
   const char* invalid_reason() const {
-    if (!std::isfinite(cluster_distance_m) || !(cluster_distance_m > 0.0)) return "ColourClusterParams::cluster_distance_m must be > 0";
-    if (!std::isfinite(colour_distance) || !(colour_distance > 0.0)) return "ColourClusterParams::colour_distance must be > 0";
-    if (!std::isfinite(max_delta_e) || !(max_delta_e > 0.0)) return "ColourClusterParams::max_delta_e must be > 0";
+    if (!std::isfinite(cluster_distance_m) || !(cluster_distance_m > 0.0)) return "ColourClusterParams.cluster_distance_m must be > 0";
+    if (!std::isfinite(colour_distance) || !(colour_distance > 0.0)) return "ColourClusterParams.colour_distance must be > 0";
+    if (!std::isfinite(max_delta_e) || !(max_delta_e > 0.0)) return "ColourClusterParams.max_delta_e must be > 0";
     return nullptr;
-  }
-  Status validate() const {
-    if (const char* why = invalid_reason()) return {ErrorCode::invalid_argument, why};
-    return {};
   }
 };
 
@@ -102,16 +67,8 @@ struct ColourCluster {
   float colour_error = 0.f;            ///< ΔE to that palette colour
 };
 
-enum class ColourClusterStatus { ok = 0, invalid_params, empty_input };
-
-inline const char* to_string(ColourClusterStatus s) {
-  switch (s) {
-    case ColourClusterStatus::ok: return "ok";
-    case ColourClusterStatus::invalid_params: return "invalid_params";
-    case ColourClusterStatus::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+#define LIDARLOC_COLOUR_CLUSTER_STATUS(X) X(ok) X(invalid_params) X(empty_input)
+LIDARLOC_ENUM(ColourClusterStatus, std::uint8_t, LIDARLOC_COLOUR_CLUSTER_STATUS)
 
 struct ColourClusterResult {
   ColourClusterStatus status = ColourClusterStatus::empty_input;
