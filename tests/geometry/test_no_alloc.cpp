@@ -45,7 +45,6 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
   cp.known_radius = 0.07;
   CircleRansac<float> circle_ransac(cp);
   KMeans2<float> km;
-  const KMeansParams kp;
 
   auto frame = [&] {
     bool ok = true;
@@ -56,7 +55,7 @@ TEST_CASE("geometry and estimation allocate nothing after warm-up", "[geometry][
     ok &= fit_circle_fixed_radius<float>(rim, 0.07f).ok();
     ok &= fit_circle_geometric<float>(rim).ok();
     ok &= circle_ransac.fit(rim).ok();
-    ok &= km.run(rim, kp).status != KMeansStatus::invalid_params;
+    ok &= km.fit(rim).status != KMeansStatus::invalid_params;
     return ok;
   };
   bool warm = false;
