@@ -36,7 +36,9 @@ struct JudgedFrame {
     ProjectionParams pw;
     pw.min_depth_m = 0.2;
     pw.max_depth_m = 6.0;
-    proj.project(lidar.cloud.view(), pw, projected);
+    proj.set_params(pw);
+    REQUIRE(proj.project(lidar.cloud.view()).ok());
+    projected = proj.projected();
     test.set_camera(sp.camera, sp.T_cam_lidar);
     test.set_frame(lidar.cloud.view(), projected);
   }
