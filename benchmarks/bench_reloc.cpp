@@ -146,8 +146,8 @@ Relocalizer<double>& relocalizer(std::size_t map_index, const Ablation& a) {
     p.use_features = a.features;
     p.prior_global_check = p.spiral_global_check = a.history_check;
     p.check_trusted_prior = a.check_trusted;
-    r = std::make_unique<Relocalizer<double>>();
-    if (!r->build(maps()[map_index].grid, p).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
+    r = std::make_unique<Relocalizer<double>>(p);
+    if (!r->build(maps()[map_index].grid).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
   }
   return *r;
 }
@@ -274,7 +274,7 @@ void BM_BuildRelocalizer(benchmark::State& state) {
   const OccupancyGrid& g = maps()[0].grid;
   for (auto _ : state) {
     Relocalizer<double> r;
-    benchmark::DoNotOptimize(r.build(g, RelocalizerParams{}).ok());
+    benchmark::DoNotOptimize(r.build(g).ok());
   }
   state.counters["cells"] = double(g.cell_count());
 }
@@ -291,10 +291,10 @@ void BM_Features(benchmark::State& state) {
   std::vector<int> beams;
   scan_to_points(t.scan, pts, &beams);
   ScanFeatureExtractor<double> ex;
-  ScanFeatures<double> f;
+  ScanFeaturesResult f;
   for (auto _ : state) {
-    ex.extract(pts, beams, f);
-    benchmark::DoNotOptimize(f.kept.data());
+    f = ex.apply(pts, beams);
+    benchmark::DoNotOptimize(ex.kept().data());
   }
   state.counters["reduction"] = f.reduction_ratio;
 }
@@ -304,8 +304,8 @@ void BM_DynamicFilter(benchmark::State& state) {
   DynamicFilter f;
   DynamicFilterResult r;
   for (auto _ : state) {
-    f.filter(t.scan, Span<const LaserScan>(t.previous_scans.data(), t.previous_scans.size()), r);
-    benchmark::DoNotOptimize(r.dynamic.data());
+    r = f.apply(t.scan, Span<const LaserScan>(t.previous_scans.data(), t.previous_scans.size()));
+    benchmark::DoNotOptimize(f.dynamic().data());
   }
   state.counters["dynamic"] = double(r.dynamic_count);
 }
@@ -346,10 +346,10 @@ std::vector<DriveSummary>& drive_summaries() {
 
 void BM_KidnapDrive(benchmark::State& state, std::size_t map_index) {
   const std::vector<sim::KidnapDrive>& ds = drives(map_index);
-  Relocalizer<double> rel;
   RelocalizerParams rp;
   rp.field.sigma_hit_m = std::max(0.1, 2.0 * maps()[map_index].grid.resolution());  // relocalize's default
-  if (!rel.build(maps()[map_index].grid, rp).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
+  Relocalizer<double> rel(rp);
+  if (!rel.build(maps()[map_index].grid).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
   Tracker<double> tr;
   DriveSummary s;
   s.map = maps()[map_index].name;

@@ -231,7 +231,8 @@ void add_track_result(cli::JsonLine& out, const TrackerResult<double>& t, const 
   out.add("points", t.static_points).add("dynamic_removed", t.dynamic_removed);
   out.add("reduction_ratio", t.reduction_ratio).add("spiral_rings", t.spiral_rings);
   out.add("nodes", t.nodes_scored);
-  out.add("tracker", to_string(t.status)).add("unfit_scans", t.unfit_scans).add("mahalanobis", t.mahalanobis);
+  // The contract's word for a tracked pose is "tracking" (the library's TrackerStatus::ok).
+  out.add("tracker", t.ok() ? "tracking" : to_string(t.status)).add("unfit_scans", t.unfit_scans).add("mahalanobis", t.mahalanobis);
   out.add("submap_points", t.submap_points).add("global_searches", t.global_searches);
 }
 
@@ -308,7 +309,7 @@ int main(int argc, char** argv) {
   }
   const double crop = args.get_double("--overlay-crop", 0.0);
   if (!args.ok()) return args.fail();
-  if (Status s = params.validate(); !s.ok()) {
+  if (Status s = validate(params); !s.ok()) {
     std::fprintf(stderr, "relocalize: %s\n", s.message().c_str());
     return 2;
   }
@@ -324,8 +325,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   params.field.sigma_hit_m = sigma_arg > 0 ? sigma_arg : std::max(0.1, 2.0 * grid->resolution());
-  Relocalizer<double> rel;
-  if (Status s = rel.build(grid.value(), params); !s.ok()) {
+  Relocalizer<double> rel(params);
+  if (Status s = rel.build(grid.value()); !s.ok()) {
     std::fprintf(stderr, "relocalize: %s: %s\n", map_path.c_str(), s.message().c_str());
     return 1;
   }
@@ -348,7 +349,8 @@ int main(int argc, char** argv) {
     // The relocalizer's score and free-space options hold for the tracked scans too.
     if (args.has("--min-score")) tp.track_min_score = params.accept_score;
     tp.min_free_space_consistency = params.min_free_space_consistency;
-    if (Status s = tracker.init(rel, tp); !s.ok()) {
+    tracker.set_params(tp);
+    if (Status s = tracker.init(rel); !s.ok()) {
       std::fprintf(stderr, "relocalize: %s\n", s.message().c_str());
       return 2;
     }

@@ -47,7 +47,7 @@ const OccupancyGrid& corridor() {
 Relocalizer<double>& reloc_for(const OccupancyGrid& g) {
   static Relocalizer<double> room, corr;
   Relocalizer<double>& r = &g == &symmetric_room() ? room : corr;
-  if (!r.built()) REQUIRE(r.build(g, RelocalizerParams{}).ok());
+  if (!r.built()) REQUIRE(r.build(g).ok());
   return r;
 }
 
@@ -171,8 +171,8 @@ TEST_CASE("A stale history at a look-alike place of the corridor does not win", 
   // The paper's rule (no cross-check) accepts the look-alike in the stale region.
   RelocalizerParams p;
   p.prior_global_check = false;
-  Relocalizer<double> paper;
-  REQUIRE(paper.build(corridor(), p).ok());
+  Relocalizer<double> paper(p);
+  REQUIRE(paper.build(corridor()).ok());
   const RelocalizationResult<double> rp = paper.relocalize(req);
   REQUIRE(rp.ok());
   CHECK(rp.stage == RelocStage::prior);
@@ -208,8 +208,8 @@ TEST_CASE("A valid history: trusted without the global check; checked, it breaks
   // check, bounded by the answer's rank, scores fewer nodes than one that searches as without it.
   RelocalizerParams p;
   p.check_trusted_prior = true;
-  Relocalizer<double> checked;
-  REQUIRE(checked.build(corridor(), p).ok());
+  Relocalizer<double> checked(p);
+  REQUIRE(checked.build(corridor()).ok());
   const RelocalizationResult<double> rc = checked.relocalize(req);
   REQUIRE(rc.ok());
   CHECK(rc.stage == RelocStage::prior);
@@ -218,8 +218,8 @@ TEST_CASE("A valid history: trusted without the global check; checked, it breaks
   CHECK(rc.runner_up_score > rc.candidates[0].rank() - 0.05);
   CHECK(std::abs(rc.candidates[1].T_map_base.x - truth.x) > 7.0);
   p.cross_check_allowance = 1.0;
-  Relocalizer<double> full;
-  REQUIRE(full.build(corridor(), p).ok());
+  Relocalizer<double> full(p);
+  REQUIRE(full.build(corridor()).ok());
   const RelocalizationResult<double> rf = full.relocalize(req);
   REQUIRE(rf.ok());
   CHECK(close_to(rf.T_map_base, rc.T_map_base, 0.01, 0.1));
@@ -284,7 +284,7 @@ TEST_CASE("Yaw of a short-range partial scan: the distance polish", "[reloc][amb
   CHECK(polish_on_distance(field, std::vector<Eigen::Vector2d>{{1, 0}, {0, 1}}, p0).T_map_base.yaw == p0.yaw);
   DistancePolishParams bad;
   bad.truncation_m = 0;
-  CHECK(bad.validate().message().find("truncation_m") != std::string::npos);
+  CHECK(validate(bad).message().find("truncation_m") != std::string::npos);
 }
 
 TEST_CASE("Relocalizer: extra points with origins, bad extra input, bad decision parameters", "[reloc][ambiguity]") {
@@ -321,17 +321,17 @@ TEST_CASE("Relocalizer: extra points with origins, bad extra input, bad decision
   // Decision parameters outside their range name themselves.
   RelocalizerParams p;
   p.ambiguity_margin = -0.1;
-  CHECK(p.validate().message().find("ambiguity_margin") != std::string::npos);
+  CHECK(validate(p).message().find("ambiguity_margin") != std::string::npos);
   p = RelocalizerParams{};
   p.cross_check_allowance = 2;
-  CHECK(p.validate().message().find("cross_check_allowance") != std::string::npos);
+  CHECK(validate(p).message().find("cross_check_allowance") != std::string::npos);
   p = RelocalizerParams{};
   p.candidate_separation_m = 0;
-  CHECK(p.validate().message().find("candidate_separation") != std::string::npos);
+  CHECK(validate(p).message().find("candidate_separation") != std::string::npos);
   p = RelocalizerParams{};
   p.local_probe_radius_m = std::numeric_limits<double>::quiet_NaN();
-  CHECK_FALSE(p.validate().ok());
+  CHECK(p.invalid_reason() != nullptr);
   p = RelocalizerParams{};
   p.polish.truncation_m = -1;
-  CHECK(p.validate().message().find("truncation_m") != std::string::npos);
+  CHECK(validate(p).message().find("truncation_m") != std::string::npos);
 }

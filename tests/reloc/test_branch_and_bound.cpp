@@ -52,7 +52,6 @@ double brute_score(const World& W, const std::vector<Eigen::Vector2d>& pts, doub
 TEST_CASE("Branch and bound returns exactly the brute-force best lattice pose", "[reloc][bnb]") {
   Rng rng(21);
   BranchAndBoundMatcher matcher;
-  BranchAndBoundResult res;
   for (int trial = 0; trial < 6; ++trial) {
     World W = random_world(rng, 48, 40, 0.1);
     std::vector<Eigen::Vector2d> pts;
@@ -70,10 +69,20 @@ TEST_CASE("Branch and bound returns exactly the brute-force best lattice pose", 
       region.use_exclude_box = true;
       region.exclude_box = {15, 10, 25, 20};
     }
-    BranchAndBoundParams bp;
-    bp.min_score = 0.0;
     const double ylo = -0.6, yhi = 0.9;
-    REQUIRE(matcher.match(W.pyr, &W.ok, W.grid.resolution(), W.grid.T_map_grid(), pts, {}, ylo, yhi, region, bp, res));
+    BranchAndBoundQuery q;
+    q.scores = &W.pyr;
+    q.allowed = &W.ok;
+    q.resolution = W.grid.resolution();
+    q.T_map_grid = W.grid.T_map_grid();
+    q.points_base = pts;
+    q.yaw_min = ylo;
+    q.yaw_max = yhi;
+    q.region = region;
+    q.min_score = 0.0;
+    const BranchAndBoundResult res = matcher.match(q);
+    REQUIRE(res.ok());
+    REQUIRE(res.candidate_count == 1);
     double best = -1;
     for (std::size_t r = 0; r < res.rotations; ++r) {
       const double yaw = ylo + double(r) * res.angular_step_rad;
@@ -104,43 +113,75 @@ TEST_CASE("Branch and bound: several distinct optima, min_score, weights and emp
     pts.emplace_back(x, y);
   }
   BranchAndBoundMatcher matcher;
-  BranchAndBoundResult one, many;
-  SearchRegion region;
-  region.window = {0, 0, 39, 39};
+  BranchAndBoundQuery q;
+  q.scores = &W.pyr;
+  q.resolution = 0.1;
+  q.T_map_grid = W.grid.T_map_grid();
+  q.points_base = pts;
+  q.yaw_min = -3.2;
+  q.yaw_max = 3.2;
+  q.region.window = {0, 0, 39, 39};
+  q.min_score = 0.0;
+  const BranchAndBoundResult one = matcher.match(q);
+  REQUIRE(one.ok());
   BranchAndBoundParams bp;
-  bp.min_score = 0.0;
-  REQUIRE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), pts, {}, -3.2, 3.2, region, bp, one));
-  bp.max_results = 4;
   bp.min_separation_cells = 5;
-  REQUIRE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), pts, {}, -3.2, 3.2, region, bp, many));
-  REQUIRE(many.candidates.size() == 4);
-  CHECK(many.candidates[0].score == Approx(one.score));
-  for (std::size_t i = 1; i < many.candidates.size(); ++i) {
-    CHECK(many.candidates[i].score <= many.candidates[i - 1].score);
+  BranchAndBoundMatcher apart(bp);
+  q.max_results = 4;
+  const BranchAndBoundResult many = apart.match(q);
+  REQUIRE(many.ok());
+  REQUIRE(many.candidate_count == 4);
+  const std::vector<BranchAndBoundCandidate>& c = apart.candidates();
+  REQUIRE(c.size() == 4);
+  CHECK(c[0].score == Approx(one.score));
+  CHECK(many.score == c[0].score);
+  for (std::size_t i = 1; i < c.size(); ++i) {
+    CHECK(c[i].score <= c[i - 1].score);
     for (std::size_t j = 0; j < i; ++j) {
-      const bool apart = std::abs(many.candidates[i].cell_x - many.candidates[j].cell_x) > 5 ||
-                         std::abs(many.candidates[i].cell_y - many.candidates[j].cell_y) > 5 ||
-                         std::abs(many.candidates[i].rotation - many.candidates[j].rotation) > 8;
-      CHECK(apart);
+      const bool distinct = std::abs(c[i].cell_x - c[j].cell_x) > 5 || std::abs(c[i].cell_y - c[j].cell_y) > 5 ||
+                            std::abs(c[i].rotation - c[j].rotation) > 8;
+      CHECK(distinct);
     }
   }
   // A min_score above the optimum finds nothing.
-  bp.max_results = 1;
-  bp.min_score = std::min(1.0, one.score + 0.01);
-  CHECK_FALSE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), pts, {}, -3.2, 3.2, region, bp, one));
+  q.max_results = 1;
+  q.min_score = std::min(1.0, one.score + 0.01);
+  const BranchAndBoundResult none = matcher.match(q);
+  CHECK(none.status == BranchAndBoundStatus::not_found);
+  CHECK(matcher.candidates().empty());
   // Integer weights: equal weights change nothing.
-  bp.min_score = 0.0;
-  BranchAndBoundResult wres;
+  q.min_score = 0.0;
   std::vector<std::uint16_t> w(pts.size(), 3);
-  REQUIRE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), pts, w, -3.2, 3.2, region, bp, wres));
-  CHECK(wres.score == Approx(many.candidates[0].score));
-  CHECK_FALSE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), std::vector<Eigen::Vector2d>{}, {}, -1.0, 1.0,
-                            region, bp, wres));
-  SearchRegion empty;
-  CHECK_FALSE(matcher.match(W.pyr, nullptr, 0.1, W.grid.T_map_grid(), pts, {}, -1.0, 1.0, empty, bp, wres));
+  q.weights = w;
+  const BranchAndBoundResult wres = matcher.match(q);
+  REQUIRE(wres.ok());
+  CHECK(wres.score == Approx(c[0].score));
+  // Empty input and bad requests are answered, not asserted.
+  BranchAndBoundQuery e = q;
+  e.points_base = {};
+  e.weights = {};
+  CHECK(matcher.match(e).status == BranchAndBoundStatus::empty_input);
+  e = q;
+  e.region = SearchRegion{};
+  CHECK(matcher.match(e).status == BranchAndBoundStatus::empty_input);
+  e = q;
+  e.weights = Span<const std::uint16_t>(w.data(), 3);
+  CHECK(matcher.match(e).status == BranchAndBoundStatus::invalid_request);
+  e = q;
+  e.max_results = 0;
+  CHECK(std::string(matcher.match(e).reason) == "BranchAndBoundQuery.max_results must be in [1, 64]");
+  e = q;
+  e.scores = nullptr;
+  CHECK(matcher.match(e).status == BranchAndBoundStatus::invalid_request);
+  // Invalid parameters: every call answers invalid_params with the field.
   BranchAndBoundParams bad;
-  bad.max_results = 0;
-  CHECK_FALSE(bad.validate().ok());
+  bad.max_rotations = 0;
+  BranchAndBoundMatcher broken(bad);
+  const BranchAndBoundResult br = broken.match(q);
+  CHECK(br.status == BranchAndBoundStatus::invalid_params);
+  CHECK(std::string(br.reason) == "BranchAndBoundParams.max_rotations must be >= 1");
+  CHECK_FALSE(validate(bad).ok());
+  CHECK(std::string(to_string(br.status)) == "invalid_params");
 }
 
 TEST_CASE("Search regions: ellipse membership and conservative block tests", "[reloc][bnb]") {

@@ -29,18 +29,17 @@ TEST_CASE("Dynamic filter on scripted frames: a person arriving, the indicator n
   LaserScan cur = flat_scan(20, 5.f);
   for (std::size_t i = 8; i <= 11; ++i) cur.ranges[i] = 2.f;  // a person in beams 8–11
   cur.ranges[15] = 5.2f;                                        // noise below T
-  DynamicFilterResult r;
-  f.filter(cur, hist, r);
+  DynamicFilterResult r = f.apply(cur, hist);
   REQUIRE(r.status == DynamicFilterStatus::ok);
   CHECK(r.history_used == 3);
   for (std::size_t i = 0; i < 20; ++i) {
     const bool expect = i >= 7 && i <= 12;  // 8–11 plus the neighbourhood ring 7 and 12
-    CHECK(bool(r.dynamic[i]) == expect);
+    CHECK(bool(f.dynamic()[i]) == expect);
   }
   CHECK(r.dynamic_count == 6);
   p.neighborhood = 0;
   DynamicFilter f0(p);
-  f0.filter(cur, hist, r);
+  r = f0.apply(cur, hist);
   CHECK(r.dynamic_count == 4);
 }
 
@@ -51,49 +50,63 @@ TEST_CASE("Dynamic filter exception: beams that newly see the background after t
   for (std::size_t m = 0; m < 2; ++m)
     for (std::size_t i = 4; i <= 6; ++i) hist[m].ranges[i] = 1.5f;
   const LaserScan cur = flat_scan(12, 5.f);
-  DynamicFilterResult r;
-  f.filter(cur, hist, r);
+  DynamicFilterResult r = f.apply(cur, hist);
   REQUIRE(r.status == DynamicFilterStatus::ok);
-  CHECK(r.dynamic[5] == 0);  // own increase, stable for one frame: revealed background
+  CHECK(f.dynamic()[5] == 0);  // own increase, stable for one frame: revealed background
   CHECK(r.revealed_count >= 3);
   // Neighbours 3 and 7 only changed through the indicator neighbourhood: dynamic (conservative).
-  CHECK(r.dynamic[3] == 1);
-  CHECK(r.dynamic[7] == 1);
+  CHECK(f.dynamic()[3] == 1);
+  CHECK(f.dynamic()[7] == 1);
   // Without the exception the revealed beams are dropped too.
   DynamicFilterParams noexc;
   noexc.revealed_background_exception = false;
   DynamicFilter g(noexc);
-  g.filter(cur, hist, r);
-  CHECK(r.dynamic[5] == 1);
+  r = g.apply(cur, hist);
+  CHECK(g.dynamic()[5] == 1);
   // A person walking away radially keeps increasing: not stable, stays dynamic.
   std::vector<LaserScan> away(3, flat_scan(12, 5.f));
   for (std::size_t m = 0; m < 3; ++m) away[m].ranges[6] = 1.0f + 0.5f * float(m);
   LaserScan cur2 = flat_scan(12, 5.f);
   cur2.ranges[6] = 2.5f;
-  f.filter(cur2, away, r);
-  CHECK(r.dynamic[6] == 1);
+  r = f.apply(cur2, away);
+  CHECK(f.dynamic()[6] == 1);
 }
 
 TEST_CASE("Dynamic filter degenerate input: no history, mismatch, no returns", "[reloc][dynamic]") {
   DynamicFilter f;
   DynamicFilterResult r;
   const LaserScan cur = flat_scan(10, 3.f);
-  f.filter(cur, Span<const LaserScan>(), r);
+  r = f.apply(cur, Span<const LaserScan>());
   CHECK(r.status == DynamicFilterStatus::no_history);
   CHECK(r.dynamic_count == 0);
   std::vector<LaserScan> other(1, flat_scan(11, 3.f));
-  f.filter(cur, other, r);
+  r = f.apply(cur, other);
   CHECK(r.status == DynamicFilterStatus::geometry_mismatch);
   CHECK(std::string(r.reason).find("beam count") != std::string::npos);
   // All-NaN current and history: nothing valid, nothing flagged.
   LaserScan nan = flat_scan(10, std::numeric_limits<float>::quiet_NaN());
   std::vector<LaserScan> hn(2, nan);
-  f.filter(nan, hn, r);
+  r = f.apply(nan, hn);
   CHECK(r.status == DynamicFilterStatus::ok);
   CHECK(r.dynamic_count == 0);
   // A person stepping into a beam that had no return (far) is a decrease: dynamic.
   LaserScan c2 = nan;
   c2.ranges[4] = 1.f;
-  f.filter(c2, hn, r);
-  CHECK(r.dynamic[4] == 1);
+  r = f.apply(c2, hn);
+  CHECK(f.dynamic()[4] == 1);
+}
+
+TEST_CASE("Dynamic filter with invalid parameters names the field on every call", "[reloc][dynamic]") {
+  DynamicFilterParams p;
+  p.threshold_m = 0;
+  REQUIRE(p.invalid_reason() != nullptr);
+  DynamicFilter f(p);
+  std::vector<LaserScan> hist(2, flat_scan(10, 3.f));
+  const DynamicFilterResult r = f.apply(flat_scan(10, 3.f), hist);
+  CHECK(r.status == DynamicFilterStatus::invalid_params);
+  CHECK_FALSE(r.ok());
+  CHECK(std::string(r.reason) == "DynamicFilterParams.threshold_m must be > 0");
+  CHECK(f.dynamic().size() == 10);
+  CHECK(std::string(to_string(r.status)) == "invalid_params");
+  CHECK_FALSE(validate(p).ok());
 }

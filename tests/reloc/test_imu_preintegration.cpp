@@ -9,7 +9,7 @@ using namespace lidarloc;
 TEMPLATE_TEST_CASE("Pre-integration of a constant yaw rate is exact in rotation", "[reloc][imu]", float, double) {
   using V = Eigen::Matrix<TestType, 3, 1>;
   const TestType bias = TestType(0.01);
-  ImuPreintegrator<TestType> pre(V(0, 0, bias), V::Zero());
+  ImuPreintegrator<TestType> pre(ImuNoiseParams{}, V(0, 0, bias), V::Zero());
   const TestType w = TestType(0.5), dt = TestType(0.005);
   for (int k = 0; k < 400; ++k) pre.integrate(V(0, 0, w + bias), V(0, 0, TestType(9.81)), dt);
   CHECK(pre.delta_t() == Approx(2.0).epsilon(1e-5));
@@ -20,7 +20,7 @@ TEMPLATE_TEST_CASE("Pre-integration of a constant yaw rate is exact in rotation"
 }
 
 TEST_CASE("Pre-integration of constant acceleration: dv = aT, dp = aT^2/2 (exact)", "[reloc][imu]") {
-  ImuPreintegrator<double> pre(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.1, 0, 0));
+  ImuPreintegrator<double> pre(ImuNoiseParams{}, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.1, 0, 0));
   for (int k = 0; k < 1000; ++k) pre.integrate(Eigen::Vector3d::Zero(), Eigen::Vector3d(1.1, -0.5, 9.81), 0.002);
   const double T = 2.0;
   CHECK(pre.delta_v().x() == Approx(1.0 * T).epsilon(1e-9));
@@ -54,7 +54,7 @@ TEST_CASE("Bias Jacobians predict re-integration; noise gives sigma_g^2 T on yaw
   ImuNoiseParams noise;
   noise.gyro_noise_density = 0.01;
   auto run = [&](const Eigen::Vector3d& bg, const Eigen::Vector3d& ba) {
-    ImuPreintegrator<double> pre(bg, ba, noise);
+    ImuPreintegrator<double> pre(noise, bg, ba);
     for (int k = 0; k < 500; ++k) {
       const double t = k * 0.004;
       pre.integrate(Eigen::Vector3d(0.1 * std::sin(t), 0.05, 0.4 + 0.2 * t), Eigen::Vector3d(0.3, 0.1 * t, 9.8), 0.004);
@@ -78,7 +78,7 @@ TEST_CASE("Bias Jacobians predict re-integration; noise gives sigma_g^2 T on yaw
     CHECK(e2(i) / e1(i) == Approx(0.25).margin(0.05));
   }
   // Still, pure gyro noise: yaw variance grows as σ_g² T.
-  ImuPreintegrator<double> still(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), noise);
+  ImuPreintegrator<double> still(noise);
   for (int k = 0; k < 100; ++k) still.integrate(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81), 0.01);
   CHECK(still.delta_yaw_sigma() == Approx(0.01 * std::sqrt(1.0)).epsilon(1e-6));
   CHECK(still.covariance()(5, 5) == Approx(noise.accel_noise_density * noise.accel_noise_density * 1.0).epsilon(1e-6));
@@ -91,12 +91,25 @@ TEST_CASE("Sample integration holds each sample and clips to the interval", "[re
     s[std::size_t(k)].gyro = Eigen::Vector3d(0, 0, 1.0 + k);
   }
   ImuPreintegrator<double> pre;
-  pre.integrate(s, 0.05, 0.35);
+  const ImuIntegrationResult r = pre.integrate(s, 0.05, 0.35);
+  CHECK(r.ok());
+  CHECK(r.steps == 4);
   // 0.05–0.1 at 1, 0.1–0.2 at 2, 0.2–0.3 at 3, 0.3–0.35 at 4.
   CHECK(pre.delta_t() == Approx(0.3));
   CHECK(pre.delta_yaw() == Approx(0.05 * 1 + 0.1 * 2 + 0.1 * 3 + 0.05 * 4));
   ImuPreintegrator<double> none;
-  CHECK(none.integrate({}, 0.0, 1.0) == 0);
-  CHECK(none.integrate(s, 1.0, 0.5) == 0);
+  CHECK(none.integrate({}, 0.0, 1.0).status == ImuIntegrationStatus::empty_input);
+  CHECK(none.integrate(s, 1.0, 0.5).steps == 0);
+  CHECK(none.integrate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.0).status == ImuIntegrationStatus::invalid_input);
+  CHECK(none.integrate(Eigen::Vector3d(std::nan(""), 0, 0), Eigen::Vector3d::Zero(), 0.1).status ==
+        ImuIntegrationStatus::invalid_input);
   CHECK(none.delta_yaw() == 0.0);
+  // Invalid parameters: every call answers invalid_params with the field, nothing is integrated.
+  ImuNoiseParams bad;
+  bad.gyro_noise_density = -1;
+  ImuPreintegrator<double> broken(bad);
+  const ImuIntegrationResult b = broken.integrate(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d::Zero(), 0.1);
+  CHECK(b.status == ImuIntegrationStatus::invalid_params);
+  CHECK(std::string(b.reason) == "ImuNoiseParams.gyro_noise_density must be >= 0");
+  CHECK(broken.delta_t() == 0.0);
 }

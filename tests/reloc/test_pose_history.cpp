@@ -104,7 +104,16 @@ TEST_CASE("PoseHistory degenerate cases: one pose, identical poses, 3-sigma regi
   CHECK_FALSE(e.contains(Eigen::Vector2d(-0.2 * std::sin(0.7), 0.2 * std::cos(0.7))));
   PoseHistoryParams bad;
   bad.capacity = 0;
-  CHECK_FALSE(bad.validate().ok());
+  CHECK(std::string(bad.invalid_reason()) == "PoseHistoryParams.capacity must be >= 1");
+  // Invalid parameters: the history stays empty and add() names the field.
+  PoseHistory<double> broken(bad);
+  const PoseHistoryUpdate u = broken.add(Pose2d(1, 2, 0.3));
+  CHECK(u.status == PoseHistoryStatus::invalid_params);
+  CHECK(std::string(u.reason) == "PoseHistoryParams.capacity must be >= 1");
+  CHECK(broken.empty());
+  CHECK(broken.needs_relocalization(Pose2d(1, 2, 0.3)));
+  CHECK(line.add(Pose2d(std::nan(""), 0, 0)).status == PoseHistoryStatus::non_finite_pose);
+  CHECK(line.add(Pose2d(0, 0, 0)).ok());
 }
 
 TEST_CASE("PoseHistory: a drive along a straight diagonal line keeps a usable Mahalanobis distance", "[reloc][history]") {

@@ -208,8 +208,8 @@ TrackStats track(Relocalizer<double>& rel, const std::vector<LoggedScan>& log, c
 TrackStats track_with_tracker(Relocalizer<double>& rel, const TrackerParams& params, const std::vector<LoggedScan>& log,
                               const Pose2d& T_base_laser) {
   TrackStats st;
-  Tracker<double> tr;
-  REQUIRE(tr.init(rel, params).ok());
+  Tracker<double> tr(params);
+  REQUIRE(tr.init(rel).ok());
   for (const LoggedScan& s : log) {
     TrackerRequest<double> q;
     q.scan = &s.scan;
@@ -237,8 +237,8 @@ TEST_CASE("Real data: CMU Wean Hall scans line up with the BeeSoft map along rob
   p.field.sigma_hit_m = 0.2;  // two cells of the 10 cm map
   p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
   p.min_free_space_consistency = 0.0;  // the map's walls are blurred bands: beams graze them
-  Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), tracking(p)).ok());
+  Relocalizer<double> rel(tracking(p));
+  REQUIRE(rel.build(grid.value()).ok());
   const std::vector<LoggedScan> log = read_wean_log(log_path, 10, 25);
   REQUIRE(log.size() == 25);
   const TrackStats st = track(rel, log, Pose2d(0.25, 0.0, 0.0));
@@ -259,8 +259,8 @@ TEST_CASE("Real data: socspioneer lgfloor Hokuyo scans line up with the map_serv
   LIDARLOC_REQUIRE_DATA(odom, "socspioneer-lgfloor/odom.txt");
   Result<OccupancyGrid> grid = load_map_yaml(yaml);
   REQUIRE(grid.ok());
-  Relocalizer<double> rel;
-  REQUIRE(rel.build(grid.value(), tracking(RelocalizerParams{})).ok());
+  Relocalizer<double> rel(tracking(RelocalizerParams{}));
+  REQUIRE(rel.build(grid.value()).ok());
   const std::vector<LoggedScan> log = read_lgfloor(scans, odom, 10, 30);
   REQUIRE(log.size() == 30);
   REQUIRE(log[0].scan.validate().ok());
@@ -282,7 +282,7 @@ TEST_CASE("Real data: the Tracker follows lgfloor and Wean Hall with odometry, n
     Result<OccupancyGrid> grid = load_map_yaml(yaml);
     REQUIRE(grid.ok());
     Relocalizer<double> rel;
-    REQUIRE(rel.build(grid.value(), RelocalizerParams{}).ok());
+    REQUIRE(rel.build(grid.value()).ok());
     const TrackStats st = track_with_tracker(rel, TrackerParams{}, read_lgfloor(scans, odom, 10, 30), Pose2d(0.135, 0.0, 0.0));
     INFO("lgfloor: found " << st.found << " consistent " << st.consistent << "/" << st.pairs << " aligned " << st.mean_aligned);
     CHECK(st.found >= 26);
@@ -296,8 +296,8 @@ TEST_CASE("Real data: the Tracker follows lgfloor and Wean Hall with odometry, n
     p.field.sigma_hit_m = 0.2;
     p.accept_score = p.spiral_accept_score = p.global_accept_score = 0.5;
     p.min_free_space_consistency = 0.0;
-    Relocalizer<double> rel;
-    REQUIRE(rel.build(grid.value(), p).ok());
+    Relocalizer<double> rel(p);
+    REQUIRE(rel.build(grid.value()).ok());
     TrackerParams tp;
     tp.track_min_score = 0.5;
     tp.min_free_space_consistency = 0.0;

@@ -28,7 +28,7 @@ template <typename Scalar>
 Relocalizer<Scalar>& reloc_for_office() {
   static Relocalizer<Scalar> r = [] {
     Relocalizer<Scalar> x;
-    REQUIRE(x.build(small_office(), RelocalizerParams{}).ok());
+    REQUIRE(x.build(small_office()).ok());
     return x;
   }();
   return r;
@@ -164,14 +164,20 @@ TEST_CASE("Relocalizer degenerate input: not built, no scan, all-NaN, bad metada
   CHECK(rel.relocalize(req).status == RelocStatus::invalid_request);
   RelocalizerParams p;
   p.accept_score = 2.0;
-  Relocalizer<double> r2;
-  const Status s = r2.build(small_office(), p);
+  Relocalizer<double> r2(p);
+  const Status s = r2.build(small_office());
   CHECK_FALSE(s.ok());
-  CHECK(s.message().find("scores") != std::string::npos);
-  CHECK(r2.build(OccupancyGrid(), RelocalizerParams{}).code() == ErrorCode::empty_input);
+  CHECK(s.message() == "RelocalizerParams.accept_score must be in [0, 1]");
+  // Invalid parameters: every call answers invalid_params with the field.
+  const RelocalizationResult<double> ri = r2.relocalize(req);
+  CHECK(ri.status == RelocStatus::invalid_params);
+  CHECK(std::string(ri.reason) == "RelocalizerParams.accept_score must be in [0, 1]");
+  CHECK(std::string(to_string(ri.status)) == "invalid_params");
+  r2.set_params(RelocalizerParams{});
+  CHECK(r2.build(OccupancyGrid()).code() == ErrorCode::empty_input);
   // A map without any obstacle: nothing can match.
   Relocalizer<double> blank;
-  REQUIRE(blank.build(OccupancyGrid(100, 100, 0.05, Pose2d(), CellState::free), RelocalizerParams{}).ok());
+  REQUIRE(blank.build(OccupancyGrid(100, 100, 0.05, Pose2d(), CellState::free)).ok());
   LaserScan s3 = scan;
   s3.ranges.assign(200, 3.f);
   req.scan = &s3;

@@ -35,20 +35,21 @@ TEST_CASE("Curvature (eq. 8) is ~0 on a line and large at a corner", "[reloc][fe
   for (int i = 0; i <= 20; ++i) pts.emplace_back(2.0, -2.0 + 0.1 * i);
   for (int i = 1; i <= 20; ++i) pts.emplace_back(2.0 - 0.1 * i, 0.0);
   ScanFeatureExtractor<double> ex;
-  ScanFeatures<double> f;
-  ex.extract(pts, {}, f);
-  CHECK(f.curvature[5] == Approx(0.0).margin(1e-9));
-  CHECK(f.curvature[20] > 0.1);  // the corner
-  REQUIRE(f.segments.size() == 1);
+  const ScanFeaturesResult f = ex.apply(pts, {});
+  REQUIRE(f.ok());
+  CHECK(ex.curvature()[5] == Approx(0.0).margin(1e-9));
+  CHECK(ex.curvature()[20] > 0.1);  // the corner
+  REQUIRE(ex.segments().size() == 1);
   // Both walls are long lines: decimated, the corner kept.
   CHECK(f.long_line_points > 30);
   CHECK(f.reduction_ratio > 0.4);
+  CHECK(f.kept_count == ex.kept().size());
   bool corner_kept = false;
-  for (std::size_t k = 0; k < f.kept.size(); ++k)
-    if (f.kept[k] == 20) corner_kept = f.kinds[k] == FeatureKind::corner;
+  for (std::size_t k = 0; k < ex.kept().size(); ++k)
+    if (ex.kept()[k] == 20) corner_kept = ex.kinds()[k] == FeatureKind::corner;
   CHECK(corner_kept);
-  for (std::size_t k = 0; k < f.kept.size(); ++k)
-    if (f.kinds[k] == FeatureKind::line) CHECK(f.weights[k] == Approx(0.5));
+  for (std::size_t k = 0; k < ex.kept().size(); ++k)
+    if (ex.kinds()[k] == FeatureKind::line) CHECK(ex.weights()[k] == Approx(0.5));
 }
 
 TEST_CASE("Jump segmentation and arcs are kept whole", "[reloc][features]") {
@@ -69,27 +70,35 @@ TEST_CASE("Jump segmentation and arcs are kept whole", "[reloc][features]") {
     beams.push_back(30 + i);  // a beam gap too
   }
   ScanFeatureExtractor<double> ex;
-  ScanFeatures<double> f;
-  ex.extract(pts, beams, f);
-  CHECK(f.segments.size() == 3);
-  REQUIRE(f.arcs.size() == 1);
-  CHECK(f.arcs[0].circle.radius == Approx(0.2).margin(1e-3));
+  REQUIRE(ex.apply(pts, beams).ok());
+  CHECK(ex.segments().size() == 3);
+  REQUIRE(ex.arcs().size() == 1);
+  CHECK(ex.arcs()[0].circle.radius == Approx(0.2).margin(1e-3));
   std::size_t arc_points = 0;
-  for (FeatureKind k : f.kinds) arc_points += k == FeatureKind::arc ? 1u : 0u;
+  for (FeatureKind k : ex.kinds()) arc_points += k == FeatureKind::arc ? 1u : 0u;
   CHECK(arc_points == 12);
 }
 
-TEST_CASE("Scan features: empty input and invalid parameters keep everything", "[reloc][features]") {
+TEST_CASE("Scan features: empty input, a beam index of the wrong size and invalid parameters", "[reloc][features]") {
   ScanFeatureExtractor<float> ex;
-  ScanFeatures<float> f;
-  ex.extract({}, {}, f);
-  CHECK(f.kept.empty());
+  ScanFeaturesResult f = ex.apply({}, {});
+  CHECK(f.status == ScanFeaturesStatus::empty_input);
+  CHECK(ex.kept().empty());
   CHECK(f.reduction_ratio == 0.0);
+  std::vector<Eigen::Vector2f> pts(5, Eigen::Vector2f(1, 1));
+  f = ex.apply(pts, std::vector<int>{0, 1});
+  CHECK(f.status == ScanFeaturesStatus::invalid_request);
+  CHECK(ex.kept().empty());
   ScanFeatureParams bad;
   bad.line_stride = 0;
   ScanFeatureExtractor<float> ex2(bad);
-  std::vector<Eigen::Vector2f> pts(5, Eigen::Vector2f(1, 1));
-  ex2.extract(pts, {}, f);
-  CHECK(f.kept.size() == 5);
+  f = ex2.apply(pts, {});
+  CHECK(f.status == ScanFeaturesStatus::invalid_params);
+  CHECK(std::string(f.reason) == "ScanFeatureParams.line_stride must be >= 1");
+  CHECK(ex2.kept().empty());
   CHECK(f.reduction_ratio == 0.0);
+  ScanFeatureParams good;
+  ex2.set_params(good);
+  CHECK(ex2.apply(pts, {}).ok());
+  CHECK(std::string(to_string(FeatureKind::isolated)) == "isolated");
 }

@@ -85,7 +85,7 @@ TEST_CASE("Relocalizer: extra end points (odometry-placed scans) are matched wit
   op.seed = 9;
   const OccupancyGrid map = sim::make_office_map(op);
   Relocalizer<double> rel;
-  REQUIRE(rel.build(map, RelocalizerParams{}).ok());
+  REQUIRE(rel.build(map).ok());
   sim::KidnapScenarioParams kp;
   kp.previous_scans = 0;
   kp.sensor.people_beam_fraction = 0.0;

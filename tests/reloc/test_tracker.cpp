@@ -29,8 +29,8 @@ RelocalizerParams fine_params() {
 
 Relocalizer<double>& office_relocalizer() {
   static Relocalizer<double> r = [] {
-    Relocalizer<double> x;
-    REQUIRE(x.build(test::office20(), fine_params()).ok());
+    Relocalizer<double> x(fine_params());
+    REQUIRE(x.build(test::office20()).ok());
     return x;
   }();
   return r;
@@ -162,8 +162,8 @@ TEST_CASE("Tracker: the trigger — a match that jumps, scans that do not fit; o
   }
 
   SECTION("an odometry jump the scans contradict fires the Mahalanobis trigger; lost, then found again") {
-    Tracker<double> tr;
-    REQUIRE(tr.init(office_relocalizer(), quick_params()).ok());
+    Tracker<double> tr(quick_params());
+    REQUIRE(tr.init(office_relocalizer()).ok());
     const Pose2d glitch(0.0, 0.25, 0.0);  // the odometry claims a 25 cm sideways slip after scan 9
     int triggered = 0, wrong = 0, found_after = 0;
     bool lost = false;
@@ -221,8 +221,8 @@ OccupancyGrid twin_rooms() {
 
 TEST_CASE("Tracker: twin rooms stay ambiguous until the robot drives out; the twin is pruned", "[reloc][tracker]") {
   const OccupancyGrid g = twin_rooms();
-  Relocalizer<double> rel;
-  REQUIRE(rel.build(g, fine_params()).ok());
+  Relocalizer<double> rel(fine_params());
+  REQUIRE(rel.build(g).ok());
   // Tracked in room B facing the door, carried to room A facing away from it, turning to the door
   // and driving out into the corridor. Exact odometry (the carrying unseen).
   std::vector<Pose2d> truth;
@@ -238,10 +238,10 @@ TEST_CASE("Tracker: twin rooms stay ambiguous until the robot drives out; the tw
   }
   sim::GridScanSimulator scanner(g, sim::hokuyo_urg_params());
   Rng rng(3);
-  Tracker<double> tr;
   TrackerParams tp = quick_params();
   tp.global_every = 2;  // half the global searches
-  REQUIRE(tr.init(rel, tp).ok());
+  Tracker<double> tr(tp);
+  REQUIRE(tr.init(rel).ok());
   PoseHistory<double> start;
   start.add(truth[0]);
   Pose2d odom;
@@ -330,14 +330,22 @@ TEST_CASE("Tracker: bad input gets a reason, not a crash; parameters are checked
 
   TrackerParams bad;
   bad.commit_scans = 0;
-  CHECK(std::string(bad.validate().message()).find("commit_scans") != std::string::npos);
+  CHECK(std::string(validate(bad).message()).find("commit_scans") != std::string::npos);
   bad = TrackerParams{};
   bad.track_window_m = -0.3;
-  CHECK(std::string(bad.validate().message()).find("track_window_m") != std::string::npos);
+  CHECK(std::string(validate(bad).message()).find("track_window_m") != std::string::npos);
   bad = TrackerParams{};
   bad.commit_margin = std::nan("");
-  CHECK_FALSE(bad.validate().ok());
-  CHECK_FALSE(tr.init(office_relocalizer(), bad).ok());
+  CHECK(bad.invalid_reason() != nullptr);
+  tr.set_params(bad);
+  const Status init_bad = tr.init(office_relocalizer());
+  CHECK_FALSE(init_bad.ok());
+  CHECK(init_bad.message() == "TrackerParams.commit_margin must be in [0, 1]");
+  // Invalid parameters: every call answers invalid_params with the field.
+  const TrackerResult<double> rb = tr.track(request(scan, Pose2d(), nullptr));
+  CHECK(rb.status == TrackerStatus::invalid_params);
+  CHECK(std::string(rb.reason) == "TrackerParams.commit_margin must be in [0, 1]");
+  tr.set_params(TrackerParams{});
   CHECK(tr.track(request(scan, Pose2d(), nullptr)).status == TrackerStatus::not_built);  // unbound again
 }
 
@@ -349,8 +357,8 @@ TEST_CASE("Tracker: no heap allocation per scan in steady state (tracking and re
   Rng rng(1);
   sim::KidnapDrive d;
   REQUIRE(sc.generate(rng, d));
-  Tracker<double> tr;
-  REQUIRE(tr.init(office_relocalizer(), quick_params()).ok());
+  Tracker<double> tr(quick_params());
+  REQUIRE(tr.init(office_relocalizer()).ok());
   PoseHistory<double> start;
   start.add(d.scans[0].truth);
   // Warm-up over the whole drive (every path, the relocalizer's buffers at their sizes), then the

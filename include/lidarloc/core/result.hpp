@@ -1,41 +1,33 @@
 #pragma once
 /// @file
-/// Error reporting without exceptions (docs/conventions.md).
+/// Error reporting without exceptions (docs/conventions.md, "The algorithm protocol").
 ///
-/// Core algorithms return rich `<Algo>Result` structs with their own status enum. Code that can
-/// fail for reasons best described in words — file parsers, parameter validation — returns
-/// `Status` (ok or an error code plus a message naming the file, line/byte and cause), or
-/// `Result<T>` (a value or such an error). Neither throws; both work with -fno-exceptions.
+/// Algorithms return small `<Algo>Result` structs with their own status enum and static reason
+/// text. Code that fails for reasons best described in words — file parsers — returns `Status`
+/// (ok or an error code plus a message naming the file, line/byte and cause), or `Result<T>` (a
+/// value or such an error). `validate(params)` turns a parameter struct's `invalid_reason()` into
+/// a Status for callers that want one. Nothing here throws; all of it works with -fno-exceptions.
+///
+/// Heap: a Status allocates only for its message, i.e. only on error. Thread safety: value types.
 
 #include <string>
 #include <utility>
 
 #include "lidarloc/core/assert.hpp"
+#include "lidarloc/core/enum.hpp"
 
 namespace lidarloc {
 
-enum class ErrorCode {
-  ok = 0,
-  invalid_argument,   ///< a parameter is out of its documented range
-  io_error,           ///< the file could not be opened or read
-  parse_error,        ///< the content does not follow the format
-  unsupported,        ///< valid format, but a variant lidarloc does not handle
-  out_of_range,       ///< a declared size or index exceeds what the data holds
-  empty_input,        ///< nothing to work on
-};
-
-inline const char* to_string(ErrorCode c) {
-  switch (c) {
-    case ErrorCode::ok: return "ok";
-    case ErrorCode::invalid_argument: return "invalid_argument";
-    case ErrorCode::io_error: return "io_error";
-    case ErrorCode::parse_error: return "parse_error";
-    case ErrorCode::unsupported: return "unsupported";
-    case ErrorCode::out_of_range: return "out_of_range";
-    case ErrorCode::empty_input: return "empty_input";
-  }
-  return "unknown";
-}
+/// ok first, then the error kinds.
+#define LIDARLOC_ERROR_CODE(X)                                                               \
+  X(ok)                                                                                      \
+  X(invalid_argument) /* a parameter is out of its documented range */                      \
+  X(io_error)         /* the file could not be opened or read */                            \
+  X(parse_error)      /* the content does not follow the format */                          \
+  X(unsupported)      /* valid format, but a variant lidarloc does not handle */            \
+  X(out_of_range)     /* a declared size or index exceeds what the data holds */            \
+  X(empty_input)      /* nothing to work on */
+LIDARLOC_ENUM(ErrorCode, int, LIDARLOC_ERROR_CODE)
 
 /// Success, or an error code with a human-readable message. Allocates only on error.
 class Status {
@@ -91,5 +83,15 @@ class Result {
   Status status_;
   T value_{};
 };
+
+/// A parameter struct's validation as a Status: ok when `params.invalid_reason()` is nullptr,
+/// otherwise ErrorCode::invalid_argument with that text (which names the struct, the field and
+/// its rule). The protocol's one validation spelling is the member `invalid_reason()`; this is
+/// only its Status form, for callers that collect errors as Status (command-line tools, loaders).
+template <typename Params>
+Status validate(const Params& params) {
+  if (const char* why = params.invalid_reason()) return {ErrorCode::invalid_argument, why};
+  return {};
+}
 
 }  // namespace lidarloc

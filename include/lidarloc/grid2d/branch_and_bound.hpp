@@ -37,7 +37,8 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
+#include "lidarloc/core/span.hpp"
 #include "lidarloc/grid2d/likelihood_pyramid.hpp"
 
 namespace lidarloc {
@@ -135,32 +136,49 @@ struct SearchRegion {
   }
 };
 
+/// The matcher's own constants: how finely yaw is stepped and when two optima are the same one.
 struct BranchAndBoundParams {
-  double min_score = 0.5;            ///< [0, 1]: poses scoring less are never returned (and prune)
-  double angular_step_rad = 0.0;     ///< rad; 0 = automatic from the cell size and point ranges
-  double step_range_quantile = 0.9;  ///< quantile of the point ranges used for the automatic step
-  int max_rotations = 4096;          ///< upper bound on the rotations searched (the step grows)
-  /// Return up to this many distinct local optima (best first); pruning then uses the worst of
-  /// them, so results 2… are exact too. 1 = the single best pose.
-  int max_results = 1;
-  int min_separation_cells = 10;     ///< results closer than this (cells, Chebyshev) …
-  int min_separation_rotations = 8;  ///< … and this many rotation steps are the same optimum
+  double angular_step_rad = 0.0;     ///< rad; 0 = automatic, δθ of eq. (7) above
+  double step_range_quantile = 0.9;  ///< (0, 1]: quantile of the point ranges used for the automatic step
+  int max_rotations = 4096;          ///< ≥ 1: upper bound on the rotations searched (the step grows)
+  int min_separation_cells = 10;     ///< ≥ 0: optima closer than this (cells, Chebyshev) …
+  int min_separation_rotations = 8;  ///< ≥ 0: … and this many rotation steps are the same optimum
 
-  Status validate() const {
-    if (!(min_score >= 0 && min_score <= 1))
-      return {ErrorCode::invalid_argument, "BranchAndBoundParams.min_score must be in [0, 1]"};
-    if (!(angular_step_rad >= 0) || !std::isfinite(angular_step_rad))
-      return {ErrorCode::invalid_argument, "BranchAndBoundParams.angular_step_rad must be >= 0"};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (!(angular_step_rad >= 0) || !std::isfinite(angular_step_rad)) return "BranchAndBoundParams.angular_step_rad must be >= 0";
     if (!(step_range_quantile > 0 && step_range_quantile <= 1))
-      return {ErrorCode::invalid_argument, "BranchAndBoundParams.step_range_quantile must be in (0, 1]"};
-    if (max_rotations < 1) return {ErrorCode::invalid_argument, "BranchAndBoundParams.max_rotations must be >= 1"};
-    if (max_results < 1 || max_results > 64)
-      return {ErrorCode::invalid_argument, "BranchAndBoundParams.max_results must be in [1, 64]"};
-    if (min_separation_cells < 0 || min_separation_rotations < 0)
-      return {ErrorCode::invalid_argument, "BranchAndBoundParams.min_separation_* must be >= 0"};
-    return {};
+      return "BranchAndBoundParams.step_range_quantile must be in (0, 1]";
+    if (max_rotations < 1) return "BranchAndBoundParams.max_rotations must be >= 1";
+    if (min_separation_cells < 0) return "BranchAndBoundParams.min_separation_cells must be >= 0";
+    if (min_separation_rotations < 0) return "BranchAndBoundParams.min_separation_rotations must be >= 0";
+    return nullptr;
   }
 };
+
+/// One search: the scored grid, the points and what is asked of them. The score to beat and the
+/// number of optima are part of the question, not of the matcher: one relocalization asks a
+/// stage's threshold of one region and the rank a rival must reach of the whole map.
+struct BranchAndBoundQuery {
+  const LikelihoodPyramid* scores = nullptr;   ///< required: quantised hit values, max-pooled
+  /// Optional 0/1 pyramid over the same grid with at least as many levels: robot cells with 0
+  /// (occupied, too close to a wall, off the map) are never returned, and blocks of 0 are pruned.
+  const LikelihoodPyramid* allowed = nullptr;
+  double resolution = 0.0;                     ///< m, cell size of the pyramid's grid
+  Pose2d T_map_grid;                           ///< the pyramid grid's origin in the map frame
+  Span<const Eigen::Vector2d> points_base;     ///< m, end points in the robot base frame
+  Span<const std::uint16_t> weights;           ///< empty (all 1) or one weight per point (0 counts as 1)
+  double yaw_min = 0.0, yaw_max = 0.0;         ///< rad, map frame; a range ≥ 2π − step is the full circle
+  SearchRegion region;                         ///< robot cells searched
+  double min_score = 0.5;                      ///< [0, 1]: poses scoring less are never returned (and prune)
+  /// [1, 64]: distinct local optima returned (best first); pruning then uses the worst of them, so
+  /// results 2… are exact too. 1 = the single best pose.
+  int max_results = 1;
+};
+
+/// ok first; then the input conditions; not_found = no pose of the region scores min_score.
+#define LIDARLOC_BRANCH_AND_BOUND_STATUS(X) X(ok) X(invalid_params) X(invalid_request) X(empty_input) X(not_found)
+LIDARLOC_ENUM(BranchAndBoundStatus, std::uint8_t, LIDARLOC_BRANCH_AND_BOUND_STATUS)
 
 struct BranchAndBoundCandidate {
   Pose2d T_map_base;          ///< lattice pose
@@ -170,43 +188,63 @@ struct BranchAndBoundCandidate {
 };
 
 struct BranchAndBoundResult {
-  bool found = false;
-  Pose2d T_map_base;          ///< best lattice pose (when found)
-  double score = 0.0;         ///< its score, [0, 1]
-  int cell_x = 0, cell_y = 0; ///< its robot cell
-  /// The distinct optima, best first (size ≤ max_results; [0] is the best pose above). Its
-  /// capacity is kept when the result object is reused.
-  std::vector<BranchAndBoundCandidate> candidates;
-  double angular_step_rad = 0.0;
-  std::size_t rotations = 0;       ///< yaws searched
-  std::size_t top_candidates = 0;  ///< nodes scored on the coarsest level
-  std::size_t nodes_scored = 0;    ///< all nodes scored (every level, leaves included)
-  std::size_t leaves_scored = 0;   ///< level-0 poses scored
+  BranchAndBoundStatus status = BranchAndBoundStatus::not_found;
+  const char* reason = "";     ///< static text naming the failing field or test; "" when ok
+  Pose2d T_map_base;           ///< best lattice pose (when ok)
+  double score = 0.0;          ///< its score, [0, 1]
+  int cell_x = 0, cell_y = 0;  ///< its robot cell
+  int rotation = 0;            ///< its rotation index
+  std::size_t candidate_count = 0;  ///< distinct optima in BranchAndBoundMatcher::candidates()
+  double angular_step_rad = 0.0;    ///< rad, the step used
+  std::size_t rotations = 0;        ///< yaws searched
+  std::size_t top_candidates = 0;   ///< nodes scored on the coarsest level
+  std::size_t nodes_scored = 0;     ///< all nodes scored (every level, leaves included)
+  std::size_t leaves_scored = 0;    ///< level-0 poses scored
   int top_level = 0;
+  bool ok() const { return status == BranchAndBoundStatus::ok; }
 };
 
 class BranchAndBoundMatcher {
  public:
-  /// Searches `region` (robot cells of the pyramid grid) × yaws [yaw_min, yaw_max] (map frame,
-  /// rad; a range ≥ 2π − step is the full circle) for the best pose of `points_base`.
-  /// `weights` is empty (all 1) or one positive integer weight per point. `allowed`, when not null,
-  /// is a 0/1 pyramid over the same grid with at least as many levels: robot cells with 0 are
-  /// never returned. `T_map_grid` and `resolution` describe the pyramid's grid.
-  /// The result goes to `res` (its candidate vector's capacity is reused); returns res.found.
-  template <typename Scalar>
-  bool match(const LikelihoodPyramid& scores, const LikelihoodPyramid* allowed, double resolution,
-             const Pose2d& T_map_grid, const std::vector<Eigen::Matrix<Scalar, 2, 1>>& points_base,
-             const std::vector<std::uint16_t>& weights, double yaw_min, double yaw_max, const SearchRegion& region,
-             const BranchAndBoundParams& params, BranchAndBoundResult& res) {
-    std::vector<BranchAndBoundCandidate> keep = std::move(res.candidates);
-    res = BranchAndBoundResult{};
-    res.candidates = std::move(keep);
-    res.candidates.clear();
-    LIDARLOC_ASSERT(weights.empty() || weights.size() == points_base.size(), "BranchAndBound: weights size");
-    LIDARLOC_ASSERT(allowed == nullptr || allowed->levels() >= scores.levels(), "BranchAndBound: allowed levels");
-    if (points_base.empty() || scores.levels() == 0 || region.window.empty() || !(yaw_max >= yaw_min)) return false;
+  explicit BranchAndBoundMatcher(const BranchAndBoundParams& params = {}) { set_params(params); }
+  void set_params(const BranchAndBoundParams& params) {
+    params_ = params;
+    invalid_ = params.invalid_reason();
+  }
+  const BranchAndBoundParams& params() const { return params_; }
+
+  /// The distinct optima of the last match(), best first (candidate_count entries; [0] is the
+  /// result's pose). Valid until the next call.
+  const std::vector<BranchAndBoundCandidate>& candidates() const { return candidates_; }
+
+  /// Searches q.region (robot cells of the pyramid grid) × yaws [q.yaw_min, q.yaw_max] for the
+  /// best pose of q.points_base.
+  BranchAndBoundResult match(const BranchAndBoundQuery& q) {
+    BranchAndBoundResult res;
+    candidates_.clear();
+    if (invalid_ != nullptr) return fail(res, BranchAndBoundStatus::invalid_params, invalid_);
+    if (q.scores == nullptr) return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.scores is null");
+    if (!(q.min_score >= 0 && q.min_score <= 1))
+      return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.min_score must be in [0, 1]");
+    if (q.max_results < 1 || q.max_results > 64)
+      return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.max_results must be in [1, 64]");
+    if (!(q.resolution > 0) || !std::isfinite(q.resolution))
+      return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.resolution must be > 0");
+    if (!q.weights.empty() && q.weights.size() != q.points_base.size())
+      return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.weights must be empty or one per point");
+    if (q.allowed != nullptr && q.allowed->levels() < q.scores->levels())
+      return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery.allowed has fewer levels than scores");
+    if (!(q.yaw_max >= q.yaw_min)) return fail(res, BranchAndBoundStatus::invalid_request, "BranchAndBoundQuery: need yaw_min <= yaw_max");
+    if (q.points_base.empty()) return fail(res, BranchAndBoundStatus::empty_input, "no points");
+    if (q.scores->levels() == 0) return fail(res, BranchAndBoundStatus::empty_input, "the pyramid is empty");
+    if (q.region.window.empty()) return fail(res, BranchAndBoundStatus::empty_input, "the search window is empty");
+    const LikelihoodPyramid& scores = *q.scores;
+    const SearchRegion& region = q.region;
+    const double resolution = q.resolution;
+    const Pose2d& T_map_grid = q.T_map_grid;
+    const Span<const Eigen::Vector2d> points_base = q.points_base;
     scores_ = &scores;
-    allowed_ = allowed;
+    allowed_ = q.allowed;
     region_ = &region;
     width_ = scores.width();
     height_ = scores.height();
@@ -215,19 +253,19 @@ class BranchAndBoundMatcher {
 
     // Rotation step (eq. (7) of Hess et al.): the chosen range quantile moves ≤ one cell per step.
     ranges_.resize(n_);
-    for (std::size_t k = 0; k < n_; ++k) ranges_[k] = double(points_base[k].norm());
-    const std::size_t qi = std::min(n_ - 1, std::size_t(params.step_range_quantile * double(n_ - 1) + 0.5));
+    for (std::size_t k = 0; k < n_; ++k) ranges_[k] = points_base[k].norm();
+    const std::size_t qi = std::min(n_ - 1, std::size_t(params_.step_range_quantile * double(n_ - 1) + 0.5));
     std::nth_element(ranges_.begin(), ranges_.begin() + std::ptrdiff_t(qi), ranges_.end());
     const double d = std::max(ranges_[qi], resolution);
-    double step = params.angular_step_rad > 0
-                      ? params.angular_step_rad
+    double step = params_.angular_step_rad > 0
+                      ? params_.angular_step_rad
                       : std::acos(std::max(-1.0, 1.0 - resolution * resolution / (2.0 * d * d)));
-    const double span = yaw_max - yaw_min;
+    const double span = q.yaw_max - q.yaw_min;
     const double two_pi = 2.0 * pi_v<double>;
     const bool full_circle = span >= two_pi - step;
     // Rotation count, capped at max_rotations before the conversion: absurd ranges (a scan with
     // range_max 1e30) make the step underflow to 0 and the quotient infinite.
-    const double max_rot = double(params.max_rotations);
+    const double max_rot = double(params_.max_rotations);
     std::size_t n_rot;
     if (full_circle) {
       n_rot = std::size_t(std::min(max_rot, std::ceil(two_pi / step)));
@@ -238,18 +276,18 @@ class BranchAndBoundMatcher {
     }
     res.angular_step_rad = step;
     res.rotations = n_rot;
-    yaw0_ = yaw_min;
+    yaw0_ = q.yaw_min;
     step_ = step;
 
     // Weights and the integer score threshold.
     wts_.resize(n_);
     std::uint64_t wsum = 0;
     for (std::size_t k = 0; k < n_; ++k) {
-      wts_[k] = weights.empty() ? 1u : std::max<std::uint32_t>(1u, weights[k]);
+      wts_[k] = q.weights.empty() ? 1u : std::max<std::uint32_t>(1u, q.weights[k]);
       wsum += wts_[k];
     }
     norm_ = 1.0 / (255.0 * double(wsum));
-    const std::uint64_t min_int = std::uint64_t(std::ceil(params.min_score * 255.0 * double(wsum) - 1e-9));
+    const std::uint64_t min_int = std::uint64_t(std::ceil(q.min_score * 255.0 * double(wsum) - 1e-9));
 
     // Levels: the coarsest whose blocks are not much larger than the window.
     const int wmax = std::max(region.window.x1 - region.window.x0 + 1, region.window.y1 - region.window.y0 + 1);
@@ -273,9 +311,7 @@ class BranchAndBoundMatcher {
 
     min_int_ = std::max<std::uint64_t>(min_int, 1);
     need_ = min_int_;
-    max_results_ = std::size_t(params.max_results);
-    sep_cells_ = params.min_separation_cells;
-    sep_rot_ = params.min_separation_rotations;
+    max_results_ = std::size_t(q.max_results);
     full_circle_ = full_circle;
     best_.clear();
     best_.reserve(max_results_ + 1);
@@ -292,17 +328,19 @@ class BranchAndBoundMatcher {
       const double yaw_grid = yaw0_ + double(b.rot) * step_ - T_map_grid.yaw;
       const Pose2d T_grid_base((b.x + 0.5) * resolution, (b.y + 0.5) * resolution, yaw_grid);
       c.T_map_base = T_map_grid * T_grid_base;
-      res.candidates.push_back(c);
-    }
-    if (!res.candidates.empty()) {
-      res.found = true;
-      res.score = res.candidates[0].score;
-      res.cell_x = res.candidates[0].cell_x;
-      res.cell_y = res.candidates[0].cell_y;
-      res.T_map_base = res.candidates[0].T_map_base;
+      candidates_.push_back(c);
     }
     stats_ = nullptr;
-    return res.found;
+    region_ = nullptr;
+    res.candidate_count = candidates_.size();
+    if (candidates_.empty()) return fail(res, BranchAndBoundStatus::not_found, "no pose in the region scores min_score");
+    res.status = BranchAndBoundStatus::ok;
+    res.score = candidates_[0].score;
+    res.cell_x = candidates_[0].cell_x;
+    res.cell_y = candidates_[0].cell_y;
+    res.rotation = candidates_[0].rotation;
+    res.T_map_base = candidates_[0].T_map_base;
+    return res;
   }
 
  private:
@@ -320,8 +358,13 @@ class BranchAndBoundMatcher {
     return a.x < b.x;
   }
 
-  template <typename Scalar>
-  void discretise(const std::vector<Eigen::Matrix<Scalar, 2, 1>>& pts, const Pose2d& T_map_grid, double res,
+  static BranchAndBoundResult& fail(BranchAndBoundResult& r, BranchAndBoundStatus s, const char* why) {
+    r.status = s;
+    r.reason = why;
+    return r;
+  }
+
+  void discretise(Span<const Eigen::Vector2d> pts, const Pose2d& T_map_grid, double res,
                   std::size_t n_rot, int top) {
     const std::size_t L = std::size_t(top) + 1;
     ox_.resize(n_rot * n_);
@@ -336,7 +379,7 @@ class BranchAndBoundMatcher {
       const double c = std::cos(yaw_grid), s = std::sin(yaw_grid);
       CellBox b{1 << 30, 1 << 30, -(1 << 30), -(1 << 30)};
       for (std::size_t k = 0; k < n_; ++k) {
-        const double px = double(pts[k].x()), py = double(pts[k].y());
+        const double px = pts[k].x(), py = pts[k].y();
         const int ix = floor_index<int>(0.5 + (c * px - s * py) * inv_res);
         const int iy = floor_index<int>(0.5 + (s * px + c * py) * inv_res);
         ox_[r * n_ + k] = ix;
@@ -388,10 +431,10 @@ class BranchAndBoundMatcher {
   }
 
   bool same_optimum(const Node& a, const Node& b) const {
-    if (std::abs(a.x - b.x) > sep_cells_ || std::abs(a.y - b.y) > sep_cells_) return false;
+    if (std::abs(a.x - b.x) > params_.min_separation_cells || std::abs(a.y - b.y) > params_.min_separation_cells) return false;
     long dr = std::labs(long(a.rot) - long(b.rot));
     if (full_circle_) dr = std::min<long>(dr, long(n_rot_) - dr);
-    return dr <= sep_rot_;
+    return dr <= params_.min_separation_rotations;
   }
 
   /// A leaf that reached here scores ≥ need_: insert it among the best distinct optima.
@@ -433,6 +476,9 @@ class BranchAndBoundMatcher {
     }
   }
 
+  BranchAndBoundParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  std::vector<BranchAndBoundCandidate> candidates_;
   const LikelihoodPyramid* scores_ = nullptr;
   const LikelihoodPyramid* allowed_ = nullptr;
   const SearchRegion* region_ = nullptr;
@@ -449,7 +495,6 @@ class BranchAndBoundMatcher {
   std::vector<Node> best_;  // distinct optima, best first
   std::uint64_t need_ = 1, min_int_ = 1;
   std::size_t max_results_ = 1;
-  int sep_cells_ = 0, sep_rot_ = 0;
   bool full_circle_ = false;
 };
 

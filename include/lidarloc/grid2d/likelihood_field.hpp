@@ -45,16 +45,15 @@ struct LikelihoodFieldParams {
   /// surfaces. Thin (1–2 cell) walls are all surface, so those maps are unaffected.
   bool surface_only = true;
 
-  Status validate() const {
-    if (!(sigma_hit_m > 0) || !std::isfinite(sigma_hit_m))
-      return {ErrorCode::invalid_argument, "LikelihoodFieldParams.sigma_hit_m must be > 0"};
-    if (!(max_distance_m > 0) || !std::isfinite(max_distance_m))
-      return {ErrorCode::invalid_argument, "LikelihoodFieldParams.max_distance_m must be > 0"};
-    if (!(z_hit >= 0) || !(z_rand >= 0) || !(z_hit + z_rand > 0))
-      return {ErrorCode::invalid_argument, "LikelihoodFieldParams.z_hit/z_rand must be >= 0, not both 0"};
-    if (!(range_max_m > 0) || !std::isfinite(range_max_m))
-      return {ErrorCode::invalid_argument, "LikelihoodFieldParams.range_max_m must be > 0"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (!(sigma_hit_m > 0) || !std::isfinite(sigma_hit_m)) return "LikelihoodFieldParams.sigma_hit_m must be > 0";
+    if (!(max_distance_m > 0) || !std::isfinite(max_distance_m)) return "LikelihoodFieldParams.max_distance_m must be > 0";
+    if (!(z_hit >= 0)) return "LikelihoodFieldParams.z_hit must be >= 0";
+    if (!(z_rand >= 0)) return "LikelihoodFieldParams.z_rand must be >= 0";
+    if (!(z_hit + z_rand > 0)) return "LikelihoodFieldParams.z_hit + z_rand must be > 0";
+    if (!(range_max_m > 0) || !std::isfinite(range_max_m)) return "LikelihoodFieldParams.range_max_m must be > 0";
+    return nullptr;
   }
 };
 
@@ -65,7 +64,7 @@ class LikelihoodField {
   /// Computes the distance and hit fields of `grid`. Fails on invalid parameters or an empty grid;
   /// a grid without any occupied cell is valid (every distance is the cap).
   Status build(const OccupancyGrid& grid, const LikelihoodFieldParams& params) {
-    if (Status s = params.validate(); !s.ok()) return s;
+    if (const char* why = params.invalid_reason()) return {ErrorCode::invalid_argument, why};
     if (grid.empty()) return {ErrorCode::empty_input, "LikelihoodField: the occupancy grid is empty"};
     params_ = params;
     width_ = grid.width();

@@ -18,7 +18,7 @@
 /// "No return" beams (NaN, ±∞, outside [range_min, range_max]) count as range `range_max` — a
 /// person stepping into an empty beam is a decrease from "far". Scans must share the beam
 /// geometry; otherwise nothing is flagged and the result says why.
-/// Heap: the result's per-beam vector and an M × beams scratch buffer grow once, then are reused.
+/// Heap: the per-beam answer (dynamic()) and an M × beams scratch buffer grow once, then are reused.
 /// Thread safety: one filter per thread.
 
 #include <algorithm>
@@ -27,79 +27,73 @@
 #include <cstdint>
 #include <vector>
 
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/core/span.hpp"
 #include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc {
 
 struct DynamicFilterParams {
-  double threshold_m = 0.3;         ///< T of the indicator I(Δr > T)
-  int neighborhood = 1;             ///< n: N_i = {i−n … i+n}
+  double threshold_m = 0.3;         ///< m, > 0: T of the indicator I(Δr > T)
+  int neighborhood = 1;             ///< ≥ 0: n of N_i = {i−n … i+n}
   bool revealed_background_exception = true;
   std::size_t stable_frames = 1;    ///< newest history frames that must agree for the exception
-  std::size_t max_history = 8;      ///< M: at most this many (newest) history scans are used
+  std::size_t max_history = 8;      ///< ≥ 1: M, at most this many (newest) history scans are used
 
-  Status validate() const {
-    if (!(threshold_m > 0)) return {ErrorCode::invalid_argument, "DynamicFilterParams.threshold_m must be > 0"};
-    if (neighborhood < 0) return {ErrorCode::invalid_argument, "DynamicFilterParams.neighborhood must be >= 0"};
-    if (max_history < 1) return {ErrorCode::invalid_argument, "DynamicFilterParams.max_history must be >= 1"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (!(threshold_m > 0)) return "DynamicFilterParams.threshold_m must be > 0";
+    if (neighborhood < 0) return "DynamicFilterParams.neighborhood must be >= 0";
+    if (max_history < 1) return "DynamicFilterParams.max_history must be >= 1";
+    return nullptr;
   }
 };
 
-enum class DynamicFilterStatus { ok, no_history, geometry_mismatch, invalid_params };
-
-inline const char* to_string(DynamicFilterStatus s) {
-  switch (s) {
-    case DynamicFilterStatus::ok: return "ok";
-    case DynamicFilterStatus::no_history: return "no_history";
-    case DynamicFilterStatus::geometry_mismatch: return "geometry_mismatch";
-    case DynamicFilterStatus::invalid_params: return "invalid_params";
-  }
-  return "unknown";
-}
+#define LIDARLOC_DYNAMIC_FILTER_STATUS(X)                                                        \
+  X(ok)                                                                                          \
+  X(invalid_params)    /* DynamicFilterParams::invalid_reason() names the field */              \
+  X(no_history)        /* no history scan (or an empty scan): nothing is flagged */              \
+  X(geometry_mismatch) /* a history scan has other beams than the current one */
+LIDARLOC_ENUM(DynamicFilterStatus, std::uint8_t, LIDARLOC_DYNAMIC_FILTER_STATUS)
 
 struct DynamicFilterResult {
   DynamicFilterStatus status = DynamicFilterStatus::no_history;
-  const char* reason = "";
-  std::vector<std::uint8_t> dynamic;  ///< per beam of the current scan: 1 = dynamic (drop it)
+  const char* reason = "";            ///< static text; "" when ok
   std::size_t dynamic_count = 0;      ///< valid beams flagged dynamic
   std::size_t revealed_count = 0;     ///< flagged by the indicator rule but kept (exception)
   std::size_t history_used = 0;       ///< M
+  bool ok() const { return status == DynamicFilterStatus::ok; }
 };
 
 class DynamicFilter {
  public:
-  explicit DynamicFilter(const DynamicFilterParams& params = {}) : params_(params) {}
+  explicit DynamicFilter(const DynamicFilterParams& params = {}) { set_params(params); }
+  void set_params(const DynamicFilterParams& params) {
+    params_ = params;
+    invalid_ = params.invalid_reason();
+  }
   const DynamicFilterParams& params() const { return params_; }
+
+  /// Per beam of the last apply()'s current scan: 1 = dynamic (drop it). All 0 unless that call
+  /// was ok. Valid until the next call.
+  const std::vector<std::uint8_t>& dynamic() const { return dynamic_; }
 
   /// Flags the dynamic beams of `current` against `history` (oldest first; the newest
   /// params.max_history are used). Without history nothing is flagged (status no_history).
-  void filter(const LaserScan& current, Span<const LaserScan> history, DynamicFilterResult& out) {
+  DynamicFilterResult apply(const LaserScan& current, Span<const LaserScan> history) {
+    DynamicFilterResult out;
     const std::size_t n = current.size();
-    out.dynamic.assign(n, 0);
-    out.dynamic_count = out.revealed_count = out.history_used = 0;
-    if (!params_.validate().ok()) {
-      out.status = DynamicFilterStatus::invalid_params;
-      out.reason = "invalid DynamicFilterParams (call validate())";
-      return;
-    }
-    if (history.empty() || n == 0) {
-      out.status = DynamicFilterStatus::no_history;
-      out.reason = "no history scan to compare with";
-      return;
-    }
+    dynamic_.assign(n, 0);
+    if (invalid_ != nullptr) return fail(out, DynamicFilterStatus::invalid_params, invalid_);
+    if (history.empty() || n == 0) return fail(out, DynamicFilterStatus::no_history, "no history scan to compare with");
     const std::size_t M = std::min(history.size(), params_.max_history);
     const std::size_t first = history.size() - M;
     for (std::size_t m = first; m < history.size(); ++m) {
       const LaserScan& h = history[m];
       if (h.size() != n || std::abs(h.angle_min - current.angle_min) > 1e-4f ||
-          std::abs(h.angle_increment - current.angle_increment) > 1e-6f) {
-        out.status = DynamicFilterStatus::geometry_mismatch;
-        out.reason = "history scans must have the current scan's beam count, angle_min and angle_increment";
-        return;
-      }
+          std::abs(h.angle_increment - current.angle_increment) > 1e-6f)
+        return fail(out, DynamicFilterStatus::geometry_mismatch,
+                    "history scans must have the current scan's beam count, angle_min and angle_increment");
     }
     out.history_used = M;
     const float T = float(params_.threshold_m);
@@ -128,14 +122,21 @@ class DynamicFilter {
         ++out.revealed_count;
         continue;
       }
-      out.dynamic[i] = 1;
+      dynamic_[i] = 1;
       ++out.dynamic_count;
     }
     out.status = DynamicFilterStatus::ok;
     out.reason = "";
+    return out;
   }
 
  private:
+  static DynamicFilterResult& fail(DynamicFilterResult& r, DynamicFilterStatus s, const char* why) {
+    r.status = s;
+    r.reason = why;
+    return r;
+  }
+
   static float range_of(const LaserScan& s, std::size_t i) {
     const float r = s.ranges[i];
     return s.is_valid_range(r) ? r : s.range_max;
@@ -160,6 +161,8 @@ class DynamicFilter {
   }
 
   DynamicFilterParams params_;
+  const char* invalid_ = nullptr;        // params_.invalid_reason()
+  std::vector<std::uint8_t> dynamic_;  // per beam, the last call's answer
   std::vector<std::uint8_t> changed_;  // scratch, M × beams
 };
 

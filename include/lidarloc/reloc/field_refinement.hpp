@@ -43,12 +43,13 @@ struct FieldRefinementParams {
   double max_correction_m = 0.3;         ///< steps beyond this from the start are rejected (diverging)
   double max_correction_rad = 0.2;
 
-  Status validate() const {
-    if (max_iterations < 0) return {ErrorCode::invalid_argument, "FieldRefinementParams.max_iterations must be >= 0"};
-    if (!(initial_lambda >= 0)) return {ErrorCode::invalid_argument, "FieldRefinementParams.initial_lambda must be >= 0"};
-    if (!(max_correction_m > 0) || !(max_correction_rad > 0))
-      return {ErrorCode::invalid_argument, "FieldRefinementParams.max_correction_* must be > 0"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (max_iterations < 0) return "FieldRefinementParams.max_iterations must be >= 0";
+    if (!(initial_lambda >= 0)) return "FieldRefinementParams.initial_lambda must be >= 0";
+    if (!(max_correction_m > 0)) return "FieldRefinementParams.max_correction_m must be > 0";
+    if (!(max_correction_rad > 0)) return "FieldRefinementParams.max_correction_rad must be > 0";
+    return nullptr;
   }
 };
 
@@ -59,13 +60,13 @@ struct DistancePolishParams {
   double max_correction_rad = 0.1;  ///< … and turn it this much (else the refined pose is kept)
   std::size_t min_inliers = 10;     ///< fewer inliers: no polish
 
-  Status validate() const {
-    if (max_iterations < 0) return {ErrorCode::invalid_argument, "DistancePolishParams.max_iterations must be >= 0"};
-    if (!(truncation_m > 0) || !std::isfinite(truncation_m))
-      return {ErrorCode::invalid_argument, "DistancePolishParams.truncation_m must be > 0"};
-    if (!(max_correction_m > 0) || !(max_correction_rad > 0))
-      return {ErrorCode::invalid_argument, "DistancePolishParams.max_correction_* must be > 0"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (max_iterations < 0) return "DistancePolishParams.max_iterations must be >= 0";
+    if (!(truncation_m > 0) || !std::isfinite(truncation_m)) return "DistancePolishParams.truncation_m must be > 0";
+    if (!(max_correction_m > 0)) return "DistancePolishParams.max_correction_m must be > 0";
+    if (!(max_correction_rad > 0)) return "DistancePolishParams.max_correction_rad must be > 0";
+    return nullptr;
   }
 };
 

@@ -26,7 +26,7 @@
 #include <Eigen/Geometry>
 
 #include "lidarloc/core/angles.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 
 namespace lidarloc {
 
@@ -37,15 +37,33 @@ struct ImuSample {
   Eigen::Matrix<Scalar, 3, 1> accel = Eigen::Matrix<Scalar, 3, 1>::Zero();  ///< m/s², specific force
 };
 
+/// The pre-integrator's parameters: the sensor's white-noise densities.
 struct ImuNoiseParams {
-  double gyro_noise_density = 1.7e-4;   ///< rad/s/√Hz (continuous white noise)
-  double accel_noise_density = 2.0e-3;  ///< m/s²/√Hz
+  double gyro_noise_density = 1.7e-4;   ///< rad/s/√Hz, ≥ 0 (continuous white noise)
+  double accel_noise_density = 2.0e-3;  ///< m/s²/√Hz, ≥ 0
 
-  Status validate() const {
-    if (!(gyro_noise_density >= 0) || !(accel_noise_density >= 0))
-      return {ErrorCode::invalid_argument, "ImuNoiseParams: noise densities must be >= 0"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (!(gyro_noise_density >= 0) || !std::isfinite(gyro_noise_density)) return "ImuNoiseParams.gyro_noise_density must be >= 0";
+    if (!(accel_noise_density >= 0) || !std::isfinite(accel_noise_density))
+      return "ImuNoiseParams.accel_noise_density must be >= 0";
+    return nullptr;
   }
+};
+
+#define LIDARLOC_IMU_INTEGRATION_STATUS(X)                                                        \
+  X(ok)                                                                                           \
+  X(invalid_params) /* ImuNoiseParams::invalid_reason() names the field; nothing integrated */   \
+  X(invalid_input)  /* dt <= 0 or not finite, or a non-finite sample: skipped */                  \
+  X(empty_input)    /* no sample covers the interval (or t_j <= t_i) */
+LIDARLOC_ENUM(ImuIntegrationStatus, std::uint8_t, LIDARLOC_IMU_INTEGRATION_STATUS)
+
+/// The answer of ImuPreintegrator::integrate.
+struct ImuIntegrationResult {
+  ImuIntegrationStatus status = ImuIntegrationStatus::ok;
+  const char* reason = "";  ///< static text; "" when ok
+  std::size_t steps = 0;    ///< integration steps taken by this call
+  bool ok() const { return status == ImuIntegrationStatus::ok; }
 };
 
 namespace detail {
@@ -85,11 +103,18 @@ class ImuPreintegrator {
   using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
   using Mat9 = Eigen::Matrix<Scalar, 9, 9>;
 
-  explicit ImuPreintegrator(const Vec3& gyro_bias = Vec3::Zero(), const Vec3& accel_bias = Vec3::Zero(),
-                            const ImuNoiseParams& noise = {})
-      : bg_(gyro_bias), ba_(accel_bias), noise_(noise) {
+  /// Stores and validates the noise parameters; the biases are the estimator's state (set_biases).
+  explicit ImuPreintegrator(const ImuNoiseParams& params = {}, const Vec3& gyro_bias = Vec3::Zero(),
+                            const Vec3& accel_bias = Vec3::Zero())
+      : bg_(gyro_bias), ba_(accel_bias) {
+    set_params(params);
     reset();
   }
+  void set_params(const ImuNoiseParams& params) {
+    noise_ = params;
+    invalid_ = params.invalid_reason();
+  }
+  const ImuNoiseParams& params() const { return noise_; }
 
   /// Starts a new interval (keeps the biases and noise).
   void reset() {
@@ -113,8 +138,11 @@ class ImuPreintegrator {
 
   /// One step with measurements held constant over dt (s, > 0). Updates p, v, R in that order
   /// because each uses the previous ΔR_ik and Δv_ik (eqs. (3)–(5)).
-  void integrate(const Vec3& gyro, const Vec3& accel, Scalar dt) {
-    if (!(dt > 0)) return;
+  ImuIntegrationResult integrate(const Vec3& gyro, const Vec3& accel, Scalar dt) {
+    ImuIntegrationResult res;
+    if (invalid_ != nullptr) return fail(res, ImuIntegrationStatus::invalid_params, invalid_);
+    if (!(dt > 0) || !std::isfinite(dt)) return fail(res, ImuIntegrationStatus::invalid_input, "dt must be > 0 and finite");
+    if (!gyro.allFinite() || !accel.allFinite()) return fail(res, ImuIntegrationStatus::invalid_input, "a non-finite sample");
     const Vec3 w = gyro - bg_;
     const Vec3 a = accel - ba_;
     const Mat3 Ra = dR_ * detail::skew(a);
@@ -149,24 +177,33 @@ class ImuPreintegrator {
     // Re-orthonormalise now and then so long intervals stay on SO(3).
     if (++steps_ % 64 == 0) dR_ = Eigen::Quaternion<Scalar>(dR_).normalized().toRotationMatrix();
     dt_ += dt;
+    res.steps = 1;
+    return res;
   }
 
   /// Integrates the samples (sorted by t) over [t_i, t_j], holding each sample until the next
-  /// (zero-order hold); the last sample before t_i covers the start. Returns the number of steps.
-  std::size_t integrate(const std::vector<ImuSample<Scalar>>& samples, double t_i, double t_j) {
-    std::size_t steps = 0;
-    if (samples.empty() || !(t_j > t_i)) return 0;
+  /// (zero-order hold); the last sample before t_i covers the start. The result counts the steps;
+  /// a non-finite sample is skipped (status invalid_input, the others are still integrated).
+  ImuIntegrationResult integrate(const std::vector<ImuSample<Scalar>>& samples, double t_i, double t_j) {
+    ImuIntegrationResult res;
+    if (invalid_ != nullptr) return fail(res, ImuIntegrationStatus::invalid_params, invalid_);
+    if (samples.empty() || !(t_j > t_i)) return fail(res, ImuIntegrationStatus::empty_input, "no sample covers [t_i, t_j]");
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const double a = std::max(samples[k].t, t_i);
       const double b = k + 1 < samples.size() ? std::min(samples[k + 1].t, t_j) : t_j;
       if (k + 1 < samples.size() && samples[k + 1].t <= t_i) continue;
       if (b > a) {
-        integrate(samples[k].gyro, samples[k].accel, Scalar(b - a));
-        ++steps;
+        const ImuIntegrationResult step = integrate(samples[k].gyro, samples[k].accel, Scalar(b - a));
+        res.steps += step.steps;
+        if (!step.ok()) {
+          res.status = step.status;
+          res.reason = step.reason;
+        }
       }
       if (b >= t_j) break;
     }
-    return steps;
+    if (res.ok() && res.steps == 0) return fail(res, ImuIntegrationStatus::empty_input, "no sample covers [t_i, t_j]");
+    return res;
   }
 
   const Mat3& delta_R() const { return dR_; }
@@ -207,8 +244,15 @@ class ImuPreintegrator {
   }
 
  private:
+  static ImuIntegrationResult& fail(ImuIntegrationResult& r, ImuIntegrationStatus s, const char* why) {
+    r.status = s;
+    r.reason = why;
+    return r;
+  }
+
   Vec3 bg_, ba_;
   ImuNoiseParams noise_;
+  const char* invalid_ = nullptr;  // noise_.invalid_reason()
   Mat3 dR_;
   Vec3 dv_, dp_;
   Scalar dt_ = 0;

@@ -30,7 +30,7 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/assert.hpp"
 #include "lidarloc/core/pose2.hpp"
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/geometry/symmetric_eigen.hpp"
 
 namespace lidarloc {
@@ -45,18 +45,33 @@ struct PoseHistoryParams {
   double trigger_threshold = 3.7625;
   double region_sigma = 3.0;                   ///< k of the k-σ search region (paper: 3)
 
-  Status validate() const {
-    if (capacity < 1) return {ErrorCode::invalid_argument, "PoseHistoryParams.capacity must be >= 1"};
-    if (!(max_translation_variance_m2 > 0) || !(max_yaw_variance_rad2 > 0))
-      return {ErrorCode::invalid_argument, "PoseHistoryParams.max_*_variance must be > 0"};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (capacity < 1) return "PoseHistoryParams.capacity must be >= 1";
+    if (!(max_translation_variance_m2 > 0)) return "PoseHistoryParams.max_translation_variance_m2 must be > 0";
+    if (!(max_yaw_variance_rad2 > 0)) return "PoseHistoryParams.max_yaw_variance_rad2 must be > 0";
     if (!(min_translation_variance_m2 >= 0) || !(min_translation_variance_m2 <= max_translation_variance_m2))
-      return {ErrorCode::invalid_argument, "PoseHistoryParams.min_translation_variance_m2 must be in [0, max]"};
+      return "PoseHistoryParams.min_translation_variance_m2 must be in [0, max_translation_variance_m2]";
     if (!(min_yaw_variance_rad2 >= 0) || !(min_yaw_variance_rad2 <= max_yaw_variance_rad2))
-      return {ErrorCode::invalid_argument, "PoseHistoryParams.min_yaw_variance_rad2 must be in [0, max]"};
-    if (!(trigger_threshold > 0)) return {ErrorCode::invalid_argument, "PoseHistoryParams.trigger_threshold must be > 0"};
-    if (!(region_sigma > 0)) return {ErrorCode::invalid_argument, "PoseHistoryParams.region_sigma must be > 0"};
-    return {};
+      return "PoseHistoryParams.min_yaw_variance_rad2 must be in [0, max_yaw_variance_rad2]";
+    if (!(trigger_threshold > 0)) return "PoseHistoryParams.trigger_threshold must be > 0";
+    if (!(region_sigma > 0)) return "PoseHistoryParams.region_sigma must be > 0";
+    return nullptr;
   }
+};
+
+#define LIDARLOC_POSE_HISTORY_STATUS(X)                                                           \
+  X(ok)                                                                                           \
+  X(invalid_params)  /* PoseHistoryParams::invalid_reason() names the field; nothing is kept */  \
+  X(non_finite_pose) /* the pose was not added */
+LIDARLOC_ENUM(PoseHistoryStatus, std::uint8_t, LIDARLOC_POSE_HISTORY_STATUS)
+
+/// The answer of PoseHistory::add().
+struct PoseHistoryUpdate {
+  PoseHistoryStatus status = PoseHistoryStatus::ok;
+  const char* reason = "";  ///< static text; "" when ok
+  std::size_t size = 0;     ///< poses held after the call
+  bool ok() const { return status == PoseHistoryStatus::ok; }
 };
 
 /// The k-σ search region of a pose Gaussian (map frame).
@@ -87,9 +102,10 @@ class PoseHistory {
   using Pose = Pose2<Scalar>;
   using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
-  explicit PoseHistory(const PoseHistoryParams& params = {}) : params_(params) {
-    LIDARLOC_ASSERT(params.validate().ok(), "PoseHistory: invalid parameters (call validate())");
-    ring_.resize(params.capacity);
+  /// With invalid parameters the history stays empty: add() answers invalid_params.
+  explicit PoseHistory(const PoseHistoryParams& params = {})
+      : params_(params), invalid_(params.invalid_reason()) {
+    ring_.resize(invalid_ == nullptr ? params.capacity : 0);
   }
 
   const PoseHistoryParams& params() const { return params_; }
@@ -99,12 +115,22 @@ class PoseHistory {
   std::size_t capacity() const { return ring_.size(); }
   void clear() { count_ = head_ = 0; }
 
-  /// Appends an accepted pose, dropping the oldest when full. Non-finite poses are ignored.
-  void add(const Pose& T_map_base) {
-    if (!T_map_base.is_finite()) return;
-    ring_[head_] = T_map_base;
-    head_ = (head_ + 1) % ring_.size();
-    if (count_ < ring_.size()) ++count_;
+  /// Appends an accepted pose, dropping the oldest when full. Non-finite poses are not added.
+  PoseHistoryUpdate add(const Pose& T_map_base) {
+    PoseHistoryUpdate u;
+    if (invalid_ != nullptr) {
+      u.status = PoseHistoryStatus::invalid_params;
+      u.reason = invalid_;
+    } else if (!T_map_base.is_finite()) {
+      u.status = PoseHistoryStatus::non_finite_pose;
+      u.reason = "the pose is not finite";
+    } else {
+      ring_[head_] = T_map_base;
+      head_ = (head_ + 1) % ring_.size();
+      if (count_ < ring_.size()) ++count_;
+    }
+    u.size = count_;
+    return u;
   }
 
   /// Pose i, oldest first.
@@ -205,6 +231,7 @@ class PoseHistory {
 
  private:
   PoseHistoryParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   std::vector<Pose> ring_;
   std::size_t head_ = 0;
   std::size_t count_ = 0;

@@ -39,6 +39,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -161,70 +162,61 @@ struct RelocalizerParams {
   double candidate_separation_rad = 0.3490658503988659;  ///< 20°
   bool allow_unknown_cells = false;          ///< may the robot stand on an unknown cell?
 
-  Status validate() const {
-    if (Status s = field.validate(); !s.ok()) return s;
-    if (Status s = search.validate(); !s.ok()) return s;
-    if (Status s = dynamic.validate(); !s.ok()) return s;
-    if (Status s = features.validate(); !s.ok()) return s;
-    if (Status s = refinement.validate(); !s.ok()) return s;
-    if (Status s = polish.validate(); !s.ok()) return s;
-    if (!(ambiguity_margin >= 0 && ambiguity_margin <= 1) || !(ambiguity_misfit_fraction >= 0 && ambiguity_misfit_fraction <= 1) ||
-        !(prior_trust_score >= 0 && prior_trust_score <= 1))
-      return {ErrorCode::invalid_argument,
-              "RelocalizerParams.ambiguity_margin / ambiguity_misfit_fraction / prior_trust_score must be in [0, 1]"};
-    if (!(cross_check_allowance >= 0 && cross_check_allowance <= 1))
-      return {ErrorCode::invalid_argument, "RelocalizerParams.cross_check_allowance must be in [0, 1]"};
+  /// nullptr when every field (and every nested struct) is valid, else static text naming the
+  /// first bad field.
+  const char* invalid_reason() const {
+    for (const char* why : {field.invalid_reason(), search.invalid_reason(), dynamic.invalid_reason(), features.invalid_reason(),
+                            refinement.invalid_reason(), polish.invalid_reason()})
+      if (why != nullptr) return why;
+    const auto unit = [](double v) { return v >= 0 && v <= 1; };
+    if (!unit(ambiguity_margin)) return "RelocalizerParams.ambiguity_margin must be in [0, 1]";
+    if (!unit(ambiguity_misfit_fraction)) return "RelocalizerParams.ambiguity_misfit_fraction must be in [0, 1]";
+    if (!unit(prior_trust_score)) return "RelocalizerParams.prior_trust_score must be in [0, 1]";
+    if (!unit(cross_check_allowance)) return "RelocalizerParams.cross_check_allowance must be in [0, 1]";
     if (!(local_probe_radius_m >= 0) || !std::isfinite(local_probe_radius_m))
-      return {ErrorCode::invalid_argument, "RelocalizerParams.local_probe_radius_m must be >= 0"};
-    if (!(coarse_resolution_m > 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.coarse_resolution_m must be > 0"};
-    if (!(coarse_sigma_hit_m > 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.coarse_sigma_hit_m must be > 0"};
-    if (pyramid_levels < 1 || pyramid_levels > 12)
-      return {ErrorCode::invalid_argument, "RelocalizerParams.pyramid_levels must be in [1, 12]"};
-    for (double v : {search_min_score, accept_score, spiral_accept_score, global_search_min_score, global_accept_score})
-      if (!(v >= 0 && v <= 1)) return {ErrorCode::invalid_argument, "RelocalizerParams: scores must be in [0, 1]"};
-    if (global_candidates < 1 || global_candidates > 32)
-      return {ErrorCode::invalid_argument, "RelocalizerParams.global_candidates must be in [1, 32]"};
-    if (!(imu_yaw_window_rad > 0) || !(imu_consistency_rad >= 0))
-      return {ErrorCode::invalid_argument, "RelocalizerParams.imu_yaw_window_rad must be > 0"};
-    if (!(spiral_initial_step_m > 0) || !(spiral_decay > 0) || spiral_max_rings < 0)
-      return {ErrorCode::invalid_argument, "RelocalizerParams: spiral_initial_step_m, spiral_decay > 0"};
-    if (max_points < 3 || global_max_points < 3)
-      return {ErrorCode::invalid_argument, "RelocalizerParams.max_points / global_max_points must be >= 3"};
-    if (!(robot_radius_m >= 0)) return {ErrorCode::invalid_argument, "RelocalizerParams.robot_radius_m must be >= 0"};
-    if (!(candidate_separation_m > 0) || !(candidate_separation_rad > 0) || !std::isfinite(candidate_separation_m))
-      return {ErrorCode::invalid_argument, "RelocalizerParams.candidate_separation_m / _rad must be > 0"};
-    if (!(free_space_tolerance_m > 0) || !(min_free_space_consistency >= 0 && min_free_space_consistency <= 1) ||
-        free_space_beams < 1)
-      return {ErrorCode::invalid_argument, "RelocalizerParams: free_space_tolerance_m > 0, consistency in [0, 1]"};
-    return {};
+      return "RelocalizerParams.local_probe_radius_m must be >= 0";
+    if (!(coarse_resolution_m > 0)) return "RelocalizerParams.coarse_resolution_m must be > 0";
+    if (!(coarse_sigma_hit_m > 0)) return "RelocalizerParams.coarse_sigma_hit_m must be > 0";
+    if (pyramid_levels < 1 || pyramid_levels > 12) return "RelocalizerParams.pyramid_levels must be in [1, 12]";
+    if (!unit(search_min_score)) return "RelocalizerParams.search_min_score must be in [0, 1]";
+    if (!unit(accept_score)) return "RelocalizerParams.accept_score must be in [0, 1]";
+    if (!unit(spiral_accept_score)) return "RelocalizerParams.spiral_accept_score must be in [0, 1]";
+    if (!unit(global_search_min_score)) return "RelocalizerParams.global_search_min_score must be in [0, 1]";
+    if (!unit(global_accept_score)) return "RelocalizerParams.global_accept_score must be in [0, 1]";
+    if (global_candidates < 1 || global_candidates > 32) return "RelocalizerParams.global_candidates must be in [1, 32]";
+    if (!(imu_yaw_window_rad > 0)) return "RelocalizerParams.imu_yaw_window_rad must be > 0";
+    if (!(imu_consistency_rad >= 0)) return "RelocalizerParams.imu_consistency_rad must be >= 0";
+    if (!(spiral_initial_step_m > 0)) return "RelocalizerParams.spiral_initial_step_m must be > 0";
+    if (!(spiral_decay > 0)) return "RelocalizerParams.spiral_decay must be > 0";
+    if (spiral_max_rings < 0) return "RelocalizerParams.spiral_max_rings must be >= 0";
+    if (max_points < 3) return "RelocalizerParams.max_points must be >= 3";
+    if (global_max_points < 3) return "RelocalizerParams.global_max_points must be >= 3";
+    if (!(robot_radius_m >= 0)) return "RelocalizerParams.robot_radius_m must be >= 0";
+    if (!(candidate_separation_m > 0) || !std::isfinite(candidate_separation_m))
+      return "RelocalizerParams.candidate_separation_m must be > 0";
+    if (!(candidate_separation_rad > 0)) return "RelocalizerParams.candidate_separation_rad must be > 0";
+    if (!(free_space_tolerance_m > 0)) return "RelocalizerParams.free_space_tolerance_m must be > 0";
+    if (!unit(min_free_space_consistency)) return "RelocalizerParams.min_free_space_consistency must be in [0, 1]";
+    if (free_space_beams < 1) return "RelocalizerParams.free_space_beams must be >= 1";
+    return nullptr;
   }
 };
 
-enum class RelocStage : std::uint8_t { none = 0, prior, spiral, global };
-inline const char* to_string(RelocStage s) {
-  switch (s) {
-    case RelocStage::none: return "none";
-    case RelocStage::prior: return "prior";
-    case RelocStage::spiral: return "spiral";
-    case RelocStage::global: return "global";
-  }
-  return "unknown";
-}
+/// The stage that answered: a domain word of the result, not a status.
+#define LIDARLOC_RELOC_STAGE(X) X(none) X(prior) X(spiral) X(global)
+LIDARLOC_ENUM(RelocStage, std::uint8_t, LIDARLOC_RELOC_STAGE)
 
 /// `ambiguous`: distinct places explain the scan about equally well (RelocalizationResult::
 /// candidates lists them, best first); no pose is returned — wait for more evidence.
-enum class RelocStatus : std::uint8_t { ok = 0, not_built, invalid_request, too_few_points, not_found, ambiguous };
-inline const char* to_string(RelocStatus s) {
-  switch (s) {
-    case RelocStatus::ok: return "ok";
-    case RelocStatus::not_built: return "not_built";
-    case RelocStatus::invalid_request: return "invalid_request";
-    case RelocStatus::too_few_points: return "too_few_points";
-    case RelocStatus::not_found: return "not_found";
-    case RelocStatus::ambiguous: return "ambiguous";
-  }
-  return "unknown";
-}
+#define LIDARLOC_RELOC_STATUS(X)                                                                  \
+  X(ok)                                                                                           \
+  X(invalid_params)  /* RelocalizerParams::invalid_reason() names the field */                   \
+  X(not_built)       /* build() has not succeeded */                                              \
+  X(invalid_request) /* no scan, bad scan metadata, non-finite mount or IMU yaw */                \
+  X(too_few_points)  /* fewer than min_points static end points */                                \
+  X(not_found)       /* no pose reached the acceptance score */                                   \
+  X(ambiguous)       /* distinct places within the ambiguity margin */
+LIDARLOC_ENUM(RelocStatus, std::uint8_t, LIDARLOC_RELOC_STATUS)
 
 template <typename Scalar>
 struct RelocalizationRequest {
@@ -297,14 +289,23 @@ class Relocalizer {
   using Request = RelocalizationRequest<Scalar>;
   using Result = RelocalizationResult<Scalar>;
 
-  Relocalizer() = default;
+  /// Stores and validates the parameters; build() then precomputes a map.
+  explicit Relocalizer(const RelocalizerParams& params = {}) { set_params(params); }
+
+  /// Replaces the parameters; the map must be built again (built() is false until then).
+  void set_params(const RelocalizerParams& params) {
+    params_ = params;
+    invalid_ = params.invalid_reason();
+    built_ = false;
+  }
 
   /// Precomputes everything that depends only on the map (fields, pyramids, valid-cell masks).
-  Status build(const OccupancyGrid& grid, const RelocalizerParams& params) {
+  /// Fails with the parameters' reason when they are invalid, or on an empty map.
+  Status build(const OccupancyGrid& grid) {
     built_ = false;
-    if (Status s = params.validate(); !s.ok()) return s;
+    if (invalid_ != nullptr) return {ErrorCode::invalid_argument, invalid_};
     if (grid.empty()) return {ErrorCode::empty_input, "Relocalizer: the map is empty"};
-    params_ = params;
+    const RelocalizerParams& params = params_;
     if (Status s = fine_.build(grid, params.field); !s.ok()) return s;
     grid_ = grid;
     factor_ = std::max(1, int(std::lround(params.coarse_resolution_m / grid.resolution())));
@@ -332,6 +333,17 @@ class Relocalizer {
     coarse_ok_.build_from_bytes(std::move(cok), coarse.width(), coarse.height(), levels);
     dynamic_filter_ = DynamicFilter(params.dynamic);
     features_ = ScanFeatureExtractor<Scalar>(params.features);
+    // One matcher per kind of search (their constants differ): local searches on the fine field,
+    // the neighbourhood probe (fewer rotations), the whole-map search on the coarse field (optima
+    // a metre apart). Each keeps its own candidates, so the global search's stay valid while the
+    // fine searches run.
+    matcher_.set_params(params.search);
+    BranchAndBoundParams probe = params.search;
+    probe.max_rotations = std::min(probe.max_rotations, kProbeMaxRotations);  // (absurd ranges make the step tiny)
+    probe_matcher_.set_params(probe);
+    BranchAndBoundParams global = params.search;
+    global.min_separation_cells = std::max(2, int(std::lround(1.0 / coarse_.resolution())));
+    global_matcher_.set_params(global);
     built_ = true;
     return {};
   }
@@ -368,9 +380,8 @@ class Relocalizer {
     Result res;
     for (std::size_t i = 0; i < poses.size(); ++i) out[i] = LocalMatch<Scalar>{poses[i]};
     if (!start_request(req, res)) return res;
-    BranchAndBoundParams bp = params_.search;
-    bp.min_score = std::clamp(min_score, 0.0, 1.0);
-    bp.max_results = 1;
+    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    q.min_score = std::clamp(min_score, 0.0, 1.0);
     const bool refine_only = !(half_width_m > 0) && !(half_yaw_rad > 0);
     const int r = std::max(0, ceil_index<int>(half_width_m / fine_.resolution()));
     for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -378,15 +389,16 @@ class Relocalizer {
       Pose start = poses[i];
       if (!refine_only) {
         const Eigen::Vector2i c = fine_.cell_of(poses[i].translation());
-        SearchRegion box;
-        box.window = CellBox{c.x() - r, c.y() - r, c.x() + r, c.y() + r}.intersect(full_window(fine_));
-        if (box.window.empty()) continue;
+        q.region = SearchRegion{};
+        q.region.window = CellBox{c.x() - r, c.y() - r, c.x() + r, c.y() + r}.intersect(full_window(fine_));
+        if (q.region.window.empty()) continue;
         const double yc = double(poses[i].yaw);
-        matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_,
-                       yc - std::max(0.0, half_yaw_rad), yc + std::max(0.0, half_yaw_rad), box, bp, bb_);
-        add_work(res, bb_);
-        if (!bb_.found) continue;
-        start = bb_.T_map_base.template cast<Scalar>();
+        q.yaw_min = yc - std::max(0.0, half_yaw_rad);
+        q.yaw_max = yc + std::max(0.0, half_yaw_rad);
+        const BranchAndBoundResult b = matcher_.match(q);
+        add_work(res, b);
+        if (!b.ok()) continue;
+        start = b.T_map_base.template cast<Scalar>();
       }
       ++res.refinements;
       const FieldRefinementResult<Scalar> fr = refine_on_field(fine_, pts_, w_, start, params_.refinement);
@@ -446,6 +458,7 @@ class Relocalizer {
  private:
   /// Checks a request and prepares its points; false (res says why) when it cannot be searched.
   bool start_request(const Request& req, Result& res) {
+    if (invalid_ != nullptr) return fail(res, RelocStatus::invalid_params, invalid_), false;
     if (!built_) return fail(res, RelocStatus::not_built, "call build() with a map first"), false;
     if (req.scan == nullptr) return fail(res, RelocStatus::invalid_request, "no scan"), false;
     if (!req.scan->validate().ok()) return fail(res, RelocStatus::invalid_request, "invalid LaserScan metadata"), false;
@@ -676,13 +689,14 @@ class Relocalizer {
         if (q != m) others_[o++] = req.previous_scans[first + q];
       others_[o++] = *req.scan;
       const LaserScan& scan = req.previous_scans[first + m];
-      dynamic_filter_.filter(scan, Span<const LaserScan>(others_.data(), o), prev_dyn_);
+      const DynamicFilterResult filtered = dynamic_filter_.apply(scan, Span<const LaserScan>(others_.data(), o));
       std::vector<Vec2>& pts = prev_pts_[m];
       pts.clear();
-      if (prev_dyn_.status != DynamicFilterStatus::ok) return;  // (cannot happen: the scan's own filter passed)
+      if (!filtered.ok()) return;  // (cannot happen: the scan's own filter passed)
+      const std::vector<std::uint8_t>& dynamic = dynamic_filter_.dynamic();
       for (std::size_t k = 0; k < scan.size(); ++k) {
         const float r = scan.ranges[k];
-        if (!scan.is_valid_range(r) || prev_dyn_.dynamic[k]) continue;
+        if (!scan.is_valid_range(r) || dynamic[k]) continue;
         const double a = double(scan.angle_min) + double(k) * double(scan.angle_increment);
         pts.push_back(req.T_base_laser * Vec2(Scalar(r * std::cos(a)), Scalar(r * std::sin(a))));
       }
@@ -699,19 +713,17 @@ class Relocalizer {
     const Eigen::Vector2i cc = fine_.cell_of(c.translation());
     const int r = ceil_index<int>(params_.local_probe_radius_m / fine_.resolution());
     const int s = floor_index<int>(params_.candidate_separation_m / fine_.resolution());
-    SearchRegion region;
-    region.window = CellBox{cc.x() - r, cc.y() - r, cc.x() + r, cc.y() + r}.intersect(full_window(fine_));
-    region.use_exclude_box = true;
-    region.exclude_box = CellBox{cc.x() - s, cc.y() - s, cc.x() + s, cc.y() + s};
-    BranchAndBoundParams bp = params_.search;
-    bp.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
-    bp.max_results = 1;
-    bp.max_rotations = std::min(bp.max_rotations, kProbeMaxRotations);  // (absurd ranges make the step tiny)
+    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    q.region.window = CellBox{cc.x() - r, cc.y() - r, cc.x() + r, cc.y() + r}.intersect(full_window(fine_));
+    q.region.use_exclude_box = true;
+    q.region.exclude_box = CellBox{cc.x() - s, cc.y() - s, cc.x() + s, cc.y() + s};
+    q.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
     const double yaw = double(c.yaw), dy = params_.candidate_separation_rad;
-    matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_, yaw - dy, yaw + dy, region,
-                   bp, bb_);
-    add_work(res, bb_);
-    if (bb_.found) refine_and_check(req, bb_.T_map_base, bb_.score, params_.global_accept_score, res);
+    q.yaw_min = yaw - dy;
+    q.yaw_max = yaw + dy;
+    const BranchAndBoundResult b = probe_matcher_.match(q);
+    add_work(res, b);
+    if (b.ok()) refine_and_check(req, b.T_map_base, b.score, params_.global_accept_score, res);
   }
 
   bool cell_valid(int ix, int iy) const {
@@ -735,13 +747,10 @@ class Relocalizer {
   void prepare_points(const Request& req, Result& res) {
     const LaserScan& scan = *req.scan;
     res.beams = scan.size();
-    const DynamicFilterResult* dyn = nullptr;
-    if (params_.use_dynamic_filter && !req.previous_scans.empty()) {
-      dynamic_filter_.filter(scan, req.previous_scans, dyn_result_);
-      if (dyn_result_.status == DynamicFilterStatus::ok) {
-        dyn = &dyn_result_;
-        res.used_dynamic_filter = true;
-      }
+    const std::vector<std::uint8_t>* dyn = nullptr;  // the dynamic-beam mask, when the filter ran
+    if (params_.use_dynamic_filter && !req.previous_scans.empty() && dynamic_filter_.apply(scan, req.previous_scans).ok()) {
+      dyn = &dynamic_filter_.dynamic();
+      res.used_dynamic_filter = true;
     }
     laser_pts_.clear();
     beam_idx_.clear();
@@ -749,7 +758,7 @@ class Relocalizer {
       const float r = scan.ranges[k];
       if (!scan.is_valid_range(r)) continue;
       ++res.valid_points;
-      if (dyn && dyn->dynamic[k]) {
+      if (dyn && (*dyn)[k]) {
         ++res.dynamic_removed;
         continue;
       }
@@ -775,11 +784,10 @@ class Relocalizer {
     sel_.clear();
     sel_w_.clear();
     if (params_.use_features) {
-      features_.extract(laser_pts_, beam_idx_, feats_);
-      res.reduction_ratio = feats_.reduction_ratio;
-      for (std::size_t k = 0; k < feats_.kept.size(); ++k) {
-        sel_.push_back(feats_.kept[k]);
-        sel_w_.push_back(feats_.weights[k]);
+      res.reduction_ratio = features_.apply(laser_pts_, beam_idx_).reduction_ratio;
+      for (std::size_t k = 0; k < features_.kept().size(); ++k) {
+        sel_.push_back(features_.kept()[k]);
+        sel_w_.push_back(features_.weights()[k]);
       }
       for (std::size_t i = scan_points_; i < static_base_.size(); ++i) {
         sel_.push_back(std::uint32_t(i));
@@ -819,6 +827,31 @@ class Relocalizer {
       w.push_back(sel_w[i]);
       wq.push_back(std::uint16_t(std::max(1L, std::lround(double(sel_w[i]) * 4.0))));
     }
+  }
+
+  /// The points as the matcher reads them (double): the vector itself for Relocalizer<double>, an
+  /// exact copy into `buf` for float.
+  static Span<const Eigen::Vector2d> as_double(const std::vector<Vec2>& pts, std::vector<Eigen::Vector2d>& buf) {
+    if constexpr (std::is_same_v<Scalar, double>) {
+      (void)buf;
+      return pts;
+    } else {
+      buf.resize(pts.size());
+      for (std::size_t i = 0; i < pts.size(); ++i) buf[i] = pts[i].template cast<double>();
+      return buf;
+    }
+  }
+
+  /// A search of the fine field with the given points (region, yaws and min_score to be set).
+  BranchAndBoundQuery fine_query(const std::vector<Vec2>& pts, const std::vector<std::uint16_t>& wq) {
+    BranchAndBoundQuery q;
+    q.scores = &fine_pyr_;
+    q.allowed = &fine_ok_;
+    q.resolution = fine_.resolution();
+    q.T_map_grid = fine_.T_map_grid();
+    q.points_base = as_double(pts, pts_d_);
+    q.weights = wq;
+    return q;
   }
 
   void add_work(Result& res, const BranchAndBoundResult& b) {
@@ -902,47 +935,52 @@ class Relocalizer {
   /// Searches a region of the fine field; accepts its best pose if it validates.
   bool try_region(const Request& req, const SearchRegion& region, double ylo, double yhi, double accept, Result& res,
                   double& best_lattice) {
-    BranchAndBoundParams bp = params_.search;
-    bp.min_score = params_.search_min_score;
-    bp.max_results = 1;
-    matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_, ylo, yhi, region, bp, bb_);
-    add_work(res, bb_);
-    if (!bb_.found) return false;
-    best_lattice = std::max(best_lattice, bb_.score);
-    return refine_and_check(req, bb_.T_map_base, bb_.score, accept, res);
+    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    q.region = region;
+    q.yaw_min = ylo;
+    q.yaw_max = yhi;
+    q.min_score = params_.search_min_score;
+    const BranchAndBoundResult b = matcher_.match(q);
+    add_work(res, b);
+    if (!b.ok()) return false;
+    best_lattice = std::max(best_lattice, b.score);
+    return refine_and_check(req, b.T_map_base, b.score, accept, res);
   }
 
   /// Whole-map search on the coarse field, then a local fine search and refinement per optimum.
   bool try_global(const Request& req, double ylo, double yhi, double min_coarse_score, Result& res) {
-    BranchAndBoundParams bp = params_.search;
-    bp.min_score = std::min(1.0, min_coarse_score);
-    bp.max_results = req.global_candidates > 0 ? std::min(req.global_candidates, 32) : params_.global_candidates;
-    bp.min_separation_cells = std::max(2, int(std::lround(1.0 / coarse_.resolution())));
-    SearchRegion all;
-    all.window = full_window(coarse_);
-    matcher_.match(coarse_pyr_, &coarse_ok_, coarse_.resolution(), coarse_.T_map_grid(), gpts_, gwq_, ylo, yhi, all,
-                   bp, bb_);
-    add_work(res, bb_);
-    if (!bb_.found) return false;
-    res.best_global_score = bb_.score;
-    coarse_hits_ = bb_.candidates;
-    const double coarse_step = bb_.angular_step_rad;
+    BranchAndBoundQuery g;
+    g.scores = &coarse_pyr_;
+    g.allowed = &coarse_ok_;
+    g.resolution = coarse_.resolution();
+    g.T_map_grid = coarse_.T_map_grid();
+    g.points_base = as_double(gpts_, gpts_d_);
+    g.weights = gwq_;
+    g.yaw_min = ylo;
+    g.yaw_max = yhi;
+    g.region.window = full_window(coarse_);
+    g.min_score = std::min(1.0, min_coarse_score);
+    g.max_results = req.global_candidates > 0 ? std::min(req.global_candidates, 32) : params_.global_candidates;
+    const BranchAndBoundResult gb = global_matcher_.match(g);
+    add_work(res, gb);
+    if (!gb.ok()) return false;
+    res.best_global_score = gb.score;
+    const double coarse_step = gb.angular_step_rad;
     bool accepted = false;
-    for (const BranchAndBoundCandidate& c : coarse_hits_) {
+    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    q.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
+    for (const BranchAndBoundCandidate& c : global_matcher_.candidates()) {
       // Fine search around the coarse optimum: ± (factor + 2) cells, ± 1.5 coarse rotation steps.
       const Eigen::Vector2i fc = fine_.cell_of(c.T_map_base.translation());
       const int r = factor_ + 2;
-      SearchRegion local;
-      local.window = CellBox{fc.x() - r, fc.y() - r, fc.x() + r, fc.y() + r}.intersect(full_window(fine_));
-      BranchAndBoundParams lp = params_.search;
-      lp.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
-      lp.max_results = 1;
+      q.region.window = CellBox{fc.x() - r, fc.y() - r, fc.x() + r, fc.y() + r}.intersect(full_window(fine_));
       const double yc = c.T_map_base.yaw;
-      matcher_.match(fine_pyr_, &fine_ok_, fine_.resolution(), fine_.T_map_grid(), pts_, wq_, yc - 1.5 * coarse_step,
-                     yc + 1.5 * coarse_step, local, lp, bb_);
-      add_work(res, bb_);
-      if (!bb_.found) continue;
-      if (refine_and_check(req, bb_.T_map_base, bb_.score, params_.global_accept_score, res)) accepted = true;
+      q.yaw_min = yc - 1.5 * coarse_step;
+      q.yaw_max = yc + 1.5 * coarse_step;
+      const BranchAndBoundResult b = matcher_.match(q);
+      add_work(res, b);
+      if (!b.ok()) continue;
+      if (refine_and_check(req, b.T_map_base, b.score, params_.global_accept_score, res)) accepted = true;
     }
     return accepted;
   }
@@ -952,6 +990,7 @@ class Relocalizer {
   static constexpr int kProbeMaxRotations = 128;
 
   RelocalizerParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   bool built_ = false;
   OccupancyGrid grid_;
   int factor_ = 2;
@@ -959,9 +998,7 @@ class Relocalizer {
   LikelihoodPyramid fine_pyr_, coarse_pyr_, fine_ok_, coarse_ok_;
   // Per-request workspace (reused).
   DynamicFilter dynamic_filter_;
-  DynamicFilterResult dyn_result_;
   ScanFeatureExtractor<Scalar> features_;
-  ScanFeatures<Scalar> feats_;
   std::vector<Vec2> laser_pts_, static_base_, pts_, gpts_, polish_pts_;
   std::vector<Vec2> extra_origins_;  // sensor origin of static_base_[scan_points_ + i], when known
   bool extra_have_origins_ = false;
@@ -971,9 +1008,8 @@ class Relocalizer {
   std::vector<std::uint32_t> sel_, all_;
   std::vector<float> sel_w_, all_w_, w_, gw_, polish_w_;
   std::vector<std::uint16_t> wq_, gwq_, polish_wq_;
-  BranchAndBoundMatcher matcher_;
-  BranchAndBoundResult bb_;
-  std::vector<BranchAndBoundCandidate> coarse_hits_;
+  BranchAndBoundMatcher matcher_, probe_matcher_, global_matcher_;
+  std::vector<Eigen::Vector2d> pts_d_, gpts_d_;  // the searched points in double (Relocalizer<float> only)
   Eigen::Vector2d grid_centre_ = Eigen::Vector2d::Zero();  // map frame
   double grid_radius_ = 0;                                 // m, half the grid's diagonal
   Answer stage_answer_;  // the prior or spiral stage's pose, before the global search
@@ -985,7 +1021,6 @@ class Relocalizer {
   std::array<Detail, kMaxRelocCandidates> details_{};
   // The previous scans' static points (rank_with_previous_scans).
   std::vector<LaserScan> others_;
-  DynamicFilterResult prev_dyn_;
   std::vector<std::vector<Vec2>> prev_pts_;
   std::size_t frames_ = 0;
 };

@@ -33,7 +33,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>  // 3×3 determinant
 
-#include "lidarloc/core/result.hpp"
+#include "lidarloc/core/enum.hpp"
 #include "lidarloc/geometry/small_linalg.hpp"
 
 namespace lidarloc {
@@ -127,57 +127,55 @@ struct ScanFeatureParams {
   double circle_max_rms_m = 0.015;  ///< m, geometric fit residual to accept an arc
   double circle_min_arc_rad = 0.6;  ///< rad, angle the points must span around the centre
 
-  Status validate() const {
-    if (!(jump_distance_m > 0) || !(jump_ratio >= 0))
-      return {ErrorCode::invalid_argument, "ScanFeatureParams.jump_distance_m must be > 0, jump_ratio >= 0"};
-    if (max_beam_gap < 0) return {ErrorCode::invalid_argument, "ScanFeatureParams.max_beam_gap must be >= 0"};
-    if (!(curvature_radius_m > 0) || curvature_max_half_window < 1)
-      return {ErrorCode::invalid_argument, "ScanFeatureParams.curvature_radius_m > 0, curvature_max_half_window >= 1"};
-    if (!(corner_curvature > 0 && corner_curvature <= 0.5))
-      return {ErrorCode::invalid_argument, "ScanFeatureParams.corner_curvature must be in (0, 0.5]"};
-    if (line_stride < 1 || surface_stride < 1)
-      return {ErrorCode::invalid_argument, "ScanFeatureParams.line_stride and surface_stride must be >= 1"};
-    if (corner_nms_window < 0) return {ErrorCode::invalid_argument, "ScanFeatureParams.corner_nms_window must be >= 0"};
-    if (!(line_weight > 0 && line_weight <= 1))
-      return {ErrorCode::invalid_argument, "ScanFeatureParams.line_weight must be in (0, 1]"};
-    if (circle_min_points < 3) return {ErrorCode::invalid_argument, "ScanFeatureParams.circle_min_points must be >= 3"};
-    return {};
+  /// nullptr when every field is valid, else static text naming the first bad one.
+  const char* invalid_reason() const {
+    if (!(jump_distance_m > 0)) return "ScanFeatureParams.jump_distance_m must be > 0";
+    if (!(jump_ratio >= 0)) return "ScanFeatureParams.jump_ratio must be >= 0";
+    if (max_beam_gap < 0) return "ScanFeatureParams.max_beam_gap must be >= 0";
+    if (!(curvature_radius_m > 0)) return "ScanFeatureParams.curvature_radius_m must be > 0";
+    if (curvature_max_half_window < 1) return "ScanFeatureParams.curvature_max_half_window must be >= 1";
+    if (!(corner_curvature > 0 && corner_curvature <= 0.5)) return "ScanFeatureParams.corner_curvature must be in (0, 0.5]";
+    if (line_stride < 1) return "ScanFeatureParams.line_stride must be >= 1";
+    if (surface_stride < 1) return "ScanFeatureParams.surface_stride must be >= 1";
+    if (corner_nms_window < 0) return "ScanFeatureParams.corner_nms_window must be >= 0";
+    if (!(line_weight > 0 && line_weight <= 1)) return "ScanFeatureParams.line_weight must be in (0, 1]";
+    if (circle_min_points < 3) return "ScanFeatureParams.circle_min_points must be >= 3";
+    return nullptr;
   }
 };
 
-/// Kinds of kept points.
-enum class FeatureKind : std::uint8_t { corner = 0, arc = 1, line = 2, flat = 3, isolated = 4 };
+/// Kinds of kept points (a verdict per point, not a status).
+#define LIDARLOC_FEATURE_KIND(X) X(corner) X(arc) X(line) X(flat) X(isolated)
+LIDARLOC_ENUM(FeatureKind, std::uint8_t, LIDARLOC_FEATURE_KIND)
 
+#define LIDARLOC_SCAN_FEATURES_STATUS(X)                                                          \
+  X(ok)                                                                                           \
+  X(invalid_params)  /* ScanFeatureParams::invalid_reason() names the field */                   \
+  X(invalid_request) /* beam_index is neither empty nor parallel to the points */                 \
+  X(empty_input)     /* no points */
+LIDARLOC_ENUM(ScanFeaturesStatus, std::uint8_t, LIDARLOC_SCAN_FEATURES_STATUS)
+
+/// A run of consecutive input points between two jumps: [begin, end).
+struct ScanSegment {
+  std::size_t begin = 0, end = 0;
+};
+
+/// A segment kept whole as an arc, with its circle.
 template <typename Scalar>
-struct ScanFeatures {
-  struct Segment {
-    std::size_t begin = 0, end = 0;  ///< input point range [begin, end)
-  };
-  struct Arc {
-    std::size_t begin = 0, end = 0;
-    CircleFit<Scalar> circle;
-  };
-  std::vector<std::uint32_t> kept;  ///< indices of the kept input points, in order
-  std::vector<float> weights;       ///< one per kept point, (0, 1]
-  std::vector<FeatureKind> kinds;   ///< one per kept point
-  std::vector<float> curvature;     ///< κ per input point (eq. (8)); NaN where a window has < 3 points
-  std::vector<Segment> segments;
-  std::vector<Arc> arcs;
+struct ScanArc {
+  std::size_t begin = 0, end = 0;
+  CircleFit<Scalar> circle;
+};
+
+struct ScanFeaturesResult {
+  ScanFeaturesStatus status = ScanFeaturesStatus::empty_input;
+  const char* reason = "";           ///< static text; "" when ok
   std::size_t input_count = 0;
+  std::size_t kept_count = 0;        ///< size of ScanFeatureExtractor::kept()
   std::size_t corner_count = 0;
   std::size_t long_line_points = 0;  ///< input points on long lines (before decimation)
-  double reduction_ratio = 0.0;      ///< 1 − kept / input
-
-  void clear() {
-    kept.clear();
-    weights.clear();
-    kinds.clear();
-    curvature.clear();
-    segments.clear();
-    arcs.clear();
-    input_count = corner_count = long_line_points = 0;
-    reduction_ratio = 0;
-  }
+  double reduction_ratio = 0.0;      ///< 1 − kept / input (0 unless ok)
+  bool ok() const { return status == ScanFeaturesStatus::ok; }
 };
 
 template <typename Scalar>
@@ -185,67 +183,94 @@ class ScanFeatureExtractor {
  public:
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
 
-  explicit ScanFeatureExtractor(const ScanFeatureParams& params = {}) : params_(params) {}
+  explicit ScanFeatureExtractor(const ScanFeatureParams& params = {}) { set_params(params); }
+  void set_params(const ScanFeatureParams& params) {
+    params_ = params;
+    invalid_ = params.invalid_reason();
+  }
   const ScanFeatureParams& params() const { return params_; }
 
-  /// Extracts features from `points` (angular order) with their `beam_index` (same size, or empty
-  /// for consecutive beams). Invalid parameters keep every point (reduction 0).
-  void extract(const std::vector<Vec2>& points, const std::vector<int>& beam_index, ScanFeatures<Scalar>& out) {
-    out.clear();
+  /// The last apply()'s answer, valid until the next call: the kept input indices in order, one
+  /// weight ((0, 1]) and kind per kept point, κ per input point (eq. (8); NaN where a window has
+  /// < 3 points), the segments and the arcs. Empty unless the call was ok (curvature: all NaN).
+  const std::vector<std::uint32_t>& kept() const { return kept_; }
+  const std::vector<float>& weights() const { return weights_; }
+  const std::vector<FeatureKind>& kinds() const { return kinds_; }
+  const std::vector<float>& curvature() const { return curvature_; }
+  const std::vector<ScanSegment>& segments() const { return segments_; }
+  const std::vector<ScanArc<Scalar>>& arcs() const { return arcs_; }
+
+  /// Selects the feature points of `points` (angular order) with their `beam_index` (same size,
+  /// or empty for consecutive beams): a filter in the protocol's sense, points in, an index subset
+  /// with weights out.
+  ScanFeaturesResult apply(const std::vector<Vec2>& points, const std::vector<int>& beam_index) {
+    ScanFeaturesResult out;
+    clear();
     const std::size_t n = points.size();
     out.input_count = n;
-    out.curvature.assign(n, std::numeric_limits<float>::quiet_NaN());
-    if (n == 0) return;
-    if (!params_.validate().ok() || (!beam_index.empty() && beam_index.size() != n)) {
-      keep_all(n, out);
-      return;
-    }
-    segment(points, beam_index, out);
-    curvature(points, out);
+    curvature_.assign(n, std::numeric_limits<float>::quiet_NaN());
+    if (invalid_ != nullptr) return fail(out, ScanFeaturesStatus::invalid_params, invalid_);
+    if (!beam_index.empty() && beam_index.size() != n)
+      return fail(out, ScanFeaturesStatus::invalid_request, "beam_index must be empty or one per point");
+    if (n == 0) return fail(out, ScanFeaturesStatus::empty_input, "no points");
+    segment(points, beam_index);
+    compute_curvature(points);
     role_.assign(n, Role::surface);
-    for (const auto& seg : out.segments) {
+    for (const ScanSegment& seg : segments_) {
       if (seg.end - seg.begin < 3) {
         for (std::size_t i = seg.begin; i < seg.end; ++i) role_[i] = Role::isolated;
         continue;
       }
-      if (try_arc(points, seg, out)) continue;
-      mark_long_lines(points, seg, out);
-      mark_corners(seg, out);
+      if (try_arc(points, seg)) continue;
+      out.long_line_points += mark_long_lines(points, seg);
+      mark_corners(seg);
     }
     std::size_t surface_seen = 0;
     for (std::size_t i = 0; i < n; ++i) {
       switch (role_[i]) {
         case Role::drop: break;
-        case Role::arc: push(out, i, 1.f, FeatureKind::arc); break;
-        case Role::line: push(out, i, params_.line_weight, FeatureKind::line); break;
-        case Role::isolated: push(out, i, 1.f, FeatureKind::isolated); break;
+        case Role::arc: push(i, 1.f, FeatureKind::arc); break;
+        case Role::line: push(i, params_.line_weight, FeatureKind::line); break;
+        case Role::isolated: push(i, 1.f, FeatureKind::isolated); break;
         case Role::corner:
           ++out.corner_count;
-          push(out, i, 1.f, FeatureKind::corner);
+          push(i, 1.f, FeatureKind::corner);
           break;
         case Role::surface:
-          if (surface_seen++ % std::size_t(params_.surface_stride) == 0) push(out, i, 1.f, FeatureKind::flat);
+          if (surface_seen++ % std::size_t(params_.surface_stride) == 0) push(i, 1.f, FeatureKind::flat);
           break;
       }
     }
-    out.reduction_ratio = 1.0 - double(out.kept.size()) / double(n);
+    out.kept_count = kept_.size();
+    out.reduction_ratio = 1.0 - double(kept_.size()) / double(n);
+    out.status = ScanFeaturesStatus::ok;
+    return out;
   }
 
  private:
   enum class Role : std::uint8_t { surface, corner, arc, line, drop, isolated };
 
-  static void push(ScanFeatures<Scalar>& out, std::size_t i, float w, FeatureKind k) {
-    out.kept.push_back(std::uint32_t(i));
-    out.weights.push_back(w);
-    out.kinds.push_back(k);
+  static ScanFeaturesResult& fail(ScanFeaturesResult& r, ScanFeaturesStatus s, const char* why) {
+    r.status = s;
+    r.reason = why;
+    return r;
   }
 
-  void keep_all(std::size_t n, ScanFeatures<Scalar>& out) {
-    out.segments.push_back({0, n});
-    for (std::size_t i = 0; i < n; ++i) push(out, i, 1.f, FeatureKind::flat);
+  void clear() {
+    kept_.clear();
+    weights_.clear();
+    kinds_.clear();
+    segments_.clear();
+    arcs_.clear();
   }
 
-  void segment(const std::vector<Vec2>& pts, const std::vector<int>& beams, ScanFeatures<Scalar>& out) const {
+  void push(std::size_t i, float w, FeatureKind k) {
+    kept_.push_back(std::uint32_t(i));
+    weights_.push_back(w);
+    kinds_.push_back(k);
+  }
+
+  void segment(const std::vector<Vec2>& pts, const std::vector<int>& beams) {
     std::size_t start = 0;
     for (std::size_t i = 1; i < pts.size(); ++i) {
       const double gap = double((pts[i] - pts[i - 1]).norm());
@@ -253,19 +278,19 @@ class ScanFeatureExtractor {
       const bool jump = gap > std::max(params_.jump_distance_m, params_.jump_ratio * range);
       const bool missing = !beams.empty() && beams[i] - beams[i - 1] > params_.max_beam_gap + 1;
       if (jump || missing) {
-        out.segments.push_back({start, i});
+        segments_.push_back({start, i});
         start = i;
       }
     }
-    out.segments.push_back({start, pts.size()});
+    segments_.push_back({start, pts.size()});
   }
 
-  void curvature(const std::vector<Vec2>& pts, ScanFeatures<Scalar>& out) const {
+  void compute_curvature(const std::vector<Vec2>& pts) {
     // A metric neighbourhood: with a fixed point count the window shrinks at close range until the
     // range noise dominates eq. (8); a fixed radius keeps flat walls flat at every range.
     const std::size_t w = std::size_t(params_.curvature_max_half_window);
     const Scalar r2 = Scalar(params_.curvature_radius_m * params_.curvature_radius_m);
-    for (const auto& seg : out.segments) {
+    for (const ScanSegment& seg : segments_) {
       for (std::size_t i = seg.begin; i < seg.end; ++i) {
         std::size_t lo = i, hi = i + 1;
         while (lo > seg.begin && i - (lo - 1) <= w && (pts[lo - 1] - pts[i]).squaredNorm() <= r2) --lo;
@@ -285,13 +310,12 @@ class ScanFeatureExtractor {
         const double det = C(0, 0) * C(1, 1) - C(0, 1) * C(0, 1);
         const double disc = std::sqrt(std::max(0.0, tr * tr / 4 - det));
         const double lmin = std::max(0.0, tr / 2 - disc);
-        out.curvature[i] = tr > 0 ? float(lmin / tr) : 0.f;  // eq. (8)
+        curvature_[i] = tr > 0 ? float(lmin / tr) : 0.f;  // eq. (8)
       }
     }
   }
 
-  bool try_arc(const std::vector<Vec2>& pts, const typename ScanFeatures<Scalar>::Segment& seg,
-               ScanFeatures<Scalar>& out) {
+  bool try_arc(const std::vector<Vec2>& pts, const ScanSegment& seg) {
     const std::size_t n = seg.end - seg.begin;
     if (n < std::size_t(params_.circle_min_points)) return false;
     const CircleFit<Scalar> c = fit_circle(pts.data() + seg.begin, n);
@@ -301,24 +325,25 @@ class ScanFeatureExtractor {
     const Vec2 a = pts[seg.begin] - c.center, b = pts[seg.end - 1] - c.center;
     const double arc = std::abs(std::atan2(double(a.x() * b.y() - a.y() * b.x()), double(a.dot(b))));
     if (arc < params_.circle_min_arc_rad) return false;
-    out.arcs.push_back({seg.begin, seg.end, c});
+    arcs_.push_back({seg.begin, seg.end, c});
     for (std::size_t i = seg.begin; i < seg.end; ++i) role_[i] = Role::arc;
     return true;
   }
 
-  void mark_long_lines(const std::vector<Vec2>& pts, const typename ScanFeatures<Scalar>::Segment& seg,
-                       ScanFeatures<Scalar>& out) {
+  /// Marks the long flat runs of a segment (decimated); returns how many input points they hold.
+  std::size_t mark_long_lines(const std::vector<Vec2>& pts, const ScanSegment& seg) {
+    std::size_t on_lines = 0;
     const float kc = float(params_.corner_curvature);
     std::size_t i = seg.begin;
     while (i < seg.end) {
-      if (!(std::isfinite(out.curvature[i]) && out.curvature[i] < kc)) {
+      if (!(std::isfinite(curvature_[i]) && curvature_[i] < kc)) {
         ++i;
         continue;
       }
       std::size_t j = i;
-      while (j < seg.end && std::isfinite(out.curvature[j]) && out.curvature[j] < kc) ++j;
+      while (j < seg.end && std::isfinite(curvature_[j]) && curvature_[j] < kc) ++j;
       if (double((pts[j - 1] - pts[i]).norm()) >= params_.line_min_length_m) {
-        out.long_line_points += j - i;
+        on_lines += j - i;
         for (std::size_t k = i; k < j; ++k) {
           // Keep both run ends (they bound the wall) and every stride-th point between.
           const bool keep = k == i || k + 1 == j || (k - i) % std::size_t(params_.line_stride) == 0;
@@ -327,19 +352,20 @@ class ScanFeatureExtractor {
       }
       i = j;
     }
+    return on_lines;
   }
 
   /// Local maxima of κ ≥ corner_curvature (±corner_nms_window), with their two neighbours.
-  void mark_corners(const typename ScanFeatures<Scalar>::Segment& seg, const ScanFeatures<Scalar>& out) {
+  void mark_corners(const ScanSegment& seg) {
     const float kc = float(params_.corner_curvature);
     const std::size_t w = std::size_t(params_.corner_nms_window);
     for (std::size_t i = seg.begin; i < seg.end; ++i) {
-      const float k = out.curvature[i];
+      const float k = curvature_[i];
       if (!(std::isfinite(k) && k >= kc)) continue;
       bool peak = true;
       const std::size_t lo = i >= seg.begin + w ? i - w : seg.begin, hi = std::min(seg.end, i + w + 1);
       for (std::size_t j = lo; j < hi && peak; ++j)
-        if (j != i && std::isfinite(out.curvature[j]) && (out.curvature[j] > k || (out.curvature[j] == k && j < i)))
+        if (j != i && std::isfinite(curvature_[j]) && (curvature_[j] > k || (curvature_[j] == k && j < i)))
           peak = false;
       if (!peak) continue;
       for (std::size_t j = (i > seg.begin ? i - 1 : i); j < std::min(seg.end, i + 2); ++j) role_[j] = Role::corner;
@@ -347,6 +373,13 @@ class ScanFeatureExtractor {
   }
 
   ScanFeatureParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
+  std::vector<std::uint32_t> kept_;
+  std::vector<float> weights_;
+  std::vector<FeatureKind> kinds_;
+  std::vector<float> curvature_;
+  std::vector<ScanSegment> segments_;
+  std::vector<ScanArc<Scalar>> arcs_;
   std::vector<Role> role_;
 };
 

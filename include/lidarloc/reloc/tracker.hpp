@@ -140,62 +140,65 @@ struct TrackerParams {
   double same_place_m = 0.5;            ///< hypotheses closer than this (and same_place_rad) merge
   double same_place_rad = 0.35;         ///< rad (20°)
 
-  Status validate() const {
-    if (Status s = history.validate(); !s.ok()) return s;
-    const auto bad = [](const char* what) { return Status{ErrorCode::invalid_argument, what}; };
-    if (!(match_sigma_m > 0 && match_sigma_m <= 10) || !(match_sigma_rad > 0 && match_sigma_rad <= pi_v<double>))
-      return bad("TrackerParams.match_sigma_m / _rad must be in (0, 10] / (0, pi]");
-    for (double v : {odom_sigma_per_m, odom_sigma_rad_per_rad, odom_sigma_rad_per_m, odom_sigma_floor_m, odom_sigma_floor_rad})
-      if (!(v >= 0 && v <= 10)) return bad("TrackerParams.odom_sigma_*: each must be in [0, 10]");
-    if (!(track_window_m > 0 && track_window_m <= 100) || !(track_window_rad > 0 && track_window_rad <= pi_v<double>))
-      return bad("TrackerParams.track_window_m / _rad must be in (0, 100] / (0, pi]");
-    if (!(hypothesis_window_m > 0 && hypothesis_window_m <= 100) || !(hypothesis_window_rad > 0 && hypothesis_window_rad <= pi_v<double>))
-      return bad("TrackerParams.hypothesis_window_m / _rad must be in (0, 100] / (0, pi]");
-    for (double v : {search_min_score, track_min_score, min_free_space_consistency, score_drop_ratio, doubt_ratio, doubt_margin, prune_rank,
-                     prune_margin, commit_rank, commit_margin})
-      if (!(v >= 0 && v <= 1)) return bad("TrackerParams: scores, ratios and margins must be in [0, 1]");
-    if (!(commit_evidence > 0 && commit_evidence <= 1000) || !(prune_evidence >= commit_evidence && prune_evidence <= 1000))
-      return bad("TrackerParams: need 0 < commit_evidence <= prune_evidence <= 1000");
-    if (reference_scans < 1 || reference_scans > 1000) return bad("TrackerParams.reference_scans must be in [1, 1000]");
-    if (lost_after < 1 || lost_after > 1000) return bad("TrackerParams.lost_after must be in [1, 1000]");
-    if (submap_scans > 1000 || track_submap_scans > 1000 || submap_points_per_scan > 100000)
-      return bad("TrackerParams.submap_scans, track_submap_scans <= 1000, submap_points_per_scan <= 100000");
-    if (global_every < 1 || global_every > 1000) return bad("TrackerParams.global_every must be in [1, 1000]");
-    if (global_candidates < 1 || global_candidates > 32) return bad("TrackerParams.global_candidates must be in [1, 32]");
-    if (prune_after < 1 || prune_after > 1000) return bad("TrackerParams.prune_after must be in [1, 1000]");
-    if (doubt_scans < 1 || doubt_scans > 1000) return bad("TrackerParams.doubt_scans must be in [1, 1000]");
-    if (commit_scans < 1 || commit_scans > 1000) return bad("TrackerParams.commit_scans must be in [1, 1000]");
-    if (!(same_place_m > 0 && same_place_m <= 100) || !(same_place_rad > 0 && same_place_rad <= pi_v<double>))
-      return bad("TrackerParams.same_place_m / _rad must be in (0, 100] / (0, pi]");
-    return {};
+  /// nullptr when every field (and the history's) is valid, else static text naming the first
+  /// bad field.
+  const char* invalid_reason() const {
+    if (const char* why = history.invalid_reason()) return why;
+    const auto pi = pi_v<double>;
+    if (!(match_sigma_m > 0 && match_sigma_m <= 10)) return "TrackerParams.match_sigma_m must be in (0, 10]";
+    if (!(match_sigma_rad > 0 && match_sigma_rad <= pi)) return "TrackerParams.match_sigma_rad must be in (0, pi]";
+    const auto sigma_ok = [](double v) { return v >= 0 && v <= 10; };
+    if (!sigma_ok(odom_sigma_per_m)) return "TrackerParams.odom_sigma_per_m must be in [0, 10]";
+    if (!sigma_ok(odom_sigma_rad_per_rad)) return "TrackerParams.odom_sigma_rad_per_rad must be in [0, 10]";
+    if (!sigma_ok(odom_sigma_rad_per_m)) return "TrackerParams.odom_sigma_rad_per_m must be in [0, 10]";
+    if (!sigma_ok(odom_sigma_floor_m)) return "TrackerParams.odom_sigma_floor_m must be in [0, 10]";
+    if (!sigma_ok(odom_sigma_floor_rad)) return "TrackerParams.odom_sigma_floor_rad must be in [0, 10]";
+    if (!(track_window_m > 0 && track_window_m <= 100)) return "TrackerParams.track_window_m must be in (0, 100]";
+    if (!(track_window_rad > 0 && track_window_rad <= pi)) return "TrackerParams.track_window_rad must be in (0, pi]";
+    if (!(hypothesis_window_m > 0 && hypothesis_window_m <= 100)) return "TrackerParams.hypothesis_window_m must be in (0, 100]";
+    if (!(hypothesis_window_rad > 0 && hypothesis_window_rad <= pi)) return "TrackerParams.hypothesis_window_rad must be in (0, pi]";
+    const auto unit = [](double v) { return v >= 0 && v <= 1; };
+    if (!unit(search_min_score)) return "TrackerParams.search_min_score must be in [0, 1]";
+    if (!unit(track_min_score)) return "TrackerParams.track_min_score must be in [0, 1]";
+    if (!unit(min_free_space_consistency)) return "TrackerParams.min_free_space_consistency must be in [0, 1]";
+    if (!unit(score_drop_ratio)) return "TrackerParams.score_drop_ratio must be in [0, 1]";
+    if (!unit(doubt_ratio)) return "TrackerParams.doubt_ratio must be in [0, 1]";
+    if (!unit(doubt_margin)) return "TrackerParams.doubt_margin must be in [0, 1]";
+    if (!unit(prune_rank)) return "TrackerParams.prune_rank must be in [0, 1]";
+    if (!unit(prune_margin)) return "TrackerParams.prune_margin must be in [0, 1]";
+    if (!unit(commit_rank)) return "TrackerParams.commit_rank must be in [0, 1]";
+    if (!unit(commit_margin)) return "TrackerParams.commit_margin must be in [0, 1]";
+    if (!(commit_evidence > 0 && commit_evidence <= 1000)) return "TrackerParams.commit_evidence must be in (0, 1000]";
+    if (!(prune_evidence >= commit_evidence && prune_evidence <= 1000))
+      return "TrackerParams.prune_evidence must be in [commit_evidence, 1000]";
+    if (reference_scans < 1 || reference_scans > 1000) return "TrackerParams.reference_scans must be in [1, 1000]";
+    if (lost_after < 1 || lost_after > 1000) return "TrackerParams.lost_after must be in [1, 1000]";
+    if (submap_scans > 1000) return "TrackerParams.submap_scans must be <= 1000";
+    if (track_submap_scans > 1000) return "TrackerParams.track_submap_scans must be <= 1000";
+    if (submap_points_per_scan > 100000) return "TrackerParams.submap_points_per_scan must be <= 100000";
+    if (global_every < 1 || global_every > 1000) return "TrackerParams.global_every must be in [1, 1000]";
+    if (global_candidates < 1 || global_candidates > 32) return "TrackerParams.global_candidates must be in [1, 32]";
+    if (prune_after < 1 || prune_after > 1000) return "TrackerParams.prune_after must be in [1, 1000]";
+    if (doubt_scans < 1 || doubt_scans > 1000) return "TrackerParams.doubt_scans must be in [1, 1000]";
+    if (commit_scans < 1 || commit_scans > 1000) return "TrackerParams.commit_scans must be in [1, 1000]";
+    if (!(same_place_m > 0 && same_place_m <= 100)) return "TrackerParams.same_place_m must be in (0, 100]";
+    if (!(same_place_rad > 0 && same_place_rad <= pi)) return "TrackerParams.same_place_rad must be in (0, pi]";
+    return nullptr;
   }
 };
 
-/// `tracking` is the only status with a pose; the others say why there is none.
-enum class TrackerStatus : std::uint8_t {
-  tracking = 0,     ///< the pose fits the scan (tracked, committed, or seeded by a prior)
-  suspect,          ///< the scan does not fit the tracked pose (not yet lost)
-  relocalizing,     ///< lost; a hypothesis leads, not yet for commit_scans scans
-  ambiguous,        ///< lost; other hypotheses rank within commit_margin of the best
-  lost,             ///< lost; no hypothesis (the global search found no place)
-  invalid_request,
-  too_few_points,
-  not_built         ///< init() with a built Relocalizer first
-};
-
-inline const char* to_string(TrackerStatus s) {
-  switch (s) {
-    case TrackerStatus::tracking: return "tracking";
-    case TrackerStatus::suspect: return "suspect";
-    case TrackerStatus::relocalizing: return "relocalizing";
-    case TrackerStatus::ambiguous: return "ambiguous";
-    case TrackerStatus::lost: return "lost";
-    case TrackerStatus::invalid_request: return "invalid_request";
-    case TrackerStatus::too_few_points: return "too_few_points";
-    case TrackerStatus::not_built: return "not_built";
-  }
-  return "unknown";
-}
+/// `ok` (the tool's "tracking") is the only status with a pose; the others say why there is none.
+#define LIDARLOC_TRACKER_STATUS(X)                                                                \
+  X(ok)              /* the pose fits the scan (tracked, committed, or seeded by a prior) */     \
+  X(invalid_params)  /* TrackerParams::invalid_reason() (or the relocalizer's) names the field */\
+  X(not_built)       /* init() with a built Relocalizer first */                                 \
+  X(invalid_request) /* no scan, non-finite mount or odometry, bad scan metadata */              \
+  X(too_few_points)  /* fewer static end points than the relocalizer needs */                    \
+  X(suspect)         /* the scan does not fit the tracked pose (not yet lost) */                 \
+  X(relocalizing)    /* lost; a hypothesis leads, not yet for commit_scans scans */              \
+  X(ambiguous)       /* lost; other hypotheses rank within commit_margin of the best */          \
+  X(lost)            /* lost; no hypothesis (the global search found no place) */
+LIDARLOC_ENUM(TrackerStatus, std::uint8_t, LIDARLOC_TRACKER_STATUS)
 
 template <typename Scalar>
 struct TrackerRequest {
@@ -232,7 +235,7 @@ struct TrackerResult {
   std::size_t static_points = 0, dynamic_removed = 0, nodes_scored = 0, submap_points = 0;
   double reduction_ratio = 0.0;
   int spiral_rings = 0, global_searches = 0;
-  bool ok() const { return status == TrackerStatus::tracking; }
+  bool ok() const { return status == TrackerStatus::ok; }
 };
 
 template <typename Scalar>
@@ -243,15 +246,25 @@ class Tracker {
   using Request = TrackerRequest<Scalar>;
   using Result = TrackerResult<Scalar>;
 
-  Tracker() = default;
+  /// Stores and validates the parameters; init() then binds a relocalizer.
+  explicit Tracker(const TrackerParams& params = {}) { set_params(params); }
+
+  /// Replaces the parameters; init() must be called again.
+  void set_params(const TrackerParams& params) {
+    params_ = params;
+    invalid_ = params.invalid_reason();
+    rel_ = nullptr;
+  }
 
   /// Binds a built relocalizer (borrowed; see the thread-safety note), sizes the buffers, resets.
-  Status init(Relocalizer<Scalar>& relocalizer, const TrackerParams& params = {}) {
+  /// Fails with the parameters' reason when they are invalid (track() then answers
+  /// invalid_params), or when the relocalizer is not built.
+  Status init(Relocalizer<Scalar>& relocalizer) {
     rel_ = nullptr;
-    if (Status s = params.validate(); !s.ok()) return s;
+    if (invalid_ != nullptr) return {ErrorCode::invalid_argument, invalid_};
     if (!relocalizer.built()) return {ErrorCode::invalid_argument, "Tracker: the relocalizer is not built"};
     rel_ = &relocalizer;
-    params_ = params;
+    const TrackerParams& params = params_;
     accepted_.assign(params.history.capacity, Accepted{});
     reference_.assign(params.reference_scans, 0.0);
     reference_sorted_.assign(params.reference_scans, 0.0);
@@ -283,6 +296,7 @@ class Tracker {
 
   Result track(const Request& req) {
     Result out;
+    if (invalid_ != nullptr) return fail(out, TrackerStatus::invalid_params, invalid_);
     if (rel_ == nullptr || !rel_->built()) return fail(out, TrackerStatus::not_built, "call init() with a built relocalizer");
     if (req.scan == nullptr) return fail(out, TrackerStatus::invalid_request, "no scan");
     if (!req.T_base_laser.is_finite()) return fail(out, TrackerStatus::invalid_request, "non-finite laser mount");
@@ -301,7 +315,8 @@ class Tracker {
       for (std::size_t i = 0; i < hyp_count_; ++i) hyps_[i].T = hyps_[i].T * delta;
       relocalize_step(req, out);
     }
-    if (out.status != TrackerStatus::invalid_request && out.status != TrackerStatus::not_built) {
+    if (out.status != TrackerStatus::invalid_request && out.status != TrackerStatus::not_built &&
+        out.status != TrackerStatus::invalid_params) {
       remember_scan(req, out.ok());
       have_odom_ = req.has_odom;
       last_odom_ = req.T_odom_base;
@@ -345,7 +360,7 @@ class Tracker {
 
   static void answer(Result& out, RelocStage stage, const Pose& T, double score, double free_space,
                      const Eigen::Matrix<Scalar, 3, 3>& covariance) {
-    out.status = TrackerStatus::tracking;
+    out.status = TrackerStatus::ok;
     out.reason = "";
     out.stage = stage;
     out.T_map_base = T;
@@ -386,6 +401,7 @@ class Tracker {
 
   /// Maps a failed relocalizer request; true when it failed.
   static bool request_failed(const RelocalizationResult<Scalar>& r, Result& out) {
+    if (r.status == RelocStatus::invalid_params) return fail(out, TrackerStatus::invalid_params, r.reason), true;
     if (r.status == RelocStatus::invalid_request) return fail(out, TrackerStatus::invalid_request, r.reason), true;
     if (r.status == RelocStatus::too_few_points) return fail(out, TrackerStatus::too_few_points, r.reason), true;
     if (r.status == RelocStatus::not_built) return fail(out, TrackerStatus::not_built, r.reason), true;
@@ -841,6 +857,7 @@ class Tracker {
 
   Relocalizer<Scalar>* rel_ = nullptr;
   TrackerParams params_;
+  const char* invalid_ = nullptr;  // params_.invalid_reason()
   Mode mode_ = Mode::lost;
   Pose pose_;
   Eigen::Matrix3d P_ = Eigen::Matrix3d::Zero();  // covariance of pose_ (x, y, yaw), map frame
