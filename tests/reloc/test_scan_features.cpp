@@ -8,8 +8,8 @@
 
 using namespace lidarloc;
 
-TEMPLATE_TEST_CASE("Circle fit (eq. 9) recovers centre and radius from a noisy arc", "[reloc][features]", float,
-                   double) {
+TEMPLATE_TEST_CASE("Arcs (eq. 9, geometry's circle fit) recover centre and radius from a noisy arc", "[reloc][features]",
+                   float, double) {
   using V = Eigen::Matrix<TestType, 2, 1>;
   Rng rng(11);
   std::vector<V> pts;
@@ -18,15 +18,21 @@ TEMPLATE_TEST_CASE("Circle fit (eq. 9) recovers centre and radius from a noisy a
     const double r = 0.35 + rng.normal(0, 0.002);
     pts.emplace_back(TestType(2.0 + r * std::cos(a)), TestType(-1.0 + r * std::sin(a)));
   }
-  const CircleFit<TestType> c = fit_circle(pts.data(), pts.size());
-  REQUIRE(c.ok);
-  CHECK(c.center.x() == Approx(2.0).margin(5e-3));
-  CHECK(c.center.y() == Approx(-1.0).margin(5e-3));
-  CHECK(c.radius == Approx(0.35).margin(5e-3));
-  CHECK(c.rms < 0.004);
-  CHECK_FALSE(fit_circle(pts.data(), 2).ok);
-  std::vector<V> line = {V(0, 0), V(1, 0), V(2, 0), V(3, 0)};
-  CHECK_FALSE(fit_circle(line.data(), line.size()).ok);
+  ScanFeatureExtractor<TestType> ex;
+  REQUIRE(ex.apply(pts, {}).ok());
+  REQUIRE(ex.arcs().size() == 1);
+  const ScanArc<TestType>& arc = ex.arcs()[0];
+  CHECK(arc.begin == 0);
+  CHECK(arc.end == pts.size());
+  CHECK(arc.circle.center.x() == Approx(2.0).margin(5e-3));
+  CHECK(arc.circle.center.y() == Approx(-1.0).margin(5e-3));
+  CHECK(arc.circle.radius == Approx(0.35).margin(5e-3));
+  CHECK(arc.rms < 0.004);
+  // A straight run is no arc.
+  std::vector<V> line;
+  for (int i = 0; i < 20; ++i) line.emplace_back(TestType(1.0 + 0.05 * i), TestType(0.5));
+  REQUIRE(ex.apply(line, {}).ok());
+  CHECK(ex.arcs().empty());
 }
 
 TEST_CASE("Curvature (eq. 8) is ~0 on a line and large at a corner", "[reloc][features]") {

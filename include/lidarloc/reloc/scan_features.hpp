@@ -8,8 +8,8 @@
 ///  2. local covariance C = (1/k) Σ (p_i − p̄)(p_i − p̄)ᵀ over the k points of the segment within
 ///     curvature_radius_m of p_i (eq. (7)) and the curvature κ = λ_min / Σλ (eq. (8); in 2D
 ///     κ ∈ [0, ½]);
-///  3. a least-squares circle fit min Σ (‖p_i − c‖ − r)² per segment (eq. (9); Gauss–Newton from
-///     the algebraic Kåsa fit) — arcs (pillars, round furniture) are kept whole;
+///  3. a least-squares circle fit min Σ (‖p_i − c‖ − r)² per segment (eq. (9); geometry/circle.hpp's
+///     geometric fit seeded by Kåsa, in double) — arcs (pillars, round furniture) are kept whole;
 ///  4. corners/edges: local maxima of κ at or above `corner_curvature` (non-maximum suppression over
 ///     ±corner_nms_window points) are kept with their two neighbours — κ is high all around a
 ///     corner, within the whole neighbourhood radius, so thresholding alone keeps dozens of points;
@@ -20,8 +20,10 @@
 /// The result reports the point reduction ratio 1 − kept / input (the paper reports 50–70 %).
 ///
 /// Input: end points in angular order (sensor frame preferred: ranges are taken as ‖p‖) with the
-/// beam index of each (scan_to_points gives both). Heap: the output's vectors grow to the scan size
-/// once and are reused. Thread safety: one extractor per thread.
+/// beam index of each (scan_to_points gives both); metres, any planar frame. Output: apply()'s
+/// small result plus the kept indices, weights, kinds, curvature, segments and arcs as accessors.
+/// Heap: those vectors grow to the scan size once and are reused. Thread safety: one extractor
+/// per thread.
 
 #include <algorithm>
 #include <cmath>
@@ -31,83 +33,12 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/LU>  // 3×3 determinant
 
 #include "lidarloc/core/enum.hpp"
-#include "lidarloc/geometry/small_linalg.hpp"
+#include "lidarloc/core/span.hpp"
+#include "lidarloc/geometry/circle.hpp"
 
 namespace lidarloc {
-
-/// A circle fitted to points: centre, radius and root-mean-square geometric residual.
-template <typename Scalar>
-struct CircleFit {
-  bool ok = false;
-  Eigen::Matrix<Scalar, 2, 1> center = Eigen::Matrix<Scalar, 2, 1>::Zero();
-  Scalar radius = 0;
-  Scalar rms = 0;
-  int iterations = 0;
-};
-
-/// Least-squares circle (eq. (9)) through points [begin, end) of `pts`: Kåsa's algebraic fit,
-/// then Gauss–Newton on the geometric residuals ‖p_i − c‖ − r. Needs ≥ 3 non-collinear points.
-template <typename Scalar>
-CircleFit<Scalar> fit_circle(const Eigen::Matrix<Scalar, 2, 1>* pts, std::size_t n, int max_iterations = 20) {
-  CircleFit<Scalar> fit;
-  if (n < 3) return fit;
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < n; ++i) mean += pts[i].template cast<double>();
-  mean /= double(n);
-  // Kåsa: x² + y² + D x + E y + F = 0, in centred coordinates for conditioning.
-  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d q = pts[i].template cast<double>() - mean;
-    const Eigen::Vector3d row(q.x(), q.y(), 1.0);
-    AtA += row * row.transpose();
-    Atb -= row * q.squaredNorm();
-  }
-  Eigen::Vector3d def;
-  if (std::abs(AtA.determinant()) < 1e-18 || !cholesky_solve<double, 3>(AtA, Atb, def)) return fit;
-  Eigen::Vector2d c(-def(0) / 2, -def(1) / 2);
-  double r2 = c.squaredNorm() - def(2);
-  if (!(r2 > 0) || !std::isfinite(r2)) return fit;
-  double r = std::sqrt(r2);
-  // Gauss–Newton on (c, r).
-  int it = 0;
-  for (; it < max_iterations; ++it) {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Vector2d d = pts[i].template cast<double>() - mean - c;
-      const double dist = d.norm();
-      if (dist < 1e-12) continue;
-      const Eigen::Vector3d J(-d.x() / dist, -d.y() / dist, -1.0);
-      const double res = dist - r;
-      H += J * J.transpose();
-      g += J * res;
-    }
-    Eigen::Vector3d step;
-    if (!cholesky_solve<double, 3>(H, -g, step)) break;
-    c += step.head<2>();
-    r += step(2);
-    if (step.norm() < 1e-10 * (1.0 + r)) {
-      ++it;
-      break;
-    }
-  }
-  double ss = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double res = (pts[i].template cast<double>() - mean - c).norm() - r;
-    ss += res * res;
-  }
-  if (!(r > 0) || !std::isfinite(r)) return fit;
-  fit.ok = true;
-  fit.center = (c + mean).cast<Scalar>();
-  fit.radius = Scalar(r);
-  fit.rms = Scalar(std::sqrt(ss / double(n)));
-  fit.iterations = it;
-  return fit;
-}
 
 struct ScanFeatureParams {
   double jump_distance_m = 0.20;    ///< m, minimum gap that starts a new segment
@@ -160,11 +91,12 @@ struct ScanSegment {
   std::size_t begin = 0, end = 0;
 };
 
-/// A segment kept whole as an arc, with its circle.
+/// A segment kept whole as an arc, with its circle (geometry/circle.hpp's geometric fit).
 template <typename Scalar>
 struct ScanArc {
   std::size_t begin = 0, end = 0;
-  CircleFit<Scalar> circle;
+  Circle2<Scalar> circle;  ///< m, in the points' frame
+  Scalar rms = 0;          ///< m, RMS of ‖p − c‖ − r over the segment
 };
 
 struct ScanFeaturesResult {
@@ -318,14 +250,23 @@ class ScanFeatureExtractor {
   bool try_arc(const std::vector<Vec2>& pts, const ScanSegment& seg) {
     const std::size_t n = seg.end - seg.begin;
     if (n < std::size_t(params_.circle_min_points)) return false;
-    const CircleFit<Scalar> c = fit_circle(pts.data() + seg.begin, n);
-    if (!c.ok || double(c.radius) > params_.circle_max_radius_m || double(c.radius) < params_.circle_min_radius_m ||
-        double(c.rms) > params_.circle_max_rms_m)
+    // Eq. (9) in double whatever the storage (the radius and residual tests are millimetre-fine).
+    arc_pts_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) arc_pts_[i] = pts[seg.begin + i].template cast<double>();
+    CircleFitParams fit;
+    fit.max_iterations = 20;  // as many steps as eq. (9) is given: a slow, ill-conditioned fit (a short noisy arc) is judged by its residual there
+    fit.tolerance = 1e-10;
+    const CircleFitResult<double> f = fit_circle_geometric<double>(Span<const Eigen::Vector2d>(arc_pts_), fit);
+    // not_converged still holds the last (finite, positive-radius) circle: the residual test decides.
+    if (!(f.ok() || f.status == FitStatus::not_converged)) return false;
+    const Circle2<Scalar> c{f.circle.center.template cast<Scalar>(), Scalar(f.circle.radius)};
+    if (double(c.radius) > params_.circle_max_radius_m || double(c.radius) < params_.circle_min_radius_m ||
+        f.rms > params_.circle_max_rms_m)
       return false;
     const Vec2 a = pts[seg.begin] - c.center, b = pts[seg.end - 1] - c.center;
     const double arc = std::abs(std::atan2(double(a.x() * b.y() - a.y() * b.x()), double(a.dot(b))));
     if (arc < params_.circle_min_arc_rad) return false;
-    arcs_.push_back({seg.begin, seg.end, c});
+    arcs_.push_back({seg.begin, seg.end, c, Scalar(f.rms)});
     for (std::size_t i = seg.begin; i < seg.end; ++i) role_[i] = Role::arc;
     return true;
   }
@@ -381,6 +322,7 @@ class ScanFeatureExtractor {
   std::vector<ScanSegment> segments_;
   std::vector<ScanArc<Scalar>> arcs_;
   std::vector<Role> role_;
+  std::vector<Eigen::Vector2d> arc_pts_;  // one segment in double, for the circle fit
 };
 
 }  // namespace lidarloc
