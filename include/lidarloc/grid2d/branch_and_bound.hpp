@@ -19,7 +19,11 @@
 /// ellipse or a box (the already searched part, for the spiral rings); an `allowed` mask pyramid
 /// (valid robot positions: free, clear of obstacles) prunes whole blocks and filters leaves.
 ///
-/// Frames: points in the robot base frame; poses T_map_base; cells are the pyramid grid's cells.
+/// Use: `BranchAndBoundMatcher m(params); BranchAndBoundResult r = m.match(query);` — the
+/// matcher's constants at construction (checked once: invalid ones make every call answer
+/// invalid_params), the question (grid, points, region, yaws, score to beat) per call, the
+/// distinct optima through candidates() until the next call.
+/// Frames: points in the robot base frame (m); poses T_map_base; cells are the pyramid grid's cells.
 /// Heap: buffers grow with rotations × points and are reused by later calls of the same size.
 /// Thread safety: one matcher per thread (it owns its scratch buffers).
 

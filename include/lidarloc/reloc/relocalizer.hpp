@@ -28,6 +28,9 @@
 /// The score is the mean hit value exp(−d²/2σ²) of all static end points at the pose (1 = every
 /// end point on an occupied cell); candidates rank by score × free-space consistency.
 ///
+/// Use: `Relocalizer<double> rel(params); rel.build(grid); RelocalizationResult r = rel.relocalize(req);`
+/// — parameters checked once at construction (invalid ones make every call answer invalid_params
+/// with the field), the result by value.
 /// Frames: T_map_base (map frame, REP-103); the scan in the laser frame; T_base_laser the mount.
 /// Heap: build() allocates the fields and pyramids (≈ 10 bytes per cell per level); relocalize()
 /// reuses its buffers, so after a first request of the same size it allocates nothing.
@@ -66,25 +69,27 @@ struct RelocalizerParams {
   LikelihoodFieldParams field;               ///< fine field, at the map's resolution
   double coarse_resolution_m = 0.10;         ///< m, grid of the global stage (an integer multiple of the map's)
   double coarse_sigma_hit_m = 0.15;          ///< m, σ_hit of the coarse field
-  int pyramid_levels = 8;                    ///< max-pooled levels (blocks up to 2^(levels−1) cells)
-  BranchAndBoundParams search;               ///< rotation step; min_score / max_results set per stage
-  double search_min_score = 0.40;            ///< lattice score a prior/spiral candidate needs
-  double accept_score = 0.60;                ///< final score needed by the prior stage
-  /// Final score needed by the spiral stage. Higher than the prior's: the rings cover ever more
-  /// of the map, so a merely plausible pose there is more often a look-alike place (measured in
-  /// docs/benchmarks.md); what fails here falls through to the global stage.
+  int pyramid_levels = 8;                    ///< [1, 12], max-pooled levels (blocks up to 2^(levels−1) cells)
+  /// The searches' rotation step and separation of optima; the score to beat and the number of
+  /// optima are set per search (BranchAndBoundQuery).
+  BranchAndBoundParams search;
+  double search_min_score = 0.40;            ///< [0, 1], lattice score a prior/spiral candidate needs
+  double accept_score = 0.60;                ///< [0, 1], final score needed by the prior stage
+  /// [0, 1], final score needed by the spiral stage. Higher than the prior's: the rings cover ever
+  /// more of the map, so a merely plausible pose there is more often a look-alike place; what
+  /// fails here falls through to the global stage (docs/algorithms/reloc.md, "Parameters").
   double spiral_accept_score = 0.85;
-  double global_search_min_score = 0.35;     ///< coarse-field lattice score a global candidate needs
-  double global_accept_score = 0.50;         ///< final score needed by the global stage
-  int global_candidates = 12;                ///< distinct coarse optima re-searched on the fine field
+  double global_search_min_score = 0.35;     ///< [0, 1], coarse-field lattice score a global candidate needs
+  double global_accept_score = 0.50;         ///< [0, 1], final score needed by the global stage
+  int global_candidates = 12;                ///< [1, 32], distinct coarse optima re-searched on the fine field
   bool use_history = true;                   ///< ablation switch: ignore the pose history
   bool use_imu = true;                       ///< ablation switch: ignore the IMU yaw
-  double imu_yaw_window_rad = 0.5235987755982988;  ///< ±30° around the IMU yaw (paper §2.2)
-  double imu_consistency_rad = 0.0872664625997165; ///< refined yaw may leave the window by ≤ 5°
+  double imu_yaw_window_rad = 0.5235987755982988;  ///< rad, > 0: ±30° around the IMU yaw (paper §2.2)
+  double imu_consistency_rad = 0.0872664625997165; ///< rad, ≥ 0: refined yaw may leave the window by ≤ 5°
   bool enable_spiral = true;
-  double spiral_initial_step_m = 0.5;        ///< L_0
-  double spiral_decay = 0.8;                 ///< r of L_k = L_0·r^−k
-  int spiral_max_rings = 8;
+  double spiral_initial_step_m = 0.5;        ///< m, > 0: L_0
+  double spiral_decay = 0.8;                 ///< > 0: r of L_k = L_0·r^−k
+  int spiral_max_rings = 8;                  ///< ≥ 0
   /// Beyond the paper: a pose the spiral accepts is checked against the global search (see
   /// prior_global_check); off = the spiral's pose is returned as the paper does.
   bool spiral_global_check = true;
@@ -97,28 +102,27 @@ struct RelocalizerParams {
   /// history's) — and scoring at least prior_trust_score on the scan's own points. A trusted answer
   /// is returned without the check (check_trusted_prior = false) or, checked, breaks ties that the
   /// history can tell apart. Off: the prior stage's answer is returned as the paper does (for a
-  /// tracking loop, whose history is its own last answers). Costs in docs/benchmarks.md.
+  /// tracking loop, whose history is its own last answers).
   bool prior_global_check = true;
   bool check_trusted_prior = false;
-  double prior_trust_score = 0.80;
-  /// How far below a stage answer's rank (less twice the ambiguity margin) the coarse lattice score
-  /// of a competing place may lie when the global search checks that answer (measured: a validated
-  /// place's coarse score is a median 0.10–0.17 above its final rank, more than 0.2 below it for
-  /// 0.6–2 % of them; docs/algorithms/reloc.md). 1 = search as without a stage answer.
+  double prior_trust_score = 0.80;           ///< [0, 1]
+  /// [0, 1]: how far below a stage answer's rank (less twice the ambiguity margin) the coarse
+  /// lattice score of a competing place may lie when the global search checks that answer — a
+  /// place's coarse score seldom falls that far below its final rank (docs/algorithms/reloc.md,
+  /// "Parameters"). 1 = search as without a stage answer.
   double cross_check_allowance = 0.2;
   /// Two distinct places (RelocCandidate, see candidate_separation_*) whose ranks (score ×
   /// free-space consistency) differ by less than max(ambiguity_margin, ambiguity_misfit_fraction ×
   /// (1 − best rank)) make the answer `ambiguous` (no pose; the candidates are returned). The
   /// relative term: the spread of a rank grows with the fraction of the scan that the map does not
-  /// explain (people, clutter), so a weak best needs a wider gap. Both chosen from the measured
-  /// gaps between the best and the runner-up of right and wrong answers (docs/algorithms/reloc.md).
-  /// 0 and 0 = never ambiguous.
+  /// explain (people, clutter), so a weak best needs a wider gap. Both in [0, 1] (how they were
+  /// chosen: docs/algorithms/reloc.md, "Parameters"); 0 and 0 = never ambiguous.
   double ambiguity_margin = 0.01;
   double ambiguity_misfit_fraction = 0.25;
-  /// Before deciding, the neighbourhood of the best pose (± local_probe_radius_m, yaw ±
+  /// m, ≥ 0: before deciding, the neighbourhood of the best pose (± local_probe_radius_m, yaw ±
   /// candidate_separation_rad, beyond candidate_separation_m) is searched for a distinct local
-  /// optimum: along a corridor a pose 0.3–0.7 m off can explain a short scan as well as the true
-  /// one, and a whole-map search keeps only optima ≥ 1 m apart. 0 = no probe.
+  /// optimum: along a corridor a pose a little off can explain a short scan as well as the true
+  /// one, and a whole-map search keeps only optima a metre apart. 0 = no probe.
   double local_probe_radius_m = 1.0;
   /// Rank the validated places over every frame of the request — the scan and each previous scan
   /// (same place, other people), each filtered against the others — instead of the scan alone.
@@ -127,21 +131,20 @@ struct RelocalizerParams {
   bool use_dynamic_filter = true;            ///< ablation switch
   /// The dynamic filter's revealed-background exception without the stabilisation frames: a beam
   /// whose range never shrank against any previous scan (an obstacle only ever shortens a beam)
-  /// sees the background and is kept. Requiring the newest frame to agree as well dropped the
-  /// background behind every person of the newest frame — 30–45 % of a 180° scan's beams at 15 %
-  /// people (docs/algorithms/reloc.md).
+  /// sees the background and is kept. Requiring the newest frame to agree as well would drop the
+  /// background behind every person of the newest frame (docs/algorithms/reloc.md, "Parameters").
   DynamicFilterParams dynamic = [] {
     DynamicFilterParams d;
     d.stable_frames = 0;
     return d;
   }();
   bool use_features = true;                  ///< ablation switch (prior and spiral stages)
-  /// Features in the global stage too. Off by default: measured, corner-heavy point sets make the
-  /// whole-map optimum ambiguous (docs/algorithms/reloc.md); evenly thinned points are used.
+  /// Features in the global stage too. Off by default: corner-heavy point sets make the whole-map
+  /// optimum ambiguous (docs/algorithms/reloc.md, "Parameters"); evenly thinned points are used.
   bool global_use_features = false;
   ScanFeatureParams features;
-  std::size_t max_points = 400;              ///< points searched/refined (evenly thinned beyond)
-  std::size_t global_max_points = 100;       ///< points of the coarse global search
+  std::size_t max_points = 400;              ///< ≥ 3, points searched/refined (evenly thinned beyond)
+  std::size_t global_max_points = 100;       ///< ≥ 3, points of the coarse global search
   std::size_t min_points = 10;               ///< fewer static end points: too_few_points
   FieldRefinementParams refinement;
   /// Final point-to-surface polish of every refined pose (field_refinement.hpp): the yaw of a
@@ -150,9 +153,9 @@ struct RelocalizerParams {
   /// Free-space check (beyond the paper; the likelihood field alone ignores it): a beam that
   /// crosses an occupied cell more than free_space_tolerance_m before its end point contradicts
   /// the pose. Candidates are ranked by score × consistency and need min_free_space_consistency.
-  double free_space_tolerance_m = 0.3;
-  double min_free_space_consistency = 0.6;
-  std::size_t free_space_beams = 180;        ///< beams checked per candidate (evenly chosen)
+  double free_space_tolerance_m = 0.3;       ///< m, > 0
+  double min_free_space_consistency = 0.6;   ///< [0, 1]
+  std::size_t free_space_beams = 180;        ///< ≥ 1, beams checked per candidate (evenly chosen)
   double robot_radius_m = 0.10;              ///< m, clearance from occupied cells at the pose
   /// Validated poses closer than this (m) and with yaws closer than candidate_separation_rad are
   /// one place in RelocalizationResult::candidates (and for runner_up_score). Just above the
