@@ -383,7 +383,7 @@ class Relocalizer {
     Result res;
     for (std::size_t i = 0; i < poses.size(); ++i) out[i] = LocalMatch<Scalar>{poses[i]};
     if (!start_request(req, res)) return res;
-    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    BranchAndBoundQuery q = fine_query();
     q.min_score = std::clamp(min_score, 0.0, 1.0);
     const bool refine_only = !(half_width_m > 0) && !(half_yaw_rad > 0);
     const int r = std::max(0, ceil_index<int>(half_width_m / fine_.resolution()));
@@ -716,7 +716,7 @@ class Relocalizer {
     const Eigen::Vector2i cc = fine_.cell_of(c.translation());
     const int r = ceil_index<int>(params_.local_probe_radius_m / fine_.resolution());
     const int s = floor_index<int>(params_.candidate_separation_m / fine_.resolution());
-    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    BranchAndBoundQuery q = fine_query();
     q.region.window = CellBox{cc.x() - r, cc.y() - r, cc.x() + r, cc.y() + r}.intersect(full_window(fine_));
     q.region.use_exclude_box = true;
     q.region.exclude_box = CellBox{cc.x() - s, cc.y() - s, cc.x() + s, cc.y() + s};
@@ -845,17 +845,22 @@ class Relocalizer {
     }
   }
 
-  /// A search of the fine field with the given points (region, yaws and min_score to be set).
-  BranchAndBoundQuery fine_query(const std::vector<Vec2>& pts, const std::vector<std::uint16_t>& wq) {
+  /// A search of a field (its pyramid and valid-cell mask) with the given points; region, yaws
+  /// and min_score to be set by the caller. `buf` holds the double copy for Relocalizer<float>.
+  static BranchAndBoundQuery field_query(const LikelihoodField& field, const LikelihoodPyramid& pyramid,
+                                         const LikelihoodPyramid& valid, const std::vector<Vec2>& pts,
+                                         std::vector<Eigen::Vector2d>& buf, const std::vector<std::uint16_t>& wq) {
     BranchAndBoundQuery q;
-    q.scores = &fine_pyr_;
-    q.allowed = &fine_ok_;
-    q.resolution = fine_.resolution();
-    q.T_map_grid = fine_.T_map_grid();
-    q.points_base = as_double(pts, pts_d_);
+    q.scores = &pyramid;
+    q.allowed = &valid;
+    q.resolution = field.resolution();
+    q.T_map_grid = field.T_map_grid();
+    q.points_base = as_double(pts, buf);
     q.weights = wq;
     return q;
   }
+  /// A search of the fine field with the searched points.
+  BranchAndBoundQuery fine_query() { return field_query(fine_, fine_pyr_, fine_ok_, pts_, pts_d_, wq_); }
 
   void add_work(Result& res, const BranchAndBoundResult& b) {
     res.nodes_scored += b.nodes_scored;
@@ -938,7 +943,7 @@ class Relocalizer {
   /// Searches a region of the fine field; accepts its best pose if it validates.
   bool try_region(const Request& req, const SearchRegion& region, double ylo, double yhi, double accept, Result& res,
                   double& best_lattice) {
-    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    BranchAndBoundQuery q = fine_query();
     q.region = region;
     q.yaw_min = ylo;
     q.yaw_max = yhi;
@@ -952,13 +957,7 @@ class Relocalizer {
 
   /// Whole-map search on the coarse field, then a local fine search and refinement per optimum.
   bool try_global(const Request& req, double ylo, double yhi, double min_coarse_score, Result& res) {
-    BranchAndBoundQuery g;
-    g.scores = &coarse_pyr_;
-    g.allowed = &coarse_ok_;
-    g.resolution = coarse_.resolution();
-    g.T_map_grid = coarse_.T_map_grid();
-    g.points_base = as_double(gpts_, gpts_d_);
-    g.weights = gwq_;
+    BranchAndBoundQuery g = field_query(coarse_, coarse_pyr_, coarse_ok_, gpts_, gpts_d_, gwq_);
     g.yaw_min = ylo;
     g.yaw_max = yhi;
     g.region.window = full_window(coarse_);
@@ -970,7 +969,7 @@ class Relocalizer {
     res.best_global_score = gb.score;
     const double coarse_step = gb.angular_step_rad;
     bool accepted = false;
-    BranchAndBoundQuery q = fine_query(pts_, wq_);
+    BranchAndBoundQuery q = fine_query();
     q.min_score = std::min(params_.search_min_score, params_.global_search_min_score);
     for (const BranchAndBoundCandidate& c : global_matcher_.candidates()) {
       // Fine search around the coarse optimum: ± (factor + 2) cells, ± 1.5 coarse rotation steps.
