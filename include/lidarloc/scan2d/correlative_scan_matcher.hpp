@@ -38,6 +38,7 @@
 #include "lidarloc/core/grid_index.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
+#include "lidarloc/core/span.hpp"
 #include "lidarloc/grid2d/branch_and_bound.hpp"
 #include "lidarloc/grid2d/likelihood_pyramid.hpp"
 
@@ -171,25 +172,36 @@ class CorrelativeScanMatcher {
     const int cx = floor_index<int>((T_ref_sens_guess.x - T_ref_grid_.x) / r), cy = floor_index<int>((T_ref_sens_guess.y - T_ref_grid_.y) / r);
     SearchRegion region;
     region.window = {cx - half, cy - half, cx + half, cy + half};
+    // The matcher's constants follow the window (its rotation cap and prior weights); the guess,
+    // region and score to beat are the question.
     BranchAndBoundParams bp;
-    bp.min_score = params_.min_score;
     bp.max_rotations = window.max_rotations;
     const double aw = deg_to_rad(window.angular_deg);
     if (window.prior_weight > 0) {
       bp.prior_translation_weight = window.prior_weight / (window.linear_m * window.linear_m);
       bp.prior_rotation_weight = window.prior_weight / (aw * aw);
-      bp.prior_pose = T_ref_sens_guess;
     }
-    bnb_.match(pyramid_, nullptr, r, T_ref_grid_, sens_, no_weights_, T_ref_sens_guess.yaw - aw, T_ref_sens_guess.yaw + aw, region,
-               bp, bb_);
-    res.rotations = bb_.rotations;
-    res.angular_step_rad = bb_.angular_step_rad;
-    res.nodes_scored = bb_.nodes_scored;
-    if (!bb_.found) return fail_(res, "no pose in the window scores min_score");
+    bnb_.set_params(bp);
+    BranchAndBoundQuery q;
+    q.scores = &pyramid_;
+    q.allowed = nullptr;
+    q.resolution = r;
+    q.T_map_grid = T_ref_grid_;
+    q.points_base = Span<const Eigen::Vector2d>(sens_);
+    q.yaw_min = T_ref_sens_guess.yaw - aw;
+    q.yaw_max = T_ref_sens_guess.yaw + aw;
+    q.region = region;
+    q.min_score = params_.min_score;
+    q.prior_pose = T_ref_sens_guess;
+    const BranchAndBoundResult b = bnb_.match(q);
+    res.rotations = b.rotations;
+    res.angular_step_rad = b.angular_step_rad;
+    res.nodes_scored = b.nodes_scored;
+    if (!b.ok()) return fail_(res, b.status == BranchAndBoundStatus::not_found ? "no pose in the window scores min_score" : b.reason);
     res.found = true;
     res.reason = "found";
-    res.T_ref_sens = refine_(bb_.T_map_base, bb_.angular_step_rad, T_ref_sens_guess, bp.prior_translation_weight, bp.prior_rotation_weight);
-    res.score = bb_.score;
+    res.T_ref_sens = refine_(b.T_map_base, b.angular_step_rad, T_ref_sens_guess, bp.prior_translation_weight, bp.prior_rotation_weight);
+    res.score = b.score;
     return true;
   }
 
@@ -290,10 +302,8 @@ class CorrelativeScanMatcher {
   int width_ = 0, height_ = 0, pyramid_levels_ = 0;
   std::vector<Eigen::Vector2d> ref_, sens_;
   std::vector<std::uint8_t> bytes_;
-  std::vector<std::uint16_t> no_weights_;
   LikelihoodPyramid pyramid_;
   BranchAndBoundMatcher bnb_;
-  BranchAndBoundResult bb_;
 };
 
 }  // namespace lidarloc
