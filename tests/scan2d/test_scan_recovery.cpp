@@ -106,16 +106,23 @@ TEST_CASE("Branch and bound with a prior: exact against brute force", "[scan2d][
   for (int k = 0; k < 25; ++k) pts.emplace_back(rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6));
   const double res = 0.05;
   BranchAndBoundParams bp;
-  bp.min_score = 0.0;
   bp.angular_step_rad = deg_to_rad(5.0);
   bp.prior_translation_weight = 8.0;
   bp.prior_rotation_weight = 2.0;
-  bp.prior_pose = Pose2d(1.2, 0.9, 0.1);
-  SearchRegion region;
-  region.window = {14, 10, 33, 27};
-  BranchAndBoundMatcher bnb;
-  BranchAndBoundResult r;
-  REQUIRE(bnb.match(pyr, nullptr, res, Pose2d(), pts, {}, -0.4, 0.6, region, bp, r));
+  BranchAndBoundQuery query;
+  query.scores = &pyr;
+  query.resolution = res;
+  query.points_base = pts;
+  query.yaw_min = -0.4;
+  query.yaw_max = 0.6;
+  query.region.window = {14, 10, 33, 27};
+  query.min_score = 0.0;
+  query.prior_pose = Pose2d(1.2, 0.9, 0.1);
+  const SearchRegion& region = query.region;
+  const Pose2d& prior = query.prior_pose;
+  BranchAndBoundMatcher bnb(bp);
+  const BranchAndBoundResult r = bnb.match(query);
+  REQUIRE(r.ok());
   // Brute force over the same lattice with the same integer arithmetic.
   double best = -1e300;
   Pose2d best_pose;
@@ -127,11 +134,11 @@ TEST_CASE("Branch and bound with a prior: exact against brute force", "[scan2d][
         const Pose2d T((x + 0.5) * res, (y + 0.5) * res, yaw);
         double sum = 0;
         for (const auto& p : pts) {
-          const Eigen::Vector2d q = T * p;
-          const int ix = int(std::floor(q.x() / res)), iy = int(std::floor(q.y() / res));
+          const Eigen::Vector2d e = T * p;  // the end point in the grid frame
+          const int ix = int(std::floor(e.x() / res)), iy = int(std::floor(e.y() / res));
           if (ix >= 0 && iy >= 0 && ix < W && iy < H) sum += bytes[std::size_t(iy * W + ix)];
         }
-        const double dx = T.x - bp.prior_pose.x, dy = T.y - bp.prior_pose.y, dr = angle_diff(yaw, bp.prior_pose.yaw);
+        const double dx = T.x - prior.x, dy = T.y - prior.y, dr = angle_diff(yaw, prior.yaw);
         const double pen = std::floor(bp.prior_translation_weight * (dx * dx + dy * dy) * units + bp.prior_rotation_weight * dr * dr * units);
         const double s = std::max(0.0, sum - pen);
         if (s > best + 1e-9) best = s, best_pose = T;
@@ -141,12 +148,23 @@ TEST_CASE("Branch and bound with a prior: exact against brute force", "[scan2d][
   // Without the prior the answer is the plain best, which the prior moved (it binds here).
   BranchAndBoundParams plain = bp;
   plain.prior_translation_weight = plain.prior_rotation_weight = 0;
-  BranchAndBoundResult r0;
-  REQUIRE(bnb.match(pyr, nullptr, res, Pose2d(), pts, {}, -0.4, 0.6, region, plain, r0));
+  const BranchAndBoundResult r0 = BranchAndBoundMatcher(plain).match(query);
+  REQUIRE(r0.ok());
   CHECK(r0.score >= r.score);
+  CHECK((r0.cell_x != r.cell_x || r0.cell_y != r.cell_y || r0.rotation != r.rotation));
+  // Bad prior weights are the matcher's (invalid_params, naming the field); a non-finite prior
+  // pose is the question's (invalid_request).
   BranchAndBoundParams badp = bp;
   badp.prior_rotation_weight = -1;
-  CHECK(badp.validate().message().find("prior_") != std::string::npos);
+  REQUIRE(badp.invalid_reason() != nullptr);
+  CHECK(std::string(badp.invalid_reason()).find("prior_rotation_weight") != std::string::npos);
+  CHECK(BranchAndBoundMatcher(badp).match(query).status == BranchAndBoundStatus::invalid_params);
+  BranchAndBoundQuery badq = query;
+  badq.prior_pose = Pose2d(std::nan(""), 0, 0);
+  const BranchAndBoundResult rb = bnb.match(badq);
+  CHECK(rb.status == BranchAndBoundStatus::invalid_request);
+  CHECK(std::string(rb.reason).find("prior_pose") != std::string::npos);
+  CHECK(BranchAndBoundMatcher(plain).match(badq).ok());  // without a prior the pose is not used
 }
 
 TEST_CASE("LikelihoodPyramid::rebuild_from_bytes gives build_from_bytes's levels", "[scan2d][correlative][reloc]") {
