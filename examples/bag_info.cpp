@@ -6,27 +6,16 @@
 // Exit codes: 0 ok; 1 unreadable or malformed bag (the reason, with file and offset, on stderr);
 // 2 bad arguments.
 #include <algorithm>
-#include <cinttypes>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "common/bag_args.hpp"
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
 #include "lidarloc/io/bag/bag_reader.hpp"
 
 using namespace lidarloc;
-
-namespace {
-/// Seconds with all nine digits of the nanoseconds.
-std::string seconds(std::int64_t ns) {
-  char buf[48];
-  const bool neg = ns < 0;
-  const std::uint64_t a = neg ? std::uint64_t(-(ns + 1)) + 1 : std::uint64_t(ns);
-  std::snprintf(buf, sizeof buf, "%s%" PRIu64 ".%09" PRIu64, neg ? "-" : "", a / 1000000000u, a % 1000000000u);
-  return buf;
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   cli::Args args(argc, argv, "bag_info BAG", {});
@@ -59,9 +48,9 @@ int main(int argc, char** argv) {
   cli::JsonLine out;
   out.add("file", path)
       .add("format", to_string(bag.format()))
-      .add_raw("start", seconds(bag.start_ns()))
-      .add_raw("end", seconds(bag.end_ns()))
-      .add_raw("duration", seconds(bag.end_ns() - bag.start_ns()))
+      .add_raw("start", cli::json_seconds(bag.start_ns()))
+      .add_raw("end", cli::json_seconds(bag.end_ns()))
+      .add_raw("duration", cli::json_seconds(bag.end_ns() - bag.start_ns()))
       .add("messages", static_cast<unsigned long long>(bag.message_count()))
       .add_raw("compression", comp)
       .add_raw("topics", list);

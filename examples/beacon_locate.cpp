@@ -3,7 +3,7 @@
 //
 //   beacon_locate [--stripe-width W] [--stripe-height H] [--gap S] [--design-range R]
 //                 [--min-intensity I] [--range-accuracy A] [--paper-pose] [--truth TRUTH.jsonl]
-//                 [--diagnostics] [--table] FILE.pcd...
+//                 [--diagnostics] [--table] (FILE.pcd... | --bag BAG [--topic T])
 //
 // Prints one JSON line per file: {"file", "found": true, "x", "y", "yaw", "ms", ...} or
 // {"file", "found": false, "reason", "ms"}. Pose: the sensor in the beacon frame (origin at the
@@ -16,6 +16,11 @@
 // A file whose intensities are all integers in [0, 255] (a VLP-16's reflectivity, the
 // simulator's) is detected on the sensor's one-byte layout (Vlp16Frame: the same detections,
 // a 4× smaller intensity stream); any other on the float cloud as read.
+// --bag reads the frames from a recording instead: one line per message of a sensor_msgs/PointCloud2
+// topic (the cloud as recorded) or of a velodyne_msgs/VelodyneScan topic (the message's packets
+// decoded into one rotation, Vlp16FrameAssembler), with "file" = the bag and "topic", "message"
+// (index from 0), "stamp" (s) added. A bag that cannot be read, or whose topic is missing or
+// ambiguous, is bad input (exit 2).
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -24,11 +29,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/bag_args.hpp"
 #include "common/beacon_args.hpp"
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
 #include "lidarloc/beacon/detector.hpp"
 #include "lidarloc/io/pcd.hpp"
+#include "lidarloc/io/velodyne.hpp"
 #include "lidarloc/io/vlp16_frame.hpp"
 
 using namespace lidarloc;
@@ -93,7 +100,8 @@ int main(int argc, char** argv) {
   opts.push_back({"--truth", "FILE", "simulate_beacon truth.jsonl: add truth and errors to each line"});
   opts.push_back({"--diagnostics", "", "add per-stage counts and the rejecting test to each line"});
   opts.push_back({"--table", "", "print a human-readable table instead of JSON Lines"});
-  cli::Args args(argc, argv, "beacon_locate [options] FILE.pcd...", opts);
+  cli::add_bag_options(opts, "sensor_msgs/PointCloud2 or velodyne_msgs/VelodyneScan", cli::BagOdometry::unused);
+  cli::Args args(argc, argv, "beacon_locate [options] (FILE.pcd... | --bag BAG [--topic T])", opts);
   if (!args.ok()) return args.fail();
   BeaconDetectorParams p;
   p.geometry = cli::beacon_geometry_from(args);
@@ -101,7 +109,10 @@ int main(int argc, char** argv) {
   p.range_accuracy_m = args.get_double("--range-accuracy", p.range_accuracy_m);
   if (args.has("--paper-pose")) p.pose_method = BeaconPoseMethod::paper;
   if (!args.ok()) return args.fail();
-  if (args.positional().empty()) args.set_error("no input files");
+  const bool from_bag = args.has("--bag");
+  cli::check_bag_args(args, !args.positional().empty());
+  if (!from_bag && args.positional().empty()) args.set_error("no input files");
+  if (from_bag && args.has("--truth")) args.set_error("--truth matches files by name: not with --bag");
   if (Status s = p.validate(); !s.ok()) args.set_error(s.message());
   std::map<std::string, Truth> truth;
   std::string truth_error;
@@ -119,17 +130,8 @@ int main(int argc, char** argv) {
   Vlp16Frame frame;  // the one-byte reflectivity layout, when the file's intensities fit it
   int found = 0, with_truth = 0, with_beacon = 0, false_positives = 0;
   double err_sum = 0;
-  for (const std::string& file : args.positional()) {
-    cli::JsonLine j;
-    j.add("file", file);
-    const Status read = reader.read(file, cloud);
-    if (!read.ok()) {
-      j.add("found", false).add("reason", "cannot read the file: " + read.message()).add("ms", 0.0);
-      std::puts(j.str().c_str());
-      continue;
-    }
-    // (the layout conversion is part of loading, outside the timed pipeline)
-    const PointView view = frame.assign(cloud.view()).ok() ? frame.view() : cloud.view();
+  // Detects on one frame and prints its line (`j` holds the frame's identification keys).
+  auto locate = [&](cli::JsonLine& j, const PointView& view, const std::string& name) {
     const double t0 = steady_seconds();
     const BeaconDetection d = detector.detect(view);
     const double ms = (steady_seconds() - t0) * 1e3;
@@ -155,7 +157,7 @@ int main(int argc, char** argv) {
           .add("pairs_tested", static_cast<unsigned long>(d.pairs_tested))
           .add("pairs_passed", static_cast<unsigned long>(d.pairs_passed));
     }
-    const auto it = truth.find(base_name(file));
+    const auto it = truth.find(name);
     if (it != truth.end()) {
       ++with_truth;
       const Truth& t = it->second;
@@ -174,9 +176,9 @@ int main(int argc, char** argv) {
     }
     if (!table) {
       std::puts(j.str().c_str());
-      continue;
+      return;
     }
-    std::printf("%-16s %-5s ", base_name(file).c_str(), d.found() ? "yes" : "no");
+    std::printf("%-16s %-5s ", name.c_str(), d.found() ? "yes" : "no");
     if (d.found()) std::printf("%8.3f %8.3f %8.2f | ", d.pose.x, d.pose.y, rad_to_deg(d.pose.yaw));
     else std::printf("%8s %8s %8s | ", "-", "-", "-");
     if (it != truth.end() && it->second.has_beacon)
@@ -187,6 +189,52 @@ int main(int argc, char** argv) {
                   rad_to_deg(angle_diff(d.pose.yaw, it->second.yaw)), ms);
     else
       std::printf("%8s %8s %7.3f  %s\n", "-", "-", ms, d.found() ? "" : to_string(d.status));
+  };
+
+  if (from_bag) {
+    BagSensorStream bag;
+    if (!cli::open_bag("beacon_locate", args, {MessageKind::point_cloud2, MessageKind::velodyne_scan}, bag)) return 2;
+    Vlp16ScanParams vp;
+    vp.cut = Vlp16ScanCut::manual;  // one message = one driver scan
+    Vlp16FrameAssembler assembler(vp);
+    while (bag.next()) {
+      cli::JsonLine j;
+      cli::add_bag_message(j, bag);
+      const std::string name = bag.topic().name + "#" + std::to_string(bag.index());
+      if (bag.kind() == MessageKind::velodyne_scan) {
+        const auto& packets = bag.velodyne_scan().packets;
+        for (const VelodynePacketRef& pk : packets) assembler.add_packet(pk.data, velodyne_packet_bytes, frame);
+        if (!assembler.finish_scan(frame)) {
+          assembler.reset();
+          j.add("found", false).add("reason", "no points in the message's " + std::to_string(packets.size()) + " packets").add("ms", 0.0);
+          std::puts(j.str().c_str());
+          continue;
+        }
+        locate(j, frame.view(), name);
+        continue;
+      }
+      const Result<PointView> view = bag.cloud_view();
+      if (!view.ok()) {
+        j.add("found", false).add("reason", "cannot read the message: " + view.status().message()).add("ms", 0.0);
+        std::puts(j.str().c_str());
+        continue;
+      }
+      // (as for files: the layout conversion is part of loading, outside the timed pipeline)
+      locate(j, frame.assign(view.value()).ok() ? frame.view() : view.value(), name);
+    }
+    if (!cli::bag_finished("beacon_locate", bag)) return 2;
+  }
+  for (const std::string& file : args.positional()) {
+    cli::JsonLine j;
+    j.add("file", file);
+    const Status read = reader.read(file, cloud);
+    if (!read.ok()) {
+      j.add("found", false).add("reason", "cannot read the file: " + read.message()).add("ms", 0.0);
+      std::puts(j.str().c_str());
+      continue;
+    }
+    // (the layout conversion is part of loading, outside the timed pipeline)
+    locate(j, frame.assign(cloud.view()).ok() ? frame.view() : cloud.view(), base_name(file));
   }
   std::fflush(stdout);
   if (with_truth > 0) {

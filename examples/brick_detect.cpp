@@ -2,6 +2,7 @@
 //
 //   brick_detect --poses POSES.txt [--arena MINX,MAXX,MINY,MAXY] [--sensor-height H]
 //                [--no-ransac] [--no-em] [--camera CAMERA_FILE --images IMAGES.txt] FILE.pcd...
+//   brick_detect --bag BAG [--topic T] [--odom-topic T] [--odom-frame F] [--base-frame F] [options]
 //
 // POSES.txt: one line per frame, `file x y z roll pitch yaw` (the sensor in the map frame; m,
 // rad); a frame is matched by its path as given, else by its file name. Blank lines and lines
@@ -24,6 +25,14 @@
 // "colour_reason" (no image listed, the image cannot be read, another size than the camera's) —
 // the frame is then processed LiDAR-only; "coloured_points". Without the two flags the output is
 // exactly the LiDAR-only contract above.
+//
+// --bag reads the frames from a recording instead of the PCD files and POSES.txt: the messages
+// of a sensor_msgs/PointCloud2 topic in time order, each with the sensor pose T_odom_base ·
+// T_base_sensor at its stamp (odometry from /tf or a nav_msgs/Odometry topic, the mount from the
+// transforms; the odometry frame is the map frame). Lines get "file" = the bag and "topic",
+// "message" (index from 0), "stamp" (s); a message without a pose gives {"file", "topic",
+// "message", "stamp", "error"} and exit code 1. A bag that cannot be read, or whose topic is
+// missing or ambiguous, stops the tool (exit 2). Colour needs files (images are matched by name).
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -32,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "common/bag_args.hpp"
 #include "common/cli.hpp"
 #include "common/data_lines.hpp"
 #include "common/json_writer.hpp"
@@ -111,15 +121,18 @@ std::string pattern_json(const BrickPatternEstimate& e) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  cli::Args args(argc, argv, "brick_detect --poses POSES.txt [options] FILE.pcd...",
-                 {{"--poses", "POSES.txt", "per frame: file x y z roll pitch yaw (sensor in the map frame)"},
-                  {"--arena", "MINX,MAXX,MINY,MAXY", "arena bounds in the map frame (m, default -30,30,-20,20)"},
-                  {"--sensor-height", "H", "sensor above the ground under the robot (m, default 0.45)"},
-                  {"--no-ransac", "", "skip the RANSAC brick fit"},
-                  {"--no-em", "", "skip the EM pattern fit"},
-                  {"--camera", "CAMERA_FILE", "camera intrinsics + LiDAR->camera extrinsics (flange_locate's calibration format)"},
-                  {"--images", "IMAGES.txt", "per frame: pcd_file image_file (PGM/PPM); with --camera: the colour path"}});
+  std::vector<cli::OptionSpec> opts = {
+      {"--poses", "POSES.txt", "per frame: file x y z roll pitch yaw (sensor in the map frame)"},
+      {"--arena", "MINX,MAXX,MINY,MAXY", "arena bounds in the map frame (m, default -30,30,-20,20)"},
+      {"--sensor-height", "H", "sensor above the ground under the robot (m, default 0.45)"},
+      {"--no-ransac", "", "skip the RANSAC brick fit"},
+      {"--no-em", "", "skip the EM pattern fit"},
+      {"--camera", "CAMERA_FILE", "camera intrinsics + LiDAR->camera extrinsics (flange_locate's calibration format)"},
+      {"--images", "IMAGES.txt", "per frame: pcd_file image_file (PGM/PPM); with --camera: the colour path"}};
+  cli::add_bag_options(opts, "sensor_msgs/PointCloud2", cli::BagOdometry::used);
+  cli::Args args(argc, argv, "brick_detect (--poses POSES.txt FILE.pcd... | --bag BAG [--topic T]) [options]", opts);
   if (!args.ok()) return args.fail();
+  const bool from_bag = args.has("--bag");
   double bounds[4] = {-30, 30, -20, 20};
   if (args.has("--arena")) {
     const std::string a = args.get_string("--arena");
@@ -130,12 +143,15 @@ int main(int argc, char** argv) {
   p.ground.sensor_height_m = args.get_double("--sensor-height", p.ground.sensor_height_m);
   p.run_ransac = !args.has("--no-ransac");
   p.run_pattern_em = !args.has("--no-em");
-  if (!args.has("--poses")) args.set_error("--poses POSES.txt is required");
-  if (args.positional().empty()) args.set_error("no input files");
+  cli::check_bag_args(args, args.has("--poses") || !args.positional().empty(), "--poses/FILE.pcd");
+  if (from_bag && (args.has("--camera") || args.has("--images")))
+    args.set_error("--camera/--images match images to files by name: not with --bag");
+  if (!from_bag && !args.has("--poses")) args.set_error("--poses POSES.txt is required (or --bag BAG)");
+  if (!from_bag && args.positional().empty()) args.set_error("no input files");
   if (Status s = p.validate(); !s.ok()) args.set_error(s.message());
   std::map<std::string, Rigid3d> poses;
   std::string pose_error;
-  if (args.ok() && !load_poses(args.get_string("--poses"), poses, pose_error)) args.set_error(pose_error);
+  if (args.ok() && !from_bag && !load_poses(args.get_string("--poses"), poses, pose_error)) args.set_error(pose_error);
   const bool colour = args.has("--camera") || args.has("--images");
   std::map<std::string, std::string> images;
   FlangeCalibration calib;
@@ -166,38 +182,10 @@ int main(int argc, char** argv) {
   PcdReader reader;
   PointCloudf cloud;
   int rc = 0;
-  for (const std::string& file : args.positional()) {
-    cli::JsonLine j;
-    j.add("file", file);
-    auto it = poses.find(file);
-    if (it == poses.end()) it = poses.find(base_name(file));
-    if (it == poses.end()) {
-      j.add("error", "no pose for this file in " + args.get_string("--poses"));
-      std::puts(j.str().c_str());
-      rc = 1;
-      continue;
-    }
-    const Status read = reader.read(file, cloud);
-    if (!read.ok()) {
-      j.add("error", "cannot read the file: " + read.message());
-      std::puts(j.str().c_str());
-      rc = 1;
-      continue;
-    }
-    const Image* frame_image = nullptr;
-    if (colour) {
-      auto im = images.find(file);
-      if (im == images.end()) im = images.find(base_name(file));
-      if (im == images.end()) {
-        colour_reason = "no image listed for this file in " + args.get_string("--images");
-      } else if (const Status s = read_pnm(im->second, image); !s.ok()) {
-        colour_reason = "cannot read the image: " + s.message();
-      } else {
-        frame_image = &image;
-      }
-    }
+  // Runs the pipeline on one frame and prints its line (`j` holds the frame's identification keys).
+  auto process = [&](cli::JsonLine& j, const PointView& view, const Rigid3d& T_map_sensor, const Image* frame_image) {
     const double t0 = steady_seconds();
-    const BrickFrameResult r = pipe.process(cloud.view(), it->second, frame_image);
+    const BrickFrameResult r = pipe.process(view, T_map_sensor, frame_image);
     const double ms = (steady_seconds() - t0) * 1e3;
     j.add("frame", static_cast<unsigned>(r.frame)).add("ms", ms);
     j.add("points", static_cast<unsigned long>(r.points)).add("ground_points", static_cast<unsigned long>(r.ground_points));
@@ -241,6 +229,64 @@ int main(int argc, char** argv) {
       j.add("coloured_points", static_cast<unsigned long>(r.coloured_points));
     }
     std::puts(j.str().c_str());
+  };
+
+  if (from_bag) {
+    BagSensorStream bag;
+    if (!cli::open_bag("brick_detect", args, {MessageKind::point_cloud2}, bag)) return 2;
+    while (bag.next()) {
+      cli::JsonLine j;
+      cli::add_bag_message(j, bag);
+      const TfLookup odom = bag.odom_pose(), mount = bag.sensor_mount();
+      std::string error;
+      if (!bag.has_odometry()) error = "no odometry in the bag (name it with --odom-topic or --odom-frame/--base-frame)";
+      else if (!odom.ok()) error = "no pose " + bag.odom_frame() + " -> " + bag.base_frame() + " at this stamp: " + odom.reason();
+      else if (!mount.ok()) error = "no transform " + bag.base_frame() + " -> " + bag.frame_id() + " at this stamp: " + mount.reason();
+      if (error.empty()) {
+        const Result<PointView> view = bag.cloud_view();
+        if (view.ok()) {
+          process(j, view.value(), odom.transform * mount.transform, nullptr);
+          continue;
+        }
+        error = "cannot read the message: " + view.status().message();
+      }
+      j.add("error", error);
+      std::puts(j.str().c_str());
+      rc = 1;
+    }
+    if (!cli::bag_finished("brick_detect", bag)) return 2;
+  }
+  for (const std::string& file : args.positional()) {
+    cli::JsonLine j;
+    j.add("file", file);
+    auto it = poses.find(file);
+    if (it == poses.end()) it = poses.find(base_name(file));
+    if (it == poses.end()) {
+      j.add("error", "no pose for this file in " + args.get_string("--poses"));
+      std::puts(j.str().c_str());
+      rc = 1;
+      continue;
+    }
+    const Status read = reader.read(file, cloud);
+    if (!read.ok()) {
+      j.add("error", "cannot read the file: " + read.message());
+      std::puts(j.str().c_str());
+      rc = 1;
+      continue;
+    }
+    const Image* frame_image = nullptr;
+    if (colour) {
+      auto im = images.find(file);
+      if (im == images.end()) im = images.find(base_name(file));
+      if (im == images.end()) {
+        colour_reason = "no image listed for this file in " + args.get_string("--images");
+      } else if (const Status s = read_pnm(im->second, image); !s.ok()) {
+        colour_reason = "cannot read the image: " + s.message();
+      } else {
+        frame_image = &image;
+      }
+    }
+    process(j, cloud.view(), it->second, frame_image);
   }
   return rc;
 }

@@ -1,12 +1,14 @@
 // lidar_check — the LiDAR pre-logging check (paper 004, §3.1.1) on a file of raw VLP-16 packets.
 //
 //   lidar_check --packets FILE.bin [--expected-hz 10] [--scan-index FILE.txt] [options]
+//   lidar_check --bag BAG [--topic T] [--expected-hz 10] [options]
 //
 // FILE.bin holds raw 1206-byte UDP payloads back to back (the format of
 // ../shared/data/nebula-vlp16/vlp16_packets.bin; a trailing partial packet counts as malformed).
 // --scan-index names a text file with one line per packet whose first number is the driver scan
 // the packet was published in (vlp16_packets.txt); without it, driver scans are windows of
-// 1/expected-hz seconds. Prints one JSON object: the measured rate, the rate histogram, the sweep
+// 1/expected-hz seconds. --bag reads the packets of a velodyne_msgs/VelodyneScan topic instead,
+// each message being one driver scan (the input --packets + --scan-index give). Prints one JSON object: the measured rate, the rate histogram, the sweep
 // of each driver scan, gaps, duplicates, and a verdict with its reason.
 // Exit code: 0 the check passed, 1 it failed (see "verdict"), 2 bad arguments or unreadable input.
 #include <cstdio>
@@ -17,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/bag_args.hpp"
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
 #include "lidarloc/diagnostics/lidar_check.hpp"
@@ -63,17 +66,21 @@ std::string json_array_of(const std::vector<std::string>& items) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  cli::Args args(argc, argv, "lidar_check --packets FILE.bin [--expected-hz 10] [options]",
-                 {{"--packets", "FILE", "raw VLP-16 packets: 1206-byte UDP payloads back to back"},
-                  {"--expected-hz", "HZ", "rotation rate the driver is set to (default 10)"},
-                  {"--scan-index", "FILE", "driver scan of each packet (first number per line)"},
-                  {"--rate-tolerance", "R", "relative rate tolerance (default 0.05)"},
-                  {"--sweep-tolerance", "R", "relative tolerance on a scan's 2 pi sweep (default 0.1)"},
-                  {"--histogram-bin-hz", "W", "rate histogram bin width (default 0.5)"},
-                  {"--any-product", "", "accept any factory product id (default: VLP-16, 0x22)"}});
+  std::vector<cli::OptionSpec> opts = {
+      {"--packets", "FILE", "raw VLP-16 packets: 1206-byte UDP payloads back to back"},
+      {"--expected-hz", "HZ", "rotation rate the driver is set to (default 10)"},
+      {"--scan-index", "FILE", "driver scan of each packet (first number per line)"},
+      {"--rate-tolerance", "R", "relative rate tolerance (default 0.05)"},
+      {"--sweep-tolerance", "R", "relative tolerance on a scan's 2 pi sweep (default 0.1)"},
+      {"--histogram-bin-hz", "W", "rate histogram bin width (default 0.5)"},
+      {"--any-product", "", "accept any factory product id (default: VLP-16, 0x22)"}};
+  cli::add_bag_options(opts, "velodyne_msgs/VelodyneScan", cli::BagOdometry::unused);
+  cli::Args args(argc, argv, "lidar_check (--packets FILE.bin | --bag BAG [--topic T]) [--expected-hz 10] [options]", opts);
   if (!args.ok()) return args.fail();
-  const std::string path = args.get_string("--packets");
-  if (path.empty()) args.set_error("--packets FILE is required");
+  const bool from_bag = args.has("--bag");
+  cli::check_bag_args(args, args.has("--packets") || args.has("--scan-index"), "--packets/--scan-index");
+  const std::string path = from_bag ? args.get_string("--bag") : args.get_string("--packets");
+  if (!from_bag && path.empty()) args.set_error("--packets FILE or --bag BAG is required");
   LidarCheckParams params;
   params.expected_hz = args.get_double("--expected-hz", params.expected_hz);
   params.rate_tolerance = args.get_double("--rate-tolerance", params.rate_tolerance);
@@ -95,14 +102,27 @@ int main(int argc, char** argv) {
   }
 
   std::vector<std::uint8_t> bytes;
-  if (!read_file(path, bytes)) {
+  std::vector<int> scans;
+  std::string topic;
+  if (from_bag) {
+    // Each VelodyneScan message is one driver scan: the packets back to back, the message index
+    // as the scan index — the same input as --packets with --scan-index.
+    BagSensorStream bag;
+    if (!cli::open_bag("lidar_check", args, {MessageKind::velodyne_scan}, bag)) return 2;
+    topic = bag.topic().name;
+    while (bag.next())
+      for (const VelodynePacketRef& p : bag.velodyne_scan().packets) {
+        bytes.insert(bytes.end(), p.data, p.data + velodyne_packet_bytes);
+        scans.push_back(int(bag.index()));
+      }
+    if (!cli::bag_finished("lidar_check", bag)) return 2;
+  } else if (!read_file(path, bytes)) {
     std::fprintf(stderr, "lidar_check: %s: cannot read\n", path.c_str());
     return 2;
   }
   const std::size_t whole = bytes.size() / vlp16_packet_size;
   const std::size_t tail = bytes.size() % vlp16_packet_size;
   const std::size_t count = whole + (tail ? 1 : 0);
-  std::vector<int> scans;
   if (args.has("--scan-index")) {
     std::string error;
     if (!read_scan_index(args.get_string("--scan-index"), scans, error)) {
@@ -126,7 +146,11 @@ int main(int argc, char** argv) {
     check.add_packet(bytes.data() + off, size, scans.empty() ? -1 : scans[k]);
   }
   const LidarCheckResult r = check.result();
-  if (r.malformed_packets > 0)
+  if (r.malformed_packets > 0 && from_bag)
+    std::fprintf(stderr, "lidar_check: %s: %s message %d: packet %zu, byte %zu is malformed (%s); %zu malformed in all\n",
+                 path.c_str(), topic.c_str(), scans[r.first_malformed_packet], r.first_malformed_packet,
+                 r.first_malformed_byte, to_string(r.first_malformed_status), r.malformed_packets);
+  else if (r.malformed_packets > 0)
     std::fprintf(stderr, "lidar_check: %s: byte %zu: packet %zu is malformed (%s); %zu malformed in all\n",
                  path.c_str(), r.first_malformed_packet * vlp16_packet_size + r.first_malformed_byte,
                  r.first_malformed_packet, to_string(r.first_malformed_status), r.malformed_packets);
@@ -156,8 +180,9 @@ int main(int argc, char** argv) {
                             .str());
 
   cli::JsonLine out;
-  out.add("file", path)
-      .add("packets", r.packets)
+  out.add("file", path);
+  if (from_bag) out.add("topic", topic);
+  out.add("packets", r.packets)
       .add("valid_packets", r.valid_packets)
       .add("malformed_packets", r.malformed_packets)
       .add("duplicate_packets", r.duplicate_packets)

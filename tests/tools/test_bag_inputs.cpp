@@ -1,0 +1,312 @@
+// The data tools on `--bag BAG [--topic T]` (issue 19), through their command-line contracts: on
+// a recording they answer exactly as on the files extracted from it (lidar_check on the real
+// nebula VLP-16 bag; beacon_locate and brick_detect on bags written here from simulated frames),
+// and a missing bag, a bag without a topic of the needed type, an ambiguous topic choice, or a
+// bag option without --bag are bad input (exit 2) with a message that says what to do.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <lidarloc/core/rigid3.hpp>
+#include <lidarloc/io/bag/bag_reader.hpp>
+#include <lidarloc/io/pcd.hpp>
+
+#include "support/ros1_bag_writer.hpp"
+#include "support/run_tool.hpp"
+#include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
+
+using namespace lidarloc;
+using test::run_tool;
+
+namespace {
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+std::string fixture(const std::string& name) { return test::source_dir() + "/tests/bag/data/" + name; }
+
+/// The keys that name the input (and the time), which differ between a bag and its files.
+void erase_input_keys(nlohmann::json& j) {
+  for (const char* k : {"file", "ms", "topic", "message", "stamp"}) j.erase(k);
+}
+
+/// Equal JSON values, numbers within `tol` (relative to max(1, |a|)).
+bool json_near(const nlohmann::json& a, const nlohmann::json& b, double tol) {
+  if (a.is_number() && b.is_number())
+    return std::abs(a.get<double>() - b.get<double>()) <= tol * std::max(1.0, std::abs(a.get<double>()));
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  if (a.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (!b.contains(it.key()) || !json_near(it.value(), b[it.key()], tol)) return false;
+    return true;
+  }
+  if (a.is_array()) {
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (!json_near(a[i], b[i], tol)) return false;
+    return true;
+  }
+  return a == b;
+}
+
+std::vector<nlohmann::json> json_lines(const std::string& out) {
+  std::vector<nlohmann::json> v;
+  for (const std::string& l : test::lines_of(out)) v.push_back(nlohmann::json::parse(l));
+  return v;
+}
+
+std::string frame_name(int k) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%04d.pcd", k);
+  return name;
+}
+
+constexpr std::int64_t kT0 = 1700000000LL * 1000000000LL;  // an epoch stamp: the 9 decimals matter
+std::int64_t stamp_of(int k) { return kT0 + std::int64_t(k) * 100000000; }
+
+}  // namespace
+
+TEST_CASE("lidar_check --bag on the nebula VLP-16 bag equals lidar_check --packets on the extracted packets",
+          "[tools][bag][data]") {
+  LIDARLOC_REQUIRE_TOOL("lidar_check");
+  LIDARLOC_REQUIRE_DATA(meta, "nebula-vlp16/1673400471837873222/metadata.yaml");
+  LIDARLOC_REQUIRE_DATA(bin, "nebula-vlp16/vlp16_packets.bin");
+  LIDARLOC_REQUIRE_DATA(txt, "nebula-vlp16/vlp16_packets.txt");
+  if (!bag_features().sqlite3) {
+    WARN("skipped: built without sqlite3");
+    return;
+  }
+  const std::string bag = meta.substr(0, meta.rfind('/'));
+  for (const char* extra : {"", " --expected-hz 20"}) {
+    const auto from_bag = run_tool("lidar_check", "--bag " + q(bag) + extra);
+    const auto from_files = run_tool("lidar_check", "--packets " + q(bin) + " --scan-index " + q(txt) + extra);
+    CHECK(from_bag.exit_code == from_files.exit_code);
+    auto a = nlohmann::json::parse(from_bag.out), b = nlohmann::json::parse(from_files.out);
+    CHECK(a["file"] == bag);
+    CHECK(a["topic"] == "/velodyne_packets");
+    CHECK(a["scan_source"] == "scan_index");
+    for (auto* j : {&a, &b})
+      for (const char* k : {"file", "topic"}) j->erase(k);
+    CHECK(a == b);
+    CHECK(a["packets"] == 603);
+  }
+  // The same through the bare .db3 and with the topic named.
+  const auto db3 = run_tool("lidar_check", "--bag " + q(bag + "/1673400471837873222_0.db3") + " --topic /velodyne_packets");
+  CHECK(db3.exit_code == 0);
+  CHECK(nlohmann::json::parse(db3.out)["verdict"] == "pass");
+}
+
+TEST_CASE("lidar_check --bag: bad input is exit 2 with the reason", "[tools][bag]") {
+  LIDARLOC_REQUIRE_TOOL("lidar_check");
+  test::TempDir dir("bag_lidar_check");
+  REQUIRE(dir.ok());
+  // Two VelodyneScan topics (the choice is ambiguous) and a bag with none.
+  const std::string packets(2 * 1206, '\0');
+  test::Ros1BagWriter two, none;
+  two.add("/front/packets", "velodyne_msgs/VelodyneScan", stamp_of(0), test::ros1_velodyne_scan(stamp_of(0), "front", packets));
+  two.add("/rear/packets", "velodyne_msgs/VelodyneScan", stamp_of(1), test::ros1_velodyne_scan(stamp_of(1), "rear", packets));
+  none.add("/tf", "tf2_msgs/TFMessage", stamp_of(0), test::ros1_tf(stamp_of(0), "odom", "base_link", Eigen::Isometry3d::Identity()));
+  REQUIRE(two.write(dir.file("two.bag")));
+  REQUIRE(none.write(dir.file("none.bag")));
+
+  auto r = run_tool("lidar_check", "--bag " + q(dir.file("two.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("several velodyne_scan topics (/front/packets, /rear/packets): choose one with --topic") != std::string::npos);
+  r = run_tool("lidar_check", "--bag " + q(dir.file("none.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("no velodyne_scan topic (topics: /tf (tf2_msgs/TFMessage))") != std::string::npos);
+  r = run_tool("lidar_check", "--bag " + q(dir.file("missing.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("missing.bag") != std::string::npos);
+  r = run_tool("lidar_check", "--bag " + q(fixture("ros1_none.bag")) + " --topic /scan", true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("topic /scan is sensor_msgs/LaserScan, not velodyne_scan") != std::string::npos);
+  r = run_tool("lidar_check", "--bag " + q(fixture("ros1_v12.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("unsupported bag version") != std::string::npos);
+  CHECK(run_tool("lidar_check", "--bag " + q(dir.file("two.bag")) + " --packets x.bin").exit_code == 2);
+  CHECK(run_tool("lidar_check", "--packets x.bin --topic /a").exit_code == 2);
+  CHECK(run_tool("lidar_check", "").exit_code == 2);
+
+  // A chosen topic whose packets are all zeros: the check runs and fails, naming the message.
+  r = run_tool("lidar_check", "--bag " + q(dir.file("two.bag")) + " --topic /rear/packets", true);
+  INFO(r.out);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/rear/packets message 0: packet 0") != std::string::npos);
+  CHECK(r.out.find("\"malformed_packets\": 2") != std::string::npos);
+}
+
+TEST_CASE("beacon_locate --bag on a bag of simulated frames gives the answers it gives on the frames", "[tools][bag][beacon]") {
+  LIDARLOC_REQUIRE_TOOL("simulate_beacon");
+  LIDARLOC_REQUIRE_TOOL("beacon_locate");
+  test::TempDir dir("bag_beacon");
+  REQUIRE(dir.ok());
+  REQUIRE(run_tool("simulate_beacon", "--seed 5 --count 6 --max-range 6 --out " + q(dir.path())).exit_code == 0);
+  test::Ros1BagWriter bag;
+  std::string files;
+  for (int k = 0; k < 6; ++k) {
+    const auto cloud = read_pcd(dir.file(frame_name(k)));
+    REQUIRE(cloud.ok());
+    bag.add("/velodyne_points", "sensor_msgs/PointCloud2", stamp_of(k) + 5000, test::ros1_point_cloud2(stamp_of(k), "velodyne", *cloud));
+    files += " " + q(dir.file(frame_name(k)));
+  }
+  REQUIRE(bag.write(dir.file("beacon.bag")));
+  const auto from_bag = run_tool("beacon_locate", "--diagnostics --bag " + q(dir.file("beacon.bag")));
+  const auto from_files = run_tool("beacon_locate", "--diagnostics" + files);
+  REQUIRE(from_bag.exit_code == 0);
+  REQUIRE(from_files.exit_code == 0);
+  auto a = json_lines(from_bag.out), b = json_lines(from_files.out);
+  REQUIRE(a.size() == 6);
+  REQUIRE(b.size() == 6);
+  int found = 0;
+  for (int k = 0; k < 6; ++k) {
+    CHECK(a[k]["file"] == dir.file("beacon.bag"));
+    CHECK(a[k]["topic"] == "/velodyne_points");
+    CHECK(a[k]["message"] == k);
+    CHECK(a[k]["stamp"].get<double>() == Approx(double(stamp_of(k)) * 1e-9).epsilon(1e-15));
+    found += a[k]["found"].get<bool>() ? 1 : 0;
+    erase_input_keys(a[k]);
+    erase_input_keys(b[k]);
+    CHECK(a[k] == b[k]);  // the same cloud, bit for bit: the same answer
+  }
+  CHECK(found >= 3);
+  // The stamp keeps every nanosecond (a double printed with 10 digits would not).
+  CHECK(from_bag.out.find("\"stamp\": 1700000000.100000000") != std::string::npos);
+  // --table works on a bag too.
+  CHECK(run_tool("beacon_locate", "--table --bag " + q(dir.file("beacon.bag"))).exit_code == 0);
+}
+
+TEST_CASE("beacon_locate --bag on the nebula VelodyneScan bag: one rotation per message, as nebula's reference cloud",
+          "[tools][bag][beacon][data]") {
+  LIDARLOC_REQUIRE_TOOL("beacon_locate");
+  LIDARLOC_REQUIRE_DATA(meta, "nebula-vlp16/1673400471837873222/metadata.yaml");
+  LIDARLOC_REQUIRE_DATA(pcd, "nebula-vlp16/1673400472138016708.pcd");
+  if (!bag_features().sqlite3) return;
+  const auto from_bag = run_tool("beacon_locate", "--diagnostics --bag " + q(meta.substr(0, meta.rfind('/'))));
+  const auto reference = run_tool("beacon_locate", "--diagnostics " + q(pcd));
+  REQUIRE(from_bag.exit_code == 0);
+  const auto a = json_lines(from_bag.out), b = json_lines(reference.out);
+  REQUIRE(a.size() == 4);
+  REQUIRE(b.size() == 1);
+  // The reference is the last rotation (decoded by nebula with its own azimuth rounding).
+  CHECK(a[3]["found"] == b[0]["found"]);
+  CHECK(a[3]["reason"] == b[0]["reason"]);
+  CHECK(a[3]["reflective"] == b[0]["reflective"]);
+  CHECK(std::abs(a[3]["points"].get<double>() - b[0]["points"].get<double>()) < 0.01 * b[0]["points"].get<double>());
+  for (const auto& j : a) CHECK(j["found"] == false);  // no beacon in this room
+}
+
+TEST_CASE("beacon_locate --bag: bad input is exit 2 with the reason", "[tools][bag][beacon]") {
+  LIDARLOC_REQUIRE_TOOL("beacon_locate");
+  // /cloud and /depth are both PointCloud2; the MCAP fixture has a PointCloud2 and a VelodyneScan.
+  auto r = run_tool("beacon_locate", "--bag " + q(fixture("ros1_none.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("several point_cloud2 or velodyne_scan topics (/cloud, /depth): choose one with --topic") != std::string::npos);
+  if (bag_features().zstd) {
+    r = run_tool("beacon_locate", "--bag " + q(fixture("mcap_ros2_zstd.mcap")), true);
+    CHECK(r.exit_code == 2);
+    CHECK(r.out.find("several point_cloud2 or velodyne_scan topics (") != std::string::npos);
+    CHECK(r.out.find("): choose one with --topic") != std::string::npos);
+    // Named, each works: clouds without a beacon, and packets that are not VLP-16 packets.
+    r = run_tool("beacon_locate", "--bag " + q(fixture("mcap_ros2_zstd.mcap")) + " --topic /cloud");
+    CHECK(r.exit_code == 0);
+    CHECK(test::lines_of(r.out).size() == 4);
+    r = run_tool("beacon_locate", "--bag " + q(fixture("mcap_ros2_zstd.mcap")) + " --topic /velodyne");
+    CHECK(r.exit_code == 0);
+    CHECK(r.out.find("no points in the message's 3 packets") != std::string::npos);
+  }
+  r = run_tool("beacon_locate", "--bag " + q(fixture("ros1_none.bag")) + " --topic /odom", true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("topic /odom is nav_msgs/Odometry") != std::string::npos);
+  r = run_tool("beacon_locate", "--bag " + q(fixture("ros1_none.bag")) + " --topic /nope", true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("no topic /nope (topics: ") != std::string::npos);
+  CHECK(r.out.find("/cloud (sensor_msgs/PointCloud2)") != std::string::npos);
+  r = run_tool("beacon_locate", "--bag /nonexistent/x.bag", true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("/nonexistent/x.bag") != std::string::npos);
+  CHECK(run_tool("beacon_locate", "--bag " + q(fixture("not_a_bag.db3"))).exit_code == 2);
+  CHECK(run_tool("beacon_locate", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud x.pcd").exit_code == 2);
+  CHECK(run_tool("beacon_locate", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --truth t.jsonl").exit_code == 2);
+  CHECK(run_tool("beacon_locate", "--topic /cloud x.pcd").exit_code == 2);
+}
+
+TEST_CASE("brick_detect --bag: clouds with the sensor pose from /tf answer as the frames with POSES.txt", "[tools][bag][bricks]") {
+  LIDARLOC_REQUIRE_TOOL("simulate_arena");
+  LIDARLOC_REQUIRE_TOOL("brick_detect");
+  test::TempDir dir("bag_bricks");
+  REQUIRE(dir.ok());
+  const int first = 14, last = 22;
+  REQUIRE(run_tool("simulate_arena", "--seed 1 --frames 200 --first " + std::to_string(first) + " --last " +
+                                         std::to_string(last) + " --out " + q(dir.path())).exit_code == 0);
+  // The recording: odom -> base_link on /tf at each cloud's stamp, base_link -> velodyne on
+  // /tf_static (a mount that is not the identity, so the tool must compose the two).
+  const Eigen::Isometry3d mount = rigid_from_xyz_rpy<double>(0.12, -0.03, 0.31, 0.01, -0.02, 0.05);
+  test::Ros1BagWriter bag;
+  bag.add("/tf_static", "tf2_msgs/TFMessage", stamp_of(0), test::ros1_tf(stamp_of(0), "base_link", "velodyne", mount));
+  std::ifstream poses(dir.file("POSES.txt"));
+  std::string line, files;
+  int k = 0;
+  while (std::getline(poses, line)) {
+    std::istringstream ss(line);
+    std::string file;
+    double v[6];
+    ss >> file >> v[0] >> v[1] >> v[2] >> v[3] >> v[4] >> v[5];
+    REQUIRE(ss);
+    const Eigen::Isometry3d T_map_sensor = rigid_from_xyz_rpy<double>(v[0], v[1], v[2], v[3], v[4], v[5]);
+    const auto cloud = read_pcd(dir.file(file));
+    REQUIRE(cloud.ok());
+    bag.add("/tf", "tf2_msgs/TFMessage", stamp_of(k), test::ros1_tf(stamp_of(k), "odom", "base_link", T_map_sensor * mount.inverse()));
+    bag.add("/velodyne_points", "sensor_msgs/PointCloud2", stamp_of(k) + 1000, test::ros1_point_cloud2(stamp_of(k), "velodyne", *cloud));
+    files += " " + q(dir.file(file));
+    ++k;
+  }
+  REQUIRE(k == last - first + 1);
+  REQUIRE(bag.write(dir.file("arena.bag")));
+  const auto from_bag = run_tool("brick_detect", "--bag " + q(dir.file("arena.bag")));
+  const auto named = run_tool("brick_detect", "--bag " + q(dir.file("arena.bag")) +
+                                                  " --topic /velodyne_points --odom-frame odom --base-frame base_link");
+  const auto from_files = run_tool("brick_detect", "--poses " + q(dir.file("POSES.txt")) + files);
+  REQUIRE(from_bag.exit_code == 0);
+  REQUIRE(from_files.exit_code == 0);
+  auto a = json_lines(from_bag.out), b = json_lines(from_files.out), c = json_lines(named.out);
+  REQUIRE(a.size() == b.size());
+  REQUIRE(c.size() == a.size());
+  bool pattern = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i]["message"] == i);
+    for (auto* j : {&a[i], &b[i], &c[i]}) erase_input_keys(*j);
+    CHECK(c[i] == a[i]);  // the frames named as the defaults chose them
+    // The pose went through a quaternion and a composition: equal to rounding.
+    INFO("frame " << i << "\nbag:   " << a[i].dump() << "\nfiles: " << b[i].dump());
+    CHECK(json_near(a[i], b[i], 1e-6));
+    pattern = pattern || !b[i]["pattern"].is_null() || !b[i]["piles"].empty();
+  }
+  CHECK(pattern);  // the comparison covers detections, not only empty frames
+}
+
+TEST_CASE("brick_detect --bag: bad input and frames without a pose", "[tools][bag][bricks]") {
+  LIDARLOC_REQUIRE_TOOL("brick_detect");
+  auto r = run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")), true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("several point_cloud2 topics (/cloud, /depth): choose one with --topic") != std::string::npos);
+  // The fixture's clouds are in frame "lidar", which /tf does not connect to base_link: each
+  // frame is an error line naming the missing transform, exit 1 (as a frame without a pose).
+  r = run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud");
+  CHECK(r.exit_code == 1);
+  const auto lines = json_lines(r.out);
+  REQUIRE(lines.size() == 4);
+  CHECK(lines[0]["error"].get<std::string>().find("no transform base_link -> lidar") != std::string::npos);
+  r = run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --odom-topic /nope", true);
+  CHECK(r.exit_code == 2);
+  CHECK(r.out.find("no nav_msgs/Odometry topic /nope") != std::string::npos);
+  CHECK(run_tool("brick_detect", "--bag /nonexistent/x.bag").exit_code == 2);
+  CHECK(run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --poses p.txt").exit_code == 2);
+  CHECK(run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --camera c --images i").exit_code == 2);
+  CHECK(run_tool("brick_detect", "--odom-frame odom --poses p.txt x.pcd").exit_code == 2);
+}
