@@ -24,6 +24,7 @@
 
 #include "common/cli.hpp"
 #include "common/json_writer.hpp"
+#include "lidarloc/core/rigid3.hpp"
 #include "lidarloc/io/bag/sensor_stream.hpp"
 
 namespace lidarloc::cli {
@@ -86,6 +87,25 @@ inline bool open_bag(const char* tool, const Args& args, const std::vector<Messa
 inline JsonLine& add_bag_message(JsonLine& j, const BagSensorStream& s) {
   return j.add("file", s.reader().path()).add("topic", s.topic().name).add("message", static_cast<unsigned long>(s.index()))
       .add_raw("stamp", json_seconds(s.stamp_ns()));
+}
+
+/// The planar poses a 2D tool needs at the current message: the odometry T_odom_base and the
+/// sensor mount T_base_sensor (x, y, yaw of the 3D transforms), each when the bag has it there.
+struct BagPlanarPoses {
+  bool has_odom = false;
+  Pose2d odom;
+  bool has_mount = false;
+  Pose2d mount;
+};
+
+inline BagPlanarPoses planar_poses(const BagSensorStream& s) {
+  BagPlanarPoses p;
+  const TfLookup odom = s.odom_pose(), mount = s.sensor_mount();
+  p.has_odom = odom.ok();
+  if (p.has_odom) p.odom = to_pose2(odom.transform);
+  p.has_mount = mount.ok();
+  if (p.has_mount) p.mount = to_pose2(mount.transform);
+  return p;
 }
 
 /// After the `while (s.next())` loop: false after printing `tool: why` when the stream stopped on

@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "lidarloc/core/point_cloud.hpp"
+#include "lidarloc/scan2d/laser_scan.hpp"
 
 namespace lidarloc::test {
 
@@ -73,6 +74,21 @@ inline std::string ros1_point_cloud2(std::int64_t stamp_ns, const std::string& f
     if (c.has_time) f64(s, c.time[i]);
   }
   u8(s, 1);  // is_dense
+  return s;
+}
+
+/// sensor_msgs/LaserScan of a scan (float32 fields as in the message), stamped `stamp_ns`.
+inline std::string ros1_laser_scan(std::int64_t stamp_ns, const std::string& frame, const LaserScan& scan) {
+  using namespace ros1_wire;
+  std::string s;
+  header(s, stamp_ns, frame);
+  for (const float v : {scan.angle_min, scan.angle_max, scan.angle_increment, scan.time_increment, scan.scan_time,
+                        scan.range_min, scan.range_max})
+    s.append(reinterpret_cast<const char*>(&v), 4);
+  for (const std::vector<float>* a : {&scan.ranges, &scan.intensities}) {
+    u32(s, std::uint32_t(a->size()));
+    if (!a->empty()) s.append(reinterpret_cast<const char*>(a->data()), 4 * a->size());
+  }
   return s;
 }
 
