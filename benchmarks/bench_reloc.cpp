@@ -1,15 +1,25 @@
-// Relocalization benchmark (issue 5): kidnapping trials on three maps — a generated 50 m × 50 m
+// Relocalization benchmark (issues 5, 17): kidnapping trials on three maps — a generated 50 m × 50 m
 // office at 5 cm, a corridor with repetitive structure, and the real socspioneer lgfloor map with
 // simulated Hokuyo scans — in three scenarios (valid 3σ prior, kidnapped with a stale pre-kidnap
-// history, no prior at all), each with ablations (no IMU yaw, no dynamic filter, no features; and,
-// kidnapped only, the spiral's pose without the global cross-check).
-// Success = position error ≤ 0.2 m and yaw error ≤ 3°. Every configuration runs the same
-// pre-generated trials (fixed seed), one trial per benchmark iteration; the reported time is the
-// wall time of relocalize() (manual time), and the counters give success, wrong and not-found
-// rates, the mean error of the successes, median / p95 thread-CPU time and the stage counts.
+// history, no prior at all), each with ablations (no IMU yaw, no dynamic filter, no features; the
+// history's answers without the global cross-check, or with it for trusted prior answers too;
+// and the same trials with 5 earlier scans placed by noisy odometry as extra evidence).
+// Success = position error ≤ 0.2 m and yaw error ≤ 3°; found-but-wrong = a pose returned that is
+// farther off; ambiguous = no pose, distinct places tied (RelocStatus::ambiguous). Every
+// configuration runs the same pre-generated trials (fixed seed), one trial per benchmark
+// iteration; the reported time is the wall time of relocalize() (manual time), and the counters
+// give success, found-but-wrong, ambiguous and not-found rates, the mean error of the successes,
+// median / p95 thread-CPU time and the stage counts.
 // A markdown summary is printed at the end (docs/benchmarks.md).
+// BM_KidnapDrive/<map>: the Tracker (reloc/tracker.hpp) over drives with a kidnapping
+// (sim::KidnapDriveScenario, seeds 1…N: the drives of `simulate_kidnap --mode drive --sensor hokuyo
+// --laser-pose 0.135,0,0 --count 200` and scripts/reloc_track_eval.py), one scan per iteration:
+// thread-CPU time per scan (median / p95, overall and while tracking / relocalizing), and the
+// figures of the issue — re-localized (10 consecutive scans within 0.2 m / 3°) within 20 scans,
+// confidently wrong post-kidnap scans, pre-kidnap scans within tolerance.
 //
 //   bench_reloc [--benchmark_filter=...]          LIDARLOC_RELOC_TRIALS=N (default 40)
+//   LIDARLOC_RELOC_DRIVES=N (default 20)          drives per map of BM_KidnapDrive
 //   LIDARLOC_DATA_DIR=... for the lgfloor map (skipped when absent)
 #include <algorithm>
 #include <chrono>
@@ -20,13 +30,16 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "lidarloc/io/map.hpp"
 #include "lidarloc/reloc/relocalizer.hpp"
+#include "lidarloc/reloc/tracker.hpp"
 #include "lidarloc/sim/grid_worlds.hpp"
+#include "lidarloc/sim/kidnap_drive.hpp"
 #include "lidarloc/sim/kidnap_scenario.hpp"
 
 using namespace lidarloc;
@@ -89,25 +102,30 @@ std::vector<MapCase>& maps() {
 
 struct Ablation {
   const char* name;
-  bool imu, dynamic, features, spiral_check;
+  bool imu, dynamic, features, history_check, check_trusted;
+  std::size_t odometry_scans;  ///< earlier scans placed by odometry in every request
 };
-const Ablation kAblations[] = {{"full", true, true, true, true},
-                               {"no_imu", false, true, true, true},
-                               {"no_dynamic", true, false, true, true},
-                               {"no_features", true, true, false, true},
-                               {"no_spiral_check", true, true, true, false}};
+const Ablation kAblations[] = {{"full", true, true, true, true, false, 0},
+                               {"no_imu", false, true, true, true, false, 0},
+                               {"no_dynamic", true, false, true, true, false, 0},
+                               {"no_features", true, true, false, true, false, 0},
+                               {"no_history_check", true, true, true, false, false, 0},
+                               {"check_trusted_prior", true, true, true, true, true, 0},
+                               {"odometry_scans", true, true, true, true, false, 5}};
 
 const sim::HistoryMode kModes[] = {sim::HistoryMode::valid_prior, sim::HistoryMode::kidnapped,
                                    sim::HistoryMode::no_prior};
 
-/// Pre-generated trials per (map, scenario), shared by the ablations.
-const std::vector<sim::KidnapTrial>& trials(std::size_t map_index, sim::HistoryMode mode) {
-  static std::map<std::pair<std::size_t, int>, std::vector<sim::KidnapTrial>> cache;
-  auto key = std::make_pair(map_index, int(mode));
+/// Pre-generated trials per (map, scenario, odometry scans), shared by the ablations (the trials
+/// with odometry scans are the same trials, plus the scans).
+const std::vector<sim::KidnapTrial>& trials(std::size_t map_index, sim::HistoryMode mode, std::size_t odometry_scans = 0) {
+  static std::map<std::tuple<std::size_t, int, std::size_t>, std::vector<sim::KidnapTrial>> cache;
+  auto key = std::make_tuple(map_index, int(mode), odometry_scans);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   sim::KidnapScenarioParams p = maps()[map_index].scenario;
   p.mode = mode;
+  p.odometry_scans = odometry_scans;
   sim::KidnapScenario sc(maps()[map_index].grid, p);
   Rng rng(1000 + 17 * map_index + std::uint64_t(mode));
   std::vector<sim::KidnapTrial> v(static_cast<std::size_t>(trials_per_config()));
@@ -126,7 +144,8 @@ Relocalizer<double>& relocalizer(std::size_t map_index, const Ablation& a) {
     p.use_imu = a.imu;
     p.use_dynamic_filter = a.dynamic;
     p.use_features = a.features;
-    p.spiral_global_check = a.spiral_check;
+    p.prior_global_check = p.spiral_global_check = a.history_check;
+    p.check_trusted_prior = a.check_trusted;
     r = std::make_unique<Relocalizer<double>>();
     if (!r->build(maps()[map_index].grid, p).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
   }
@@ -135,7 +154,7 @@ Relocalizer<double>& relocalizer(std::size_t map_index, const Ablation& a) {
 
 struct Summary {
   std::string map, scenario, ablation;
-  int trials = 0, success = 0, wrong = 0, not_found = 0, valid_priors = 0;
+  int trials = 0, success = 0, wrong = 0, ambiguous = 0, ambiguous_with_truth = 0, not_found = 0, valid_priors = 0;
   double median_ms = 0, p95_ms = 0, median_wall_ms = 0, mean_err_m = 0, mean_err_deg = 0;
   int stage[4] = {0, 0, 0, 0};
   int stage_success[4] = {0, 0, 0, 0};
@@ -154,7 +173,7 @@ double quantile(std::vector<double> v, double q) {
 }
 
 void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode mode, Ablation ab) {
-  const auto& ts = trials(map_index, mode);
+  const auto& ts = trials(map_index, mode, ab.odometry_scans);
   Relocalizer<double>& rel = relocalizer(map_index, ab);
   Summary s;
   s.map = maps()[map_index].name;
@@ -163,12 +182,23 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
   std::vector<double> cpu, wall, stage_cpu[4];
   double err_sum = 0, deg_sum = 0;
   PoseHistory<double> h;
+  std::vector<Eigen::Vector2d> extra, origins, pts;
   std::size_t k = 0;
   for (auto _ : state) {
     const sim::KidnapTrial& t = ts[k++ % ts.size()];
     h.clear();
     for (const Pose2d& p : t.history) h.add(p);
+    extra.clear();
+    origins.clear();
+    for (const sim::OdometryScan& o : t.odometry_scans) {
+      const Pose2d T_now_laser = o.T_now_then * t.T_base_laser;
+      scan_to_points(o.scan, T_now_laser, pts);
+      extra.insert(extra.end(), pts.begin(), pts.end());
+      origins.insert(origins.end(), pts.size(), T_now_laser.translation());
+    }
     RelocalizationRequest<double> req;
+    req.extra_points_base = Span<const Eigen::Vector2d>(extra.data(), extra.size());
+    req.extra_origins_base = Span<const Eigen::Vector2d>(origins.data(), origins.size());
     req.scan = &t.scan;
     req.T_base_laser = t.T_base_laser;
     req.previous_scans = Span<const LaserScan>(t.previous_scans.data(), t.previous_scans.size());
@@ -189,6 +219,17 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
     const int st = int(r.stage);
     s.stage[st]++;
     stage_cpu[st].push_back(c);
+    const auto near_truth = [&](const Pose2d& T) {
+      return (T.translation() - t.truth.translation()).norm() <= 0.2 &&
+             rad_to_deg(std::abs(angle_diff(T.yaw, t.truth.yaw))) <= 3.0;
+    };
+    if (r.status == RelocStatus::ambiguous) {
+      ++s.ambiguous;
+      bool with_truth = false;
+      for (std::size_t i = 0; i < r.candidate_count; ++i) with_truth = with_truth || near_truth(r.candidates[i].T_map_base);
+      s.ambiguous_with_truth += with_truth ? 1 : 0;
+      continue;
+    }
     if (!r.ok()) {
       ++s.not_found;
       continue;
@@ -217,6 +258,7 @@ void BM_Kidnap(benchmark::State& state, std::size_t map_index, sim::HistoryMode 
   }
   state.counters["success_pct"] = 100.0 * s.success / std::max(1, s.trials);
   state.counters["wrong_pct"] = 100.0 * s.wrong / std::max(1, s.trials);
+  state.counters["ambiguous_pct"] = 100.0 * s.ambiguous / std::max(1, s.trials);
   state.counters["median_cpu_ms"] = s.median_ms;
   state.counters["p95_cpu_ms"] = s.p95_ms;
   state.counters["mean_err_cm"] = 100.0 * s.mean_err_m;
@@ -268,15 +310,135 @@ void BM_DynamicFilter(benchmark::State& state) {
   state.counters["dynamic"] = double(r.dynamic_count);
 }
 
+constexpr std::size_t kDriveScans = 200;
+
+int drives_per_map() {
+  const char* v = std::getenv("LIDARLOC_RELOC_DRIVES");
+  return v ? std::max(1, std::atoi(v)) : 20;
+}
+
+/// The drives of one map (seeds 1…N), generated once.
+const std::vector<sim::KidnapDrive>& drives(std::size_t map_index) {
+  static std::map<std::size_t, std::vector<sim::KidnapDrive>> cache;
+  auto it = cache.find(map_index);
+  if (it != cache.end()) return it->second;
+  sim::KidnapDriveParams p;  // Hokuyo-like at 5 Hz, kidnapped before scan 80
+  p.scan_count = kDriveScans;
+  p.T_base_laser = Pose2d(0.135, 0.0, 0.0);
+  sim::KidnapDriveScenario sc(maps()[map_index].grid, p);
+  std::vector<sim::KidnapDrive> v(static_cast<std::size_t>(drives_per_map()));
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    Rng rng(i + 1);
+    if (!sc.generate(rng, v[i])) std::fprintf(stderr, "bench_reloc: drive generation failed\n");
+  }
+  return cache[map_index] = std::move(v);
+}
+
+struct DriveSummary {
+  std::string map;
+  int runs = 0, relocalized = 0, pre = 0, pre_ok = 0, pre_wrong = 0, post = 0, post_ok = 0, post_wrong = 0;
+  double median_ms = 0, p95_ms = 0, track_median_ms = 0, reloc_median_ms = 0, reloc_p95_ms = 0;
+};
+std::vector<DriveSummary>& drive_summaries() {
+  static std::vector<DriveSummary> s;
+  return s;
+}
+
+void BM_KidnapDrive(benchmark::State& state, std::size_t map_index) {
+  const std::vector<sim::KidnapDrive>& ds = drives(map_index);
+  Relocalizer<double> rel;
+  RelocalizerParams rp;
+  rp.field.sigma_hit_m = std::max(0.1, 2.0 * maps()[map_index].grid.resolution());  // relocalize's default
+  if (!rel.build(maps()[map_index].grid, rp).ok()) std::fprintf(stderr, "bench_reloc: build failed\n");
+  Tracker<double> tr;
+  DriveSummary s;
+  s.map = maps()[map_index].name;
+  std::vector<double> cpu, tracking_cpu, reloc_cpu;
+  std::size_t run = 0, k = 0;
+  int streak = 0;
+  bool relocalized = false;
+  PoseHistory<double> start;
+  for (auto _ : state) {
+    const sim::KidnapDrive& d = ds[run];
+    if (k == 0) {
+      if (!tr.init(rel).ok()) std::fprintf(stderr, "bench_reloc: tracker init failed\n");
+      start.clear();
+      start.add(d.scans[0].truth);
+      streak = 0;
+      relocalized = false;
+    }
+    const sim::DriveScan& sc = d.scans[k];
+    TrackerRequest<double> q;
+    q.scan = &sc.scan;
+    q.T_base_laser = d.T_base_laser;
+    q.has_odom = true;
+    q.T_odom_base = sc.odom;
+    q.history = k == 0 ? &start : nullptr;
+    const bool was_tracking = tr.has_pose();
+    const double c0 = thread_cpu_ms();
+    const auto w0 = std::chrono::steady_clock::now();
+    const TrackerResult<double> r = tr.track(q);
+    const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double c = thread_cpu_ms() - c0;
+    state.SetIterationTime(w);
+    benchmark::DoNotOptimize(r.score);
+    cpu.push_back(c);
+    (was_tracking ? tracking_cpu : reloc_cpu).push_back(c);
+    const bool good = r.ok() && (r.T_map_base.translation() - sc.truth.translation()).norm() <= 0.2 &&
+                      std::abs(angle_diff(r.T_map_base.yaw, sc.truth.yaw)) <= deg_to_rad(3.0);
+    const bool wrong = r.ok() && !good;
+    if (sc.after_kidnap) {
+      ++s.post;
+      s.post_ok += good;
+      s.post_wrong += wrong;
+      streak = good ? streak + 1 : 0;
+      if (streak == 10 && !relocalized) {
+        relocalized = true;
+        s.relocalized += int(k) - 9 - int(d.kidnap_scan) <= 20 ? 1 : 0;
+      }
+    } else {
+      ++s.pre;
+      s.pre_ok += good;
+      s.pre_wrong += wrong;
+    }
+    if (++k == d.scans.size()) {
+      k = 0;
+      ++s.runs;
+      run = (run + 1) % ds.size();
+    }
+  }
+  s.median_ms = quantile(cpu, 0.5);
+  s.p95_ms = quantile(cpu, 0.95);
+  s.track_median_ms = quantile(tracking_cpu, 0.5);
+  s.reloc_median_ms = quantile(reloc_cpu, 0.5);
+  s.reloc_p95_ms = quantile(reloc_cpu, 0.95);
+  state.counters["median_cpu_ms"] = s.median_ms;
+  state.counters["p95_cpu_ms"] = s.p95_ms;
+  state.counters["relocalized"] = s.relocalized;
+  state.counters["post_wrong_pct"] = 100.0 * s.post_wrong / std::max(1, s.post);
+  state.counters["pre_ok_pct"] = 100.0 * s.pre_ok / std::max(1, s.pre);
+  drive_summaries().push_back(s);
+}
+
 void print_summary() {
-  std::printf("\n| map | scenario | ablation | trials | success | wrong | not found | mean error (succ.) | median / p95 CPU ms | median wall ms | stages prior/spiral/global (success) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  if (!drive_summaries().empty()) {
+    std::printf("\n| map | runs | re-localized <= 20 scans | post-kidnap within tol. | confidently wrong (post) | pre-kidnap within tol. | wrong (pre) | median / p95 CPU ms per scan | tracking median | relocalizing median / p95 |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const DriveSummary& d : drive_summaries())
+      std::printf("| %s | %d | %d | %.1f %% | %.2f %% | %.2f %% | %.2f %% | %.2f / %.1f | %.2f | %.0f / %.0f |\n", d.map.c_str(),
+                  d.runs, d.relocalized, 100.0 * d.post_ok / std::max(1, d.post), 100.0 * d.post_wrong / std::max(1, d.post),
+                  100.0 * d.pre_ok / std::max(1, d.pre), 100.0 * d.pre_wrong / std::max(1, d.pre), d.median_ms, d.p95_ms,
+                  d.track_median_ms, d.reloc_median_ms, d.reloc_p95_ms);
+  }
+  if (summaries().empty()) return;
+  std::printf("\n| map | scenario | ablation | trials | success | found-but-wrong | ambiguous (truth among candidates) | not found | mean error (succ.) | median / p95 CPU ms | median wall ms | stages prior/spiral/global (success) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Summary& s : summaries()) {
-    std::printf("| %s | %s | %s | %d | %.0f %% | %.0f %% | %.0f %% | %.3f m, %.2f° | %.1f / %.1f | %.1f | %d (%d) / %d (%d) / %d (%d) |\n",
+    std::printf("| %s | %s | %s | %d | %.0f %% | %.1f %% | %.0f %% (%d) | %.0f %% | %.3f m, %.2f° | %.1f / %.1f | %.1f | %d (%d) / %d (%d) / %d (%d) |\n",
                 s.map.c_str(), s.scenario.c_str(), s.ablation.c_str(), s.trials, 100.0 * s.success / s.trials,
-                100.0 * s.wrong / s.trials, 100.0 * s.not_found / s.trials, s.mean_err_m, s.mean_err_deg, s.median_ms,
-                s.p95_ms, s.median_wall_ms, s.stage[1], s.stage_success[1], s.stage[2], s.stage_success[2], s.stage[3],
-                s.stage_success[3]);
+                100.0 * s.wrong / s.trials, 100.0 * s.ambiguous / s.trials, s.ambiguous_with_truth,
+                100.0 * s.not_found / s.trials, s.mean_err_m, s.mean_err_deg, s.median_ms, s.p95_ms, s.median_wall_ms,
+                s.stage[1], s.stage_success[1], s.stage[2], s.stage_success[2], s.stage[3], s.stage_success[3]);
   }
   std::printf("\nper-stage median / p95 CPU ms (full pipeline; the stage that ended the request):\n");
   for (const Summary& s : summaries())
@@ -298,13 +460,21 @@ int main(int argc, char** argv) {
   for (std::size_t m = 0; m < maps().size(); ++m)
     for (sim::HistoryMode mode : kModes)
       for (const Ablation& a : kAblations) {
-        if (!a.spiral_check && mode != sim::HistoryMode::kidnapped) continue;  // only the spiral stage differs
+        if ((!a.history_check || a.check_trusted) && mode == sim::HistoryMode::no_prior) continue;  // no history
         const std::string name = "BM_Kidnap/" + maps()[m].name + "/" + sim::to_string(mode) + "/" + a.name;
         benchmark::RegisterBenchmark(name.c_str(), BM_Kidnap, m, mode, a)
             ->Iterations(n)
             ->UseManualTime()
             ->Unit(benchmark::kMillisecond);
       }
+  for (std::size_t m = 0; m < maps().size(); ++m) {
+    if (maps()[m].name == "corridor") continue;  // the issue's maps: lgfloor and the generated office
+    const std::string name = "BM_KidnapDrive/" + maps()[m].name;
+    benchmark::RegisterBenchmark(name.c_str(), BM_KidnapDrive, m)
+        ->Iterations(std::int64_t(drives_per_map()) * std::int64_t(kDriveScans))
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+  }
   benchmark::RunSpecifiedBenchmarks();
   print_summary();
   benchmark::Shutdown();
