@@ -1,6 +1,7 @@
 // relocalize — kidnapped-robot relocalization of 2D laser scans on an occupancy map (docs/tools.md).
 //
 //   relocalize --map MAP.yaml --requests FILE.jsonl [options]
+//   relocalize --map MAP.yaml --bag BAG [--topic T] [--odom-topic T] [--odom-frame F] [--base-frame F] [options]
 //
 // One JSON request per line: {"scan": {sensor_msgs/LaserScan fields}, "history": [[x, y, yaw], ...],
 // "imu_yaw": rad, "laser_pose": [x, y, yaw], "previous_scans": [{scan}, ...] (same place, for the
@@ -13,6 +14,10 @@
 // "..."} and processing continues. With --track the lines are one robot's consecutive scans,
 // followed by the library Tracker (with "odom") or the paper's loop (without): lines without a
 // pose then carry "candidates", every line "tracker".
+// --bag reads the requests from a recording instead: each sensor_msgs/LaserScan message of one
+// topic is a request {"scan", "laser_pose": the base -> laser transform, "odom": T_odom_base at
+// the scan's stamp from /tf or a nav_msgs/Odometry topic (when there)}; its line starts with
+// "message" (index from 0) and "stamp" (s).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -23,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/bag_args.hpp"
 #include "common/cli.hpp"
 #include "common/image_writer.hpp"
 #include "common/json_writer.hpp"
@@ -238,8 +244,8 @@ void add_track_result(cli::JsonLine& out, const TrackerResult<double>& t, const 
 }  // namespace
 
 int main(int argc, char** argv) {
-  cli::Args args(argc, argv, "relocalize --map MAP.yaml --requests FILE.jsonl [options]",
-                 {{"--map", "MAP", "ROS map_server YAML (or a BeeSoft global_map[0] file, .gz ok)"},
+  std::vector<cli::OptionSpec> opts = {
+                  {"--map", "MAP", "ROS map_server YAML (or a BeeSoft global_map[0] file, .gz ok)"},
                   {"--requests", "FILE", "JSON Lines requests ('-' = stdin)"},
                   {"--laser-pose", "X,Y,YAW", "laser mount on the robot when a request has no laser_pose (0,0,0)"},
                   {"--min-score", "S", "final score needed in every stage (default: per stage 0.6/0.85/0.5)"},
@@ -257,11 +263,16 @@ int main(int argc, char** argv) {
                   {"--track", "", "the requests are consecutive scans of one robot (with \"odom\"): the library Tracker follows them, notices a kidnapping and relocalizes"},
                   {"--overlay-all", "FILE", "write one PNG with every found pose and its scan"},
                   {"--overlay-dir", "DIR", "write DIR/reloc_NNNN.png: the scan on the map at each found pose"},
-                  {"--overlay-crop", "M", "crop the overlay to +-M metres around the pose (0 = whole map)"}});
+                  {"--overlay-crop", "M", "crop the overlay to +-M metres around the pose (0 = whole map)"}};
+  cli::add_bag_options(opts, "sensor_msgs/LaserScan", cli::BagOdometry::used);
+  cli::Args args(argc, argv, "relocalize --map MAP.yaml (--requests FILE.jsonl | --bag BAG [--topic T]) [options]", opts);
+  if (!args.ok()) return args.fail();
+  const bool from_bag = args.has("--bag");
+  cli::check_bag_args(args, args.has("--requests"), "--requests");
   if (!args.ok()) return args.fail();
   const std::string map_path = args.get_string("--map"), req_path = args.get_string("--requests");
-  if (map_path.empty() || req_path.empty()) {
-    args.set_error("--map and --requests are required");
+  if (map_path.empty() || (req_path.empty() && !from_bag)) {
+    args.set_error("--map and --requests (or --bag) are required");
     return args.fail();
   }
   if (!args.positional().empty()) {
@@ -331,7 +342,7 @@ int main(int argc, char** argv) {
   }
   std::ifstream file;
   std::istream* in = &std::cin;
-  if (req_path != "-") {
+  if (!from_bag && req_path != "-") {
     file.open(req_path);
     if (!file) {
       std::fprintf(stderr, "relocalize: cannot open %s\n", req_path.c_str());
@@ -356,17 +367,8 @@ int main(int argc, char** argv) {
   cli::RgbImage all_img;
   if (!overlay_all.empty()) all_img = cli::draw_grid(grid.value());
   std::vector<Pose2d> all_poses;
-  while (std::getline(*in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines are not requests
-    cli::JsonLine out;
-    std::string error;
-    if (!parse_request(line, default_laser, r, error)) {
-      out.add("found", false).add("error", req_path + ":" + std::to_string(line_no) + ": " + error);
-      std::puts(out.str().c_str());
-      ++index;
-      continue;
-    }
+  // Answers the request in `r` and prints its line (`out` may already hold the request's keys).
+  auto answer = [&](cli::JsonLine& out) {
     if (track) {
       const auto t0 = std::chrono::steady_clock::now();
       const TrackerResult<double> t = track_request(tracker, r);
@@ -388,8 +390,7 @@ int main(int argc, char** argv) {
         std::snprintf(name, sizeof name, "/reloc_%04ld.png", index);
         write_overlay(overlay_dir + name, rel.grid(), scan_base, t.T_map_base, crop);
       }
-      ++index;
-      continue;
+      return;
     }
     RelocalizationRequest<double> req;
     req.scan = &r.scan;
@@ -442,6 +443,40 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "/reloc_%04ld.png", index);
       write_overlay(overlay_dir + name, rel.grid(), rel.static_points(), res.T_map_base, crop);
     }
+  };
+  if (from_bag) {
+    BagSensorStream bag;
+    if (!cli::open_bag("relocalize", args, {MessageKind::laser_scan}, bag)) return 1;
+    while (bag.next()) {
+      const cli::BagPlanarPoses poses = cli::planar_poses(bag);
+      r.scan = bag.laser_scan().scan;
+      r.laser_pose = poses.has_mount ? poses.mount : default_laser;
+      r.has_odom = poses.has_odom;
+      r.odom = poses.odom;
+      r.previous.clear();
+      r.extra.clear();
+      r.origins.clear();
+      r.history.clear();
+      r.has_history = r.has_imu = false;
+      cli::JsonLine out;
+      out.add("message", static_cast<unsigned long>(bag.index())).add_raw("stamp", cli::json_seconds(bag.stamp_ns()));
+      answer(out);
+      ++index;
+    }
+    if (!cli::bag_finished("relocalize", bag)) return 1;
+  }
+  while (!from_bag && std::getline(*in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines are not requests
+    cli::JsonLine out;
+    std::string error;
+    if (!parse_request(line, default_laser, r, error)) {
+      out.add("found", false).add("error", req_path + ":" + std::to_string(line_no) + ": " + error);
+      std::puts(out.str().c_str());
+      ++index;
+      continue;
+    }
+    answer(out);
     ++index;
   }
   if (!overlay_all.empty()) {

@@ -1,8 +1,10 @@
 // The data tools on `--bag BAG [--topic T]` (issue 19), through their command-line contracts: on
-// a recording they answer exactly as on the files extracted from it (lidar_check on the real
-// nebula VLP-16 bag; beacon_locate and brick_detect on bags written here from simulated frames),
+// a recording they answer as on the files extracted from it (lidar_check on the real nebula
+// VLP-16 bag; beacon_locate and brick_detect on bags written here from simulated frames;
+// relocalize --track on the start of the real lgfloor2.bag, copied message by message),
 // and a missing bag, a bag without a topic of the needed type, an ambiguous topic choice, or a
 // bag option without --bag are bad input (exit 2) with a message that says what to do.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -16,6 +18,7 @@
 
 #include <lidarloc/core/rigid3.hpp>
 #include <lidarloc/io/bag/bag_reader.hpp>
+#include <lidarloc/io/carmen.hpp>
 #include <lidarloc/io/pcd.hpp>
 
 #include "support/ros1_bag_writer.hpp"
@@ -309,4 +312,122 @@ TEST_CASE("brick_detect --bag: bad input and frames without a pose", "[tools][ba
   CHECK(run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --poses p.txt").exit_code == 2);
   CHECK(run_tool("brick_detect", "--bag " + q(fixture("ros1_none.bag")) + " --topic /cloud --camera c --images i").exit_code == 2);
   CHECK(run_tool("brick_detect", "--odom-frame odom --poses p.txt x.pcd").exit_code == 2);
+}
+
+namespace {
+
+/// `t x y yaw` lines (a trajectory, or bag_export's poses.txt after its # line).
+std::vector<std::array<double, 4>> read_rows(const std::string& path) {
+  std::vector<std::array<double, 4>> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    std::array<double, 4> r{};
+    if (ss >> r[0] >> r[1] >> r[2] >> r[3]) rows.push_back(r);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("relocalize --track --bag on the start of lgfloor2.bag answers as --requests built from bag_export's files",
+          "[tools][bag][relocalize][data]") {
+  LIDARLOC_REQUIRE_TOOL("relocalize");
+  LIDARLOC_REQUIRE_TOOL("bag_export");
+  LIDARLOC_REQUIRE_DATA(bagfile, "socspioneer-lgfloor/lgfloor2.bag");
+  LIDARLOC_REQUIRE_DATA(map, "socspioneer-lgfloor/lgfloor.yaml");
+  test::TempDir dir("bag_relocalize");
+  REQUIRE(dir.ok());
+  // The recording's first 154 scans (tracking, then two suspect scans and an ambiguous one) and
+  // its /tf up to 0.5 s beyond, copied byte for byte into a bag of their own (the whole bag is
+  // compared by scripts/bag_relocalize_check.py: 25 s).
+  const std::size_t kScans = 154;
+  {
+    auto in = BagReader::open(bagfile);
+    REQUIRE(in.ok());
+    REQUIRE(in->begin().ok());
+    test::Ros1BagWriter out;
+    BagMessage m;
+    std::size_t scans = 0;
+    std::int64_t end_ns = 0;
+    while (in->next(m)) {
+      const BagTopic& t = in->topics()[m.topic];
+      const bool scan = t.name == "/base_scan";
+      if (scans == kScans && m.time_ns > end_ns) break;
+      if (scan && scans == kScans) continue;
+      if (scan && ++scans == kScans) end_ns = m.time_ns + 500000000;
+      out.add(t.name, t.type, m.time_ns, std::string(reinterpret_cast<const char*>(m.data.data()), m.data.size()));
+    }
+    REQUIRE(scans == kScans);
+    REQUIRE(out.write(dir.file("start.bag")));
+  }
+  REQUIRE(run_tool("bag_export", q(dir.file("start.bag")) + " --topic /base_scan --out " + q(dir.file("scan"))).exit_code == 0);
+  REQUIRE(run_tool("bag_export", q(dir.file("start.bag")) + " --topic /tf --out " + q(dir.file("tf"))).exit_code == 0);
+  // The requests: each scan line with the bag's laser mount (base_link -> laser at (0.135, 0,
+  // 0.202)) and the odometry interpolated at its stamp between the poses.txt samples around it
+  // (none outside them), as the transform buffer's lookup does.
+  const auto odom = read_rows(dir.file("tf/poses.txt"));
+  REQUIRE(odom.size() > 100);
+  std::ifstream scans(dir.file("scan/scans.jsonl"));
+  std::ofstream req(dir.file("requests.jsonl"));
+  std::string line;
+  std::size_t n = 0, with_odom = 0, i = 0;
+  while (std::getline(scans, line)) {
+    const double t = nlohmann::json::parse(line)["stamp"].get<double>();
+    while (i + 1 < odom.size() && odom[i + 1][0] <= t) ++i;
+    std::string o;
+    if (t >= odom.front()[0] && t <= odom.back()[0]) {
+      const auto& a = odom[i];
+      const auto& b = odom[std::min(i + 1, odom.size() - 1)];
+      const double s = b[0] > a[0] ? (t - a[0]) / (b[0] - a[0]) : 0.0;
+      const double yaw = std::remainder(a[3] + s * std::remainder(b[3] - a[3], 2 * M_PI), 2 * M_PI);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, ", \"odom\": [%.9f, %.9f, %.9f]", a[1] + s * (b[1] - a[1]), a[2] + s * (b[2] - a[2]), yaw);
+      o = buf;
+      ++with_odom;
+    }
+    req << "{\"scan\": " << line << ", \"laser_pose\": [0.135, 0, 0]" << o << "}\n";
+    ++n;
+  }
+  req.close();
+  REQUIRE(n == kScans);
+  CHECK(with_odom >= kScans - 1);  // the first scan comes before the first odometry sample
+  const auto from_files = run_tool("relocalize", "--map " + q(map) + " --track --requests " + q(dir.file("requests.jsonl")));
+  const auto from_bag = run_tool("relocalize", "--map " + q(map) + " --track --bag " + q(dir.file("start.bag")));
+  REQUIRE(from_files.exit_code == 0);
+  REQUIRE(from_bag.exit_code == 0);
+  const auto a = json_lines(from_bag.out), b = json_lines(from_files.out);
+  REQUIRE(a.size() == n);
+  REQUIRE(b.size() == n);
+  std::size_t found = 0, ambiguous = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    INFO("scan " << k << "\nbag:   " << a[k].dump() << "\nfiles: " << b[k].dump());
+    CHECK(a[k]["message"] == k);
+    // The same answers: status, stage, pose; the candidates while lost. poses.txt rounds the
+    // odometry to 1e-6 m, which moves the fused poses by ~1e-5 m.
+    for (const char* key : {"found", "tracker", "reason", "stage"}) CHECK(a[k].value(key, nlohmann::json()) == b[k].value(key, nlohmann::json()));
+    for (const char* key : {"x", "y", "yaw"})
+      if (b[k].contains(key)) CHECK(std::abs(a[k][key].get<double>() - b[k][key].get<double>()) < 1e-4);
+    if (b[k].contains("candidates")) CHECK(json_near(a[k]["candidates"], b[k]["candidates"], 1e-4));
+    found += a[k]["found"].get<bool>() ? 1 : 0;
+    ambiguous += a[k].value("reason", "") == "ambiguous" ? 1 : 0;
+  }
+  CHECK(found >= 150);  // 151 tracked, then suspect, suspect, ambiguous
+  CHECK(ambiguous >= 1);
+}
+
+TEST_CASE("relocalize --bag: bad input", "[tools][bag][relocalize]") {
+  LIDARLOC_REQUIRE_TOOL("relocalize");
+  LIDARLOC_REQUIRE_DATA(map, "socspioneer-lgfloor/lgfloor.yaml");
+  auto r = run_tool("relocalize", "--map " + q(map) + " --track --bag " + q(fixture("ros1_none.bag")) + " --topic /cloud", true);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("topic /cloud is sensor_msgs/PointCloud2, not laser_scan") != std::string::npos);
+  r = run_tool("relocalize", "--map " + q(map) + " --track --bag /nonexistent/x.bag", true);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/nonexistent/x.bag") != std::string::npos);
+  CHECK(run_tool("relocalize", "--map " + q(map) + " --bag " + q(fixture("ros1_none.bag")) + " --requests r.jsonl").exit_code == 2);
+  CHECK(run_tool("relocalize", "--map " + q(map) + " --requests r.jsonl --topic /scan").exit_code == 2);
+  CHECK(run_tool("relocalize", "--bag " + q(fixture("ros1_none.bag"))).exit_code == 2);  // no --map
 }
