@@ -5,7 +5,7 @@
 
 Builds valid inputs for every tool (simulated beacon / flange / arena frames, an ASCII PCD and,
 when ../shared/data is there, excerpts of the Intel log and relations, OptiOdom ticks, the lgfloor
-map and scans, VLP-16 packets, the bag fixtures of tests/bag/data), then runs each tool N times on a mutated copy: structural edits
+map and scans, VLP-16 packets, the bag fixtures of tests/bag/data, also through the data tools' --bag), then runs each tool N times on a mutated copy: structural edits
 (deleted, duplicated, truncated, shuffled lines, flipped bytes, PCD header fields, NaN / inf /
 1e38 floats in binary data) and numeric extremes (a number of a file or of the command line
 replaced by 1e20, 1e300, 1e-300, nan, inf, 2^31, 2^64, ...). A run fails when the tool dies on a
@@ -135,7 +135,15 @@ def make_seeds(bin_dir, data, d):
               ('bag_export_scan', f'bag_export {{f}} --topic /scan --out {d}/bag_out', f'{bags}/ros1_none.bag', 'bin'),
               ('bag_export_cloud', f'bag_export {{f}} --topic /cloud --out {d}/bag_out', f'{bags}/mcap_ros2_unchunked.mcap', 'bin'),
               ('bag_export_tf', f'bag_export {{f}} --topic /tf --out {d}/bag_out --frames odom,base_link',
-               f'{bags}/ros1_bz2.bag', 'bin')]
+               f'{bags}/ros1_bz2.bag', 'bin'),
+              # the data tools on --bag
+              ('lidar_check_bag', 'lidar_check --bag {f} --topic /velodyne', f'{bags}/ros1_lz4.bag', 'bin'),
+              ('beacon_bag_cloud', 'beacon_locate --bag {f} --topic /cloud', f'{bags}/mcap_ros2_lz4.mcap', 'bin'),
+              ('beacon_bag_velodyne', 'beacon_locate --bag {f} --topic /velodyne', f'{bags}/ros2_humble.db3', 'bin'),
+              ('brick_bag', 'brick_detect --bag {f} --topic /cloud', f'{bags}/ros1_none.bag', 'bin')]
+        if os.path.exists(f'{d}/lgfloor.yaml'):
+            t += [('reloc_bag', f'relocalize --map {d}/lgfloor.yaml --track --no-global --bag {{f}} --topic /scan',
+                   f'{bags}/ros1_bz2.bag', 'bin')]
     return t
 
 
