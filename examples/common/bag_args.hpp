@@ -3,7 +3,7 @@
 // the bag's sensor stream (io/bag/sensor_stream.hpp) with the errors the tools print.
 //
 //   std::vector<cli::OptionSpec> opts = {...};
-//   cli::add_bag_options(opts, "PointCloud2 or VelodyneScan topic", cli::BagOdometry::unused);
+//   cli::add_bag_options(opts, "sensor_msgs/PointCloud2", cli::BagOdometry::unused);
 //   cli::Args args(argc, argv, usage, opts);
 //   cli::check_bag_args(args, !args.positional().empty());   // --topic needs --bag; not both inputs
 //   BagSensorStream bag;
