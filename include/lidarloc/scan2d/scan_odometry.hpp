@@ -37,12 +37,8 @@
 #include "lidarloc/core/angles.hpp"
 #include "lidarloc/core/pose2.hpp"
 #include "lidarloc/core/result.hpp"
-<<<<<<< HEAD
+#include "lidarloc/core/laser_scan.hpp"
 #include "lidarloc/scan2d/correlative_scan_matcher.hpp"
-#include "lidarloc/core/laser_scan.hpp"
-=======
-#include "lidarloc/core/laser_scan.hpp"
->>>>>>> issue18-layers
 #include "lidarloc/scan2d/plicp.hpp"
 #include "lidarloc/scan2d/polar_scan.hpp"
 
