@@ -1,6 +1,7 @@
 // scan_match — PLICP scan-matching odometry over a CARMEN log (docs/tools.md).
 //
 //   scan_match --log FILE.clf [--max-iterations N] [...]
+//   scan_match --bag BAG [--topic T] [--odom-topic T] [--odom-frame F] [--base-frame F] [...]
 //
 // Prints one line per front-laser scan to stdout: `timestamp x y yaw` (ipc_timestamp; the robot
 // base pose in the frame of the first odometry pose; the laser mount from PARAM
@@ -10,11 +11,16 @@
 // retried (wider windows, correlative search) before the prediction is used; without wheel
 // odometry (--no-odometry, or a log without it) each scan is first located by a correlative
 // search around the constant-velocity prediction (see docs/tools.md).
+// --bag reads a recording instead: the sensor_msgs/LaserScan messages of one topic (timestamp =
+// the header stamp), the wheel odometry T_odom_base at each scan from /tf or a nav_msgs/Odometry
+// topic as the guess, the laser mount from the transforms (static base -> laser).
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "common/bag_args.hpp"
 #include "common/cli.hpp"
 #include "lidarloc/io/carmen.hpp"
 #include "lidarloc/scan2d/scan_odometry.hpp"
@@ -22,8 +28,8 @@
 using namespace lidarloc;
 
 int main(int argc, char** argv) {
-  cli::Args args(argc, argv, "scan_match --log FILE.clf [options]",
-                 {{"--log", "FILE", "CARMEN log (FLASER / ROBOTLASER1 scans, ODOM)"},
+  std::vector<cli::OptionSpec> opts = {
+                  {"--log", "FILE", "CARMEN log (FLASER / ROBOTLASER1 scans, ODOM)"},
                   {"--max-iterations", "N", "PLICP iterations (Table 4.1: 40)"},
                   {"--max-correspondence-dist", "M", "m (Table 4.1: 0.4)"},
                   {"--max-angular-correction-deg", "DEG", "(Table 4.1: 45)"},
@@ -70,13 +76,17 @@ int main(int argc, char** argv) {
                   {"--fov-deg", "DEG", "FLASER angular span (default 180)"},
                   {"--laser-offset", "M", "front laser x offset on the base (overrides the log's PARAM)"},
                   {"--verbose", "", "per-scan match status on stderr"},
-                  {"--quiet", "", "no summary on stderr"}});
+                  {"--quiet", "", "no summary on stderr"}};
+  cli::add_bag_options(opts, "sensor_msgs/LaserScan", cli::BagOdometry::used);
+  cli::Args args(argc, argv, "scan_match (--log FILE.clf | --bag BAG [--topic T]) [options]", opts);
   if (!args.ok()) return args.fail();
-  const std::string path = args.get_string("--log");
-  if (path.empty()) {
-    args.set_error("--log FILE is required");
-    return args.fail();
-  }
+  const bool from_bag = args.has("--bag");
+  cli::check_bag_args(args, args.has("--log"), "--log");
+  if (from_bag && (args.has("--max-range") || args.has("--fov-deg")))
+    args.set_error("--max-range and --fov-deg are CARMEN log options (a LaserScan carries range_max and its angles)");
+  const std::string path = from_bag ? args.get_string("--bag") : args.get_string("--log");
+  if (path.empty()) args.set_error("--log FILE or --bag BAG is required");
+  if (!args.ok()) return args.fail();
   ScanOdometryParams p;
   // The tool's defaults: Table 4.1 matcher, a 5-keyframe local map and incremental mapping within
   // 5 m (tuned on Intel, checked on ACES: docs/algorithms/scan2d.md); --odometry-only turns the
@@ -136,35 +146,77 @@ int main(int argc, char** argv) {
     return args.fail();
   }
 
-  auto log = read_carmen_log(path, ro);
-  if (!log.ok()) {
-    std::fprintf(stderr, "scan_match: %s\n", log.error_message().c_str());
-    return 1;
+  // The front-laser scans in order, each with its time and odometry pose (from the log or the bag).
+  struct TimedScan {
+    const LaserScan* scan;
+    double t;
+    Pose2d odom;  // non-finite: none
+  };
+  std::vector<TimedScan> input;
+  std::vector<LaserScan> bag_scans;  // the bag's scans (the stream reuses its message)
+  CarmenLog log;
+  Pose2d T_base_laser;
+  std::size_t odometry_samples = 0, malformed_lines = 0;
+  if (from_bag) {
+    BagSensorStream bag;
+    if (!cli::open_bag("scan_match", args, {MessageKind::laser_scan}, bag)) return 1;
+    const Pose2d none(std::nan(""), std::nan(""), std::nan(""));
+    bool have_mount = false;
+    while (bag.next()) {
+      const cli::BagPlanarPoses poses = cli::planar_poses(bag);
+      if (!have_mount && poses.has_mount) T_base_laser = poses.mount;
+      have_mount = have_mount || poses.has_mount;
+      bag_scans.push_back(bag.laser_scan().scan);
+      input.push_back({nullptr, bag.stamp(), poses.has_odom ? poses.odom : none});
+      odometry_samples += poses.has_odom;
+    }
+    if (!cli::bag_finished("scan_match", bag)) return 1;
+    for (std::size_t k = 0; k < input.size(); ++k) input[k].scan = &bag_scans[k];
+    if (!have_mount && !input.empty() && !std::isfinite(offset_override))
+      std::fprintf(stderr, "scan_match: warning: %s: no transform %s -> %s: the laser is taken at the base origin\n",
+                   path.c_str(), bag.base_frame().c_str(), bag.frame_id().c_str());
+  } else {
+    auto read = read_carmen_log(path, ro);
+    if (!read.ok()) {
+      std::fprintf(stderr, "scan_match: %s\n", read.error_message().c_str());
+      return 1;
+    }
+    log = std::move(read.value());
+    for (const CarmenIssue& is : log.issues) std::fprintf(stderr, "scan_match: warning: %s\n", is.message.c_str());
+    T_base_laser = log.front_laser_mount();
+    for (const CarmenLaser& l : log.lasers)
+      if (l.kind != CarmenLaserKind::rlaser) input.push_back({&l.scan, l.ipc_timestamp, l.robot_pose});
+    odometry_samples = log.odometry.size();
+    malformed_lines = log.issue_count;
   }
-  for (const CarmenIssue& is : log->issues) std::fprintf(stderr, "scan_match: warning: %s\n", is.message.c_str());
-  const Pose2d T_base_laser = std::isfinite(offset_override) ? Pose2d(offset_override, 0, 0) : log->front_laser_mount();
+  if (std::isfinite(offset_override)) T_base_laser = Pose2d(offset_override, 0, 0);
 
-  // Does the log carry wheel odometry? The scans' odometry poses are the prediction; a log
+  // Does the input carry wheel odometry? The scans' odometry poses are the prediction; a log
   // without it (a hand-held or cart LiDAR; ODOM lines stripped) repeats one pose on every laser
-  // line (zeros) or has non-finite ones: then it is run as with --no-odometry, and said so.
-  std::size_t front = 0, finite_odom = 0;
+  // line (zeros) or has non-finite ones, a bag has no odometry transform: then it is run as with
+  // --no-odometry, and said so.
+  std::size_t front = input.size(), finite_odom = 0;
   bool varies = false;
-  const CarmenLaser* first_front = nullptr;
-  for (const CarmenLaser& l : log->lasers) {
-    if (l.kind == CarmenLaserKind::rlaser) continue;
-    ++front;
-    if (!l.robot_pose.is_finite()) continue;
+  const TimedScan* first_front = nullptr;
+  for (const TimedScan& l : input) {
+    if (!l.odom.is_finite()) continue;
     ++finite_odom;
     if (!first_front) first_front = &l;
-    const Pose2d& a = first_front->robot_pose;
-    varies = varies || l.robot_pose.x != a.x || l.robot_pose.y != a.y || l.robot_pose.yaw != a.yaw;
+    const Pose2d& a = first_front->odom;
+    varies = varies || l.odom.x != a.x || l.odom.y != a.y || l.odom.yaw != a.yaw;
   }
   const bool log_has_odometry = front >= 2 && finite_odom >= 2 && varies;
   if (p.use_wheel_odometry && !log_has_odometry && front >= 2) {
-    std::fprintf(stderr,
-                 "scan_match: the log has no wheel odometry (%zu ODOM lines; the laser lines' odometry poses %s): "
-                 "constant-velocity prediction, as with --no-odometry\n",
-                 log->odometry.size(), finite_odom >= 2 ? "never change" : "are not finite");
+    if (from_bag)
+      std::fprintf(stderr,
+                   "scan_match: the bag has no wheel odometry (%s): constant-velocity prediction, as with --no-odometry\n",
+                   finite_odom >= 2 ? "the odometry pose never changes"
+                                    : "no odometry transform at the scans' stamps; name it with --odom-topic or --odom-frame/--base-frame");
+    else
+      std::fprintf(stderr,
+                   "scan_match: the log has no wheel odometry (%zu ODOM lines; the laser lines' odometry poses %s): "
+                   "constant-velocity prediction, as with --no-odometry\n",
+                   odometry_samples, finite_odom >= 2 ? "never change" : "are not finite");
     p.use_wheel_odometry = false;
   } else if (p.use_wheel_odometry && finite_odom < front) {
     std::fprintf(stderr, "scan_match: warning: %zu scans carry no finite odometry pose (constant-velocity prediction there)\n",
@@ -184,14 +236,13 @@ int main(int argc, char** argv) {
   bool started = false;
   std::size_t scans = 0, matched = 0, predicted = 0, invalid = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  for (const CarmenLaser& l : log->lasers) {
-    if (l.kind == CarmenLaserKind::rlaser) continue;
-    const bool odom_ok = p.use_wheel_odometry && l.robot_pose.is_finite();
+  for (const TimedScan& l : input) {
+    const bool odom_ok = p.use_wheel_odometry && l.odom.is_finite();
     if (!started) {
-      odo.reset(l.robot_pose.is_finite() ? l.robot_pose : Pose2d());  // the frame of the first odometry pose
+      odo.reset(l.odom.is_finite() ? l.odom : Pose2d());  // the frame of the first odometry pose
       started = true;
     }
-    const ScanOdometryResult r = odo.update(l.scan, T_base_laser, odom_ok ? &l.robot_pose : nullptr);
+    const ScanOdometryResult r = odo.update(*l.scan, T_base_laser, odom_ok ? &l.odom : nullptr);
     ++scans;
     matched += r.status == ScanOdometryStatus::matched;
     predicted += r.status == ScanOdometryStatus::predicted;
@@ -200,13 +251,13 @@ int main(int argc, char** argv) {
                        : r.status == ScanOdometryStatus::predicted ? "predicted"
                        : r.status == ScanOdometryStatus::invalid_input ? "invalid"
                        : r.recovered ? "recovered" : "matched";
-    if (status) std::fprintf(status.get(), "%.6f %s %s %d\n", l.ipc_timestamp, word, to_string(r.stage), r.attempts);
+    if (status) std::fprintf(status.get(), "%.6f %s %s %d\n", l.t, word, to_string(r.stage), r.attempts);
     if (args.has("--verbose"))
       std::fprintf(stderr, "%zu %.6f %s %s stage=%s attempts=%d first=\"%s\" it=%d corr=%d/%d err=%.4f kf=%d map=%d/%d %.4f\n", scans,
-                   l.ipc_timestamp, r.status == ScanOdometryStatus::predicted ? "PREDICTED" : word, r.reason, to_string(r.stage),
+                   l.t, r.status == ScanOdometryStatus::predicted ? "PREDICTED" : word, r.reason, to_string(r.stage),
                    r.attempts, r.first_rejection, r.match.iterations, r.match.valid_correspondences, r.match.sensor_points,
                    r.match.mean_error_m, int(r.new_keyframe), int(r.map_tried), int(r.map_accepted), r.map_match.mean_error_m);
-    std::printf("%.6f %.6f %.6f %.6f\n", l.ipc_timestamp, r.T_world_base.x, r.T_world_base.y, r.T_world_base.yaw);
+    std::printf("%.6f %.6f %.6f %.6f\n", l.t, r.T_world_base.x, r.T_world_base.y, r.T_world_base.yaw);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!args.has("--quiet")) {
@@ -215,7 +266,7 @@ int main(int argc, char** argv) {
                  "%zu map corrections, %.2f s (%.3f ms/scan), %zu malformed lines; odometry %s; %zu recovered by a retry "
                  "(PLICP from the prediction %zu, wide window %zu, correlative %zu), %zu located by the tracking search\n",
                  scans, matched, predicted, invalid, odo.keyframe_count(), odo.map_corrections(), secs, scans ? 1e3 * secs / double(scans) : 0.0,
-                 log->issue_count, p.use_wheel_odometry ? "wheel" : "none (constant velocity)", odo.recoveries(),
+                 malformed_lines, p.use_wheel_odometry ? "wheel" : "none (constant velocity)", odo.recoveries(),
                  // A recovery is a retry's match: wide window, correlative, or (after the tracking
                  // search was rejected) PLICP from the prediction.
                  odo.recoveries() - odo.accepted(ScanMatchStage::wide_window) - odo.accepted(ScanMatchStage::correlative),

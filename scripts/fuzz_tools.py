@@ -140,7 +140,8 @@ def make_seeds(bin_dir, data, d):
               ('lidar_check_bag', 'lidar_check --bag {f} --topic /velodyne', f'{bags}/ros1_lz4.bag', 'bin'),
               ('beacon_bag_cloud', 'beacon_locate --bag {f} --topic /cloud', f'{bags}/mcap_ros2_lz4.mcap', 'bin'),
               ('beacon_bag_velodyne', 'beacon_locate --bag {f} --topic /velodyne', f'{bags}/ros2_humble.db3', 'bin'),
-              ('brick_bag', 'brick_detect --bag {f} --topic /cloud', f'{bags}/ros1_none.bag', 'bin')]
+              ('brick_bag', 'brick_detect --bag {f} --topic /cloud', f'{bags}/ros1_none.bag', 'bin'),
+              ('scan_match_bag', 'scan_match --quiet --bag {f} --topic /scan', f'{bags}/mcap_ros1.mcap', 'bin')]
         if os.path.exists(f'{d}/lgfloor.yaml'):
             t += [('reloc_bag', f'relocalize --map {d}/lgfloor.yaml --track --no-global --bag {{f}} --topic /scan',
                    f'{bags}/ros1_bz2.bag', 'bin')]

@@ -14,7 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "lidarloc/core/point_cloud.hpp"
-#include "lidarloc/scan2d/laser_scan.hpp"
+#include "lidarloc/core/laser_scan.hpp"
 
 namespace lidarloc::test {
 

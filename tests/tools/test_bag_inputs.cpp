@@ -1,7 +1,8 @@
 // The data tools on `--bag BAG [--topic T]` (issue 19), through their command-line contracts: on
 // a recording they answer as on the files extracted from it (lidar_check on the real nebula
 // VLP-16 bag; beacon_locate and brick_detect on bags written here from simulated frames;
-// relocalize --track on the start of the real lgfloor2.bag, copied message by message),
+// scan_match on a bag written from an Intel log excerpt; relocalize --track on the start of the
+// real lgfloor2.bag, copied message by message),
 // and a missing bag, a bag without a topic of the needed type, an ambiguous topic choice, or a
 // bag option without --bag are bad input (exit 2) with a message that says what to do.
 #include <array>
@@ -316,6 +317,19 @@ TEST_CASE("brick_detect --bag: bad input and frames without a pose", "[tools][ba
 
 namespace {
 
+/// The first `lines` lines of a file (a log excerpt; the dataset itself is never modified).
+void head_lines(const std::string& from, const std::string& to, int lines) {
+  std::ifstream in(from);
+  std::ofstream out(to);
+  std::string line;
+  for (int k = 0; k < lines && std::getline(in, line); ++k) out << line << '\n';
+}
+
+std::int64_t to_ns(double t) {
+  const double sec = std::floor(t);
+  return std::int64_t(sec) * 1000000000 + std::llround((t - sec) * 1e9);
+}
+
 /// `t x y yaw` lines (a trajectory, or bag_export's poses.txt after its # line).
 std::vector<std::array<double, 4>> read_rows(const std::string& path) {
   std::vector<std::array<double, 4>> rows;
@@ -331,6 +345,69 @@ std::vector<std::array<double, 4>> read_rows(const std::string& path) {
 }
 
 }  // namespace
+
+TEST_CASE("scan_match --bag: a CARMEN log's scans with the odometry on /tf and the mount on /tf_static give the log's trajectory",
+          "[tools][bag][scan_match][data]") {
+  LIDARLOC_REQUIRE_TOOL("scan_match");
+  LIDARLOC_REQUIRE_DATA(clf, "intel-lab/intel.clf");
+  test::TempDir dir("bag_scan_match");
+  REQUIRE(dir.ok());
+  head_lines(clf, dir.file("intel_head.clf"), 900);  // about 300 scans
+  const auto log = read_carmen_log(dir.file("intel_head.clf"));
+  REQUIRE(log.ok());
+  // The laser 0.1 m ahead of the base (the log has no mount: --laser-offset 0.1 on the log).
+  const Pose2d mount(0.1, 0.0, 0.0);
+  test::Ros1BagWriter bag;
+  std::size_t scans = 0;
+  std::int64_t received = 0;
+  for (const CarmenLaser& l : log->lasers) {
+    if (l.kind == CarmenLaserKind::rlaser) continue;
+    // Header stamps are the log's ipc_timestamp; the recorder's receive times keep the log's
+    // order (its timestamps step back 13 times in these 300 scans, and a bag plays by receive time).
+    const std::int64_t t = to_ns(l.ipc_timestamp);
+    if (scans == 0) received = t;
+    received += 1000000;
+    if (scans == 0) bag.add("/tf_static", "tf2_msgs/TFMessage", received, test::ros1_tf(t, "base_link", "laser", to_rigid3(mount)));
+    bag.add("/tf", "tf2_msgs/TFMessage", received, test::ros1_tf(t, "odom", "base_link", to_rigid3(l.robot_pose)));
+    bag.add("/scan", "sensor_msgs/LaserScan", received, test::ros1_laser_scan(t, "laser", l.scan));
+    ++scans;
+  }
+  REQUIRE(scans > 250);
+  REQUIRE(bag.write(dir.file("intel.bag")));
+  REQUIRE(run_tool("scan_match", "--quiet --laser-offset 0.1 --log " + q(dir.file("intel_head.clf")) + " > " + q(dir.file("log.txt"))).exit_code == 0);
+  REQUIRE(run_tool("scan_match", "--quiet --bag " + q(dir.file("intel.bag")) + " > " + q(dir.file("bag.txt"))).exit_code == 0);
+  REQUIRE(run_tool("scan_match", "--quiet --bag " + q(dir.file("intel.bag")) + " --laser-offset 0 > " + q(dir.file("bag0.txt"))).exit_code == 0);
+  const auto a = read_rows(dir.file("bag.txt")), b = read_rows(dir.file("log.txt")), c = read_rows(dir.file("bag0.txt"));
+  REQUIRE(a.size() == scans);
+  REQUIRE(b.size() == scans);
+  REQUIRE(c.size() == scans);
+  double worst = 0, moved = 0;
+  for (std::size_t k = 0; k < scans; ++k)
+    for (int i = 0; i < 4; ++i) {
+      worst = std::max(worst, std::abs(a[k][i] - b[k][i]));
+      moved = std::max(moved, std::abs(c[k][i] - b[k][i]));
+    }
+  CHECK(worst <= 2e-6);  // printed with 6 decimals; the stamps went through nanoseconds
+  CHECK(moved > 1e-3);   // the mount matters: with --laser-offset 0 the trajectory differs
+}
+
+TEST_CASE("scan_match --bag: bad input", "[tools][bag][scan_match]") {
+  LIDARLOC_REQUIRE_TOOL("scan_match");
+  // Unreadable input is exit 1 in scan_match's contract; wrong arguments 2.
+  auto r = run_tool("scan_match", "--bag " + q(fixture("mcap_ros2_zstd.mcap")) + " --topic /cloud", true);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("topic /cloud is sensor_msgs/msg/PointCloud2, not laser_scan") != std::string::npos);
+  r = run_tool("scan_match", "--bag /nonexistent/x.bag", true);
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.find("/nonexistent/x.bag") != std::string::npos);
+  CHECK(run_tool("scan_match", "--bag " + q(fixture("ros1_none.bag")) + " --log x.clf").exit_code == 2);
+  CHECK(run_tool("scan_match", "--bag " + q(fixture("ros1_none.bag")) + " --max-range 5").exit_code == 2);
+  CHECK(run_tool("scan_match", "--log x.clf --odom-topic /odom").exit_code == 2);
+  // The fixture's ten scans with /tf odometry: one line per scan.
+  r = run_tool("scan_match", "--quiet --bag " + q(fixture("ros1_none.bag")));
+  CHECK(r.exit_code == 0);
+  CHECK(test::lines_of(r.out).size() == 10);
+}
 
 TEST_CASE("relocalize --track --bag on the start of lgfloor2.bag answers as --requests built from bag_export's files",
           "[tools][bag][relocalize][data]") {
