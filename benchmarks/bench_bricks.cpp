@@ -181,15 +181,14 @@ void BM_EmPattern(benchmark::State& state) {
   }
   std::array<PatternComponent, 4> comps;
   for (std::size_t c = 0; c < 4; ++c) comps[c] = PatternComponent{std::uint32_t(c), model.pile_offsets_m[c]};
-  EmPatternFitter<double> fitter;
-  const EmPatternParams params;
+  EmPatternFitter<double> fitter{EmPatternParams{}};
   const Eigen::Vector2d mu0 = T.translation() + Eigen::Vector2d(0.2, -0.1);
   const double phi0 = T.yaw + 0.05;
   std::uint32_t iterations = 0;
   for (auto _ : state) {
     const EmPatternResult<double> r =
         fitter.fit(Span<const Eigen::Vector2d>(xy.data(), xy.size()), Span<const std::uint32_t>(type.data(), type.size()),
-                   Span<const double>(w.data(), w.size()), Span<const PatternComponent>(comps.data(), comps.size()), params,
+                   Span<const double>(w.data(), w.size()), Span<const PatternComponent>(comps.data(), comps.size()),
                    warm ? &mu0 : nullptr, warm ? &phi0 : nullptr);
     benchmark::DoNotOptimize(r.mu);
     iterations = r.total_iterations;

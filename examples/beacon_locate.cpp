@@ -36,7 +36,8 @@
 #include "common/json_writer.hpp"
 #include "lidarloc/beacon/detector.hpp"
 #include "lidarloc/io/pcd.hpp"
-#include "lidarloc/io/velodyne.hpp"
+#include "lidarloc/io/vlp16_packet.hpp"
+#include "lidarloc/io/vlp16_scan_assembler.hpp"
 #include "lidarloc/io/vlp16_frame.hpp"
 
 using namespace lidarloc;
